@@ -1,0 +1,194 @@
+//! A run's whole description. Everything a run does follows from its config
+//! (seed included) and the test goals; presets are TOML files of this shape.
+
+use serde::{Deserialize, Serialize};
+
+use crate::body::planar_arm::MAX_DOFS;
+use crate::body::{ArmConfig, Segments};
+use crate::competence::CompetenceParams;
+use crate::evaluation::EvaluationConfig;
+use crate::goal_selection::{ModeError, ModeProbabilities};
+use crate::learner::arm::ReachingParams;
+use crate::learner::episodic_arm::EpisodicParams;
+use crate::memory::IndexKind;
+use crate::region_tree::RegionParams;
+use crate::strategy::StrategyKind;
+
+/// Which body (and lower level) the run explores.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum BodyKind {
+    /// The planar arm moved by micro-actions (§2.3).
+    #[default]
+    Arm,
+    /// The planar arm commanded one posture per experimentation.
+    EpisodicArm,
+}
+
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct MemoryConfig {
+    pub index: IndexKind,
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Config {
+    /// A label for the run (the preset's name by default).
+    #[serde(default)]
+    pub name: String,
+    pub strategy: StrategyKind,
+    /// Step budget: micro-actions for the arm, experimentations for episodic bodies.
+    pub steps: u64,
+    #[serde(default)]
+    pub seed: u64,
+    #[serde(default)]
+    pub body: BodyKind,
+    #[serde(default)]
+    pub arm: ArmConfig,
+    #[serde(default)]
+    pub reaching: ReachingParams,
+    #[serde(default)]
+    pub episodic: EpisodicParams,
+    #[serde(default)]
+    pub competence: CompetenceParams,
+    #[serde(default)]
+    pub regions: RegionParams,
+    #[serde(default)]
+    pub modes: ModeProbabilities,
+    #[serde(default)]
+    pub evaluation: EvaluationConfig,
+    #[serde(default)]
+    pub memory: MemoryConfig,
+}
+
+/// A config value that cannot be run, with the dotted path of its field.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+#[error("{field}: {message}")]
+pub struct ConfigError {
+    pub field: String,
+    pub message: String,
+}
+
+fn err(field: &str, message: impl Into<String>) -> ConfigError {
+    ConfigError { field: field.into(), message: message.into() }
+}
+
+fn positive(field: &str, v: f64) -> Result<(), ConfigError> {
+    if v.is_finite() && v > 0.0 { Ok(()) } else { Err(err(field, format!("{v} must be a finite number > 0"))) }
+}
+
+fn at_least(field: &str, v: u64, min: u64) -> Result<(), ConfigError> {
+    if v >= min { Ok(()) } else { Err(err(field, format!("{v} must be at least {min}"))) }
+}
+
+fn interval(field: &str, [lo, hi]: [f64; 2]) -> Result<(), ConfigError> {
+    if lo.is_finite() && hi.is_finite() && lo < hi {
+        Ok(())
+    } else {
+        Err(err(field, format!("[{lo}, {hi}] must be finite with lo < hi")))
+    }
+}
+
+impl Config {
+    /// Checks every field a run depends on; the error names the first bad one.
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        at_least("steps", self.steps, 1)?;
+        let a = &self.arm;
+        if a.dofs == 0 || a.dofs > MAX_DOFS {
+            return Err(err("arm.dofs", format!("{} must be between 1 and {MAX_DOFS}", a.dofs)));
+        }
+        positive("arm.length", a.length)?;
+        if let Segments::Lengths(l) = &a.segments {
+            if l.len() != a.dofs {
+                return Err(err("arm.segments", format!("{} lengths for {} joints", l.len(), a.dofs)));
+            }
+            for (i, v) in l.iter().enumerate() {
+                positive(&format!("arm.segments[{i}]"), *v)?;
+            }
+        }
+        interval("arm.joint_limits", a.joint_limits)?;
+        if a.goal_space.dims() != 2 {
+            return Err(err("arm.goal_space", format!("{} intervals; the arm's goal space is 2-D", a.goal_space.dims())));
+        }
+        for (i, iv) in a.goal_space.intervals().iter().enumerate() {
+            interval(&format!("arm.goal_space[{i}]"), *iv)?;
+        }
+        let r = &self.reaching;
+        at_least("reaching.subgoals", r.subgoals.into(), 1)?;
+        positive("reaching.velocity", r.velocity)?;
+        at_least("reaching.explore_actions", r.explore_actions.into(), 1)?;
+        positive("reaching.explore_amplitude", r.explore_amplitude)?;
+        positive("reaching.error_threshold", r.error_threshold)?;
+        at_least("reaching.timeout", r.timeout.into(), 1)?;
+        if !(r.tolerance.is_finite() && r.tolerance >= 0.0) {
+            return Err(err("reaching.tolerance", format!("{} must be a finite number ≥ 0", r.tolerance)));
+        }
+        at_least("reaching.rest_every", r.rest_every.into(), 1)?;
+        if r.neighbours == 0 || r.neighbours > 1000 {
+            return Err(err("reaching.neighbours", format!("{} must be between 1 and 1000", r.neighbours)));
+        }
+        positive("reaching.max_joint_step", r.max_joint_step)?;
+        at_least("reaching.babble_rest_every", r.babble_rest_every, 1)?;
+        let e = &self.episodic;
+        if !(e.explore_amplitude.is_finite() && e.explore_amplitude >= 0.0) {
+            return Err(err("episodic.explore_amplitude", format!("{} must be a finite number ≥ 0", e.explore_amplitude)));
+        }
+        let c = &self.competence;
+        if !(c.epsilon.is_finite() && c.epsilon < 0.0) {
+            return Err(err("competence.epsilon", format!("{} must be a finite number < 0", c.epsilon)));
+        }
+        if !(c.min.is_finite() && c.min < c.epsilon) {
+            return Err(err("competence.min", format!("{} must be finite and below competence.epsilon", c.min)));
+        }
+        at_least("regions.g_max", self.regions.g_max as u64, 2)?;
+        at_least("regions.zeta", self.regions.zeta as u64, 2)?;
+        self.modes.validate().map_err(|e| match e {
+            ModeError::OutOfRange { field, .. } => err(&format!("modes.{field}"), e.to_string()),
+            ModeError::Sum { .. } => err("modes", e.to_string()),
+        })?;
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn base() -> Config {
+        toml::from_str("strategy = \"sagg-riac\"\nsteps = 1000\n").unwrap()
+    }
+
+    #[test]
+    fn defaults_are_the_chapters() {
+        let c = base();
+        assert!(c.validate().is_ok());
+        assert_eq!((c.reaching.subgoals, c.reaching.velocity, c.reaching.explore_actions), (5, 0.5, 20));
+        assert_eq!((c.reaching.rest_every, c.regions.g_max), (2, 50));
+        assert_eq!((c.modes.p1, c.modes.p2, c.modes.p3), (0.7, 0.2, 0.1));
+        assert_eq!(c.arm.goal_space.intervals(), &[[0.0, 150.0], [-150.0, 150.0]]);
+    }
+
+    #[test]
+    fn errors_name_the_field() {
+        let mut c = base();
+        c.modes.p3 = 0.2;
+        assert_eq!(c.validate().unwrap_err().field, "modes");
+        let mut c = base();
+        c.modes.p2 = f64::NAN;
+        assert_eq!(c.validate().unwrap_err().field, "modes.p2");
+        let mut c = base();
+        c.reaching.velocity = f64::NAN;
+        assert_eq!(c.validate().unwrap_err().field, "reaching.velocity");
+        let mut c = base();
+        c.arm.dofs = 1000;
+        assert_eq!(c.validate().unwrap_err().field, "arm.dofs");
+        let mut c = base();
+        c.steps = 0;
+        assert_eq!(c.validate().unwrap_err().field, "steps");
+        let unknown = toml::from_str::<Config>("strategy = \"sagg-riac\"\nsteps = 1\nstepz = 3\n");
+        assert!(unknown.unwrap_err().to_string().contains("stepz"));
+        let negative = toml::from_str::<Config>("strategy = \"sagg-riac\"\nsteps = -5\n");
+        assert!(negative.is_err());
+    }
+}

@@ -1,0 +1,81 @@
+//! Evaluation of the learned inverse model (Figs. 7, 11): a fixed set of test
+//! goals, independent of exploration, reached with the learned model only (no
+//! learning, no exploration), half of them from the rest position.
+
+use rand::Rng as _;
+use serde::{Deserialize, Serialize};
+
+use crate::Rng;
+
+/// One point of the test-error curve.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct EvaluationPoint {
+    /// The step (micro-action or experimentation) at which the model was frozen.
+    pub step: u64,
+    /// Mean distance between test goal and reached outcome.
+    pub mean: f64,
+    pub median: f64,
+}
+
+/// When and on what to evaluate.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct EvaluationConfig {
+    /// Evaluate every this many steps (and at step 0 and at the end); 0 = only at the end.
+    pub every: u64,
+    /// The test-goal file, relative to `assets/test-goals/` (the engine receives the points).
+    pub test_goals: String,
+}
+
+impl Default for EvaluationConfig {
+    fn default() -> Self {
+        Self { every: 10_000, test_goals: "arm-half-disc-100.csv".into() }
+    }
+}
+
+/// Mean and median of reaching errors.
+pub fn summarize(step: u64, errors: &[f64]) -> EvaluationPoint {
+    let n = errors.len();
+    if n == 0 {
+        return EvaluationPoint { step, mean: f64::NAN, median: f64::NAN };
+    }
+    let mean = errors.iter().sum::<f64>() / n as f64;
+    let mut sorted = errors.to_vec();
+    sorted.sort_by(f64::total_cmp);
+    let median = if n % 2 == 1 { sorted[n / 2] } else { 0.5 * (sorted[n / 2 - 1] + sorted[n / 2]) };
+    EvaluationPoint { step, mean, median }
+}
+
+/// `n` points uniform (by area) in the half disc x ≥ 0 of radius `r`: the
+/// arm's reachable area. Used once to make `assets/test-goals/arm-half-disc-100.csv`.
+pub fn half_disc_goals(n: usize, r: f64, rng: &mut Rng) -> Vec<[f64; 2]> {
+    (0..n)
+        .map(|_| {
+            let rho = r * rng.random::<f64>().sqrt();
+            let phi = rng.random_range(-std::f64::consts::FRAC_PI_2..std::f64::consts::FRAC_PI_2);
+            [rho * phi.cos(), rho * phi.sin()]
+        })
+        .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::SeedableRng;
+
+    #[test]
+    fn mean_and_median() {
+        let p = summarize(7, &[4.0, 1.0, 2.0, 10.0]);
+        assert_eq!((p.step, p.mean, p.median), (7, 4.25, 3.0));
+        assert_eq!(summarize(0, &[3.0, 1.0, 2.0]).median, 2.0);
+    }
+
+    #[test]
+    fn half_disc_points_are_inside_and_spread() {
+        let g = half_disc_goals(2000, 50.0, &mut Rng::seed_from_u64(1));
+        assert!(g.iter().all(|[x, y]| *x >= 0.0 && x * x + y * y <= 2500.0));
+        // Uniform by area: the inner half-radius disc holds a quarter of the points.
+        let inner = g.iter().filter(|[x, y]| x * x + y * y < 625.0).count() as f64 / 2000.0;
+        assert!((inner - 0.25).abs() < 0.04, "{inner}");
+    }
+}

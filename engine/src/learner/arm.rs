@@ -1,0 +1,487 @@
+//! The arm moved by micro-actions, and the lower level of §2.3.2–§2.3.3:
+//! sub-goals, the reaching phase with a local Jacobian, the ε-triggered
+//! exploration phase, timeouts and the rest position.
+
+use rand::Rng as _;
+use serde::{Deserialize, Serialize};
+
+use super::{Attempt, Learner, MotorSpace};
+use crate::Rng;
+use crate::body::{ArmConfig, PlanarArm};
+use crate::competence::{CompetenceParams, competence};
+use crate::evaluation::{EvaluationPoint, summarize};
+use crate::jacobian::LocalJacobian;
+use crate::memory::{IndexKind, Memory};
+use crate::space::{Bounds, distance};
+
+/// The lower level's parameters (defaults: the chapter's where it gives them).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ReachingParams {
+    /// l: sub-goals on the straight path to each goal (§2.4.1: 5).
+    pub subgoals: u32,
+    /// v: wanted hand displacement per micro-action (§2.4.1: 0.5).
+    pub velocity: f64,
+    /// q: random micro-actions of one exploration phase (§2.4.1: 20).
+    pub explore_actions: u32,
+    /// Half-width (rad) of the uniform random Δθ of exploration and of motor
+    /// babbling. 0.01 moves a 15-joint hand by ≈ v on average.
+    pub explore_amplitude: f64,
+    /// ε_max: an observed displacement this far from the wanted one means the
+    /// local model is not reliable here, and an exploration phase follows.
+    pub error_threshold: f64,
+    /// Micro-actions allowed for one reaching attempt (a sub-goal or the goal).
+    pub timeout: u32,
+    /// A reaching attempt ends as reached within this distance of its goal.
+    pub tolerance: f64,
+    /// r: the arm goes back to rest every r goals (§2.4.1: 2).
+    pub rest_every: u32,
+    /// Samples the Jacobian is estimated from (nearest in θ).
+    pub neighbours: usize,
+    /// Largest joint move of one micro-action (rad): the arm's speed limit.
+    /// Larger commands are scaled down, keeping their direction.
+    pub max_joint_step: f64,
+    /// ACTUATOR strategies: back to rest every this many micro-actions — the
+    /// chapter's `max`, the steps between the two most distant reachable
+    /// points: the diameter 2L = 100 at v = 0.5.
+    pub babble_rest_every: u64,
+}
+
+impl Default for ReachingParams {
+    fn default() -> Self {
+        Self {
+            subgoals: 5,
+            velocity: 0.5,
+            explore_actions: 20,
+            explore_amplitude: 0.01,
+            error_threshold: 0.25,
+            timeout: 100,
+            tolerance: 0.1,
+            rest_every: 2,
+            neighbours: 20,
+            max_joint_step: 0.1,
+            babble_rest_every: 200,
+        }
+    }
+}
+
+/// Δθ smaller than this everywhere (the arm pushed against a stop) teaches
+/// nothing and is not stored.
+const STILL: f64 = 1e-12;
+
+/// The arm, its memory of micro-actions and the reaching controller.
+pub struct ArmLearner {
+    body: PlanarArm,
+    goal_space: Bounds,
+    motor_space: MotorSpace,
+    params: ReachingParams,
+    competence: CompetenceParams,
+    memory: Memory,
+    jacobian: LocalJacobian,
+    /// A second scratch Jacobian for evaluations, which run in the middle of a
+    /// reaching attempt.
+    eval_jacobian: LocalJacobian,
+    theta: Vec<f64>,
+    hand: [f64; 2],
+    steps: u64,
+    budget: u64,
+    goals_since_rest: u32,
+    babbles_since_rest: u64,
+    test_goals: Vec<[f64; 2]>,
+    eval_every: u64,
+    last_eval: Option<u64>,
+    evaluations: Vec<EvaluationPoint>,
+    // Scratch buffers of the hot path, so that a micro-action does not allocate.
+    command: Vec<f64>,
+    moved: Vec<f64>,
+    key: Vec<f64>,
+}
+
+impl ArmLearner {
+    pub fn new(
+        arm: &ArmConfig,
+        params: ReachingParams,
+        competence: CompetenceParams,
+        index: IndexKind,
+        budget: u64,
+        test_goals: Vec<[f64; 2]>,
+        eval_every: u64,
+    ) -> Self {
+        let body = PlanarArm::new(arm);
+        let n = body.dofs();
+        let a = params.explore_amplitude;
+        let mut motor = body.joint_space().intervals().to_vec();
+        motor.extend(std::iter::repeat_n([-a, a], n));
+        let theta = body.rest();
+        let hand = body.hand(&theta);
+        let mut learner = Self {
+            goal_space: arm.goal_space.clone(),
+            motor_space: MotorSpace { bounds: Bounds::new(motor), context_dims: n },
+            memory: Memory::new(index, n, n, 2),
+            jacobian: LocalJacobian::new(n, 2),
+            eval_jacobian: LocalJacobian::new(n, 2),
+            theta,
+            hand,
+            steps: 0,
+            budget,
+            goals_since_rest: 0,
+            babbles_since_rest: 0,
+            test_goals,
+            eval_every,
+            last_eval: None,
+            evaluations: Vec::new(),
+            command: vec![0.0; n],
+            moved: vec![0.0; n],
+            key: vec![0.0; n],
+            body,
+            params,
+            competence,
+        };
+        learner.evaluate();
+        learner
+    }
+
+    pub fn body(&self) -> &PlanarArm {
+        &self.body
+    }
+
+    pub fn theta(&self) -> &[f64] {
+        &self.theta
+    }
+
+    pub fn params(&self) -> &ReachingParams {
+        &self.params
+    }
+
+    /// Changes the lower level's parameters while running (ε_max, tolerance, …).
+    pub fn set_params(&mut self, params: ReachingParams) {
+        self.params = params;
+    }
+
+    pub fn memory(&self) -> &Memory {
+        &self.memory
+    }
+
+    /// Puts the arm back to θ_rest. This costs no micro-action: the chapter sets
+    /// the rest position "without any need of planning".
+    pub fn rest(&mut self) {
+        self.theta.fill(0.0);
+        self.hand = self.body.hand(&self.theta);
+    }
+
+    /// One micro-action: moves by `self.command` (as far as the stops allow),
+    /// stores (θ, Δθ, Δx) and runs an evaluation when one falls due. Returns Δx,
+    /// or `None` when the budget is spent.
+    fn micro_action(&mut self) -> Option<[f64; 2]> {
+        if self.steps >= self.budget {
+            return None;
+        }
+        let before = self.hand;
+        self.key.copy_from_slice(&self.theta);
+        self.body.actuate(&mut self.theta, &self.command);
+        let mut moved = false;
+        // The key is the midpoint of the move: the Jacobian a move measures is
+        // the one between its two postures, and midpoints never repeat the rest
+        // posture exactly (a k-d tree dislikes many identical keys).
+        for ((k, m), t) in self.key.iter_mut().zip(&mut self.moved).zip(&self.theta) {
+            *m = t - *k;
+            moved |= m.abs() > STILL;
+            *k += 0.5 * *m;
+        }
+        self.hand = self.body.hand(&self.theta);
+        let dx = [self.hand[0] - before[0], self.hand[1] - before[1]];
+        if moved {
+            self.memory.push(&self.key, &self.moved, &dx);
+        }
+        self.steps += 1;
+        if (self.eval_every > 0 && self.steps % self.eval_every == 0) || self.steps == self.budget {
+            self.evaluate();
+        }
+        Some(dx)
+    }
+
+    /// The exploration phase: up to q random micro-actions around θ, stored;
+    /// `used` counts them against the attempt's timeout.
+    fn explore(&mut self, rng: &mut Rng, used: &mut u32) {
+        let a = self.params.explore_amplitude;
+        for _ in 0..self.params.explore_actions {
+            if *used >= self.params.timeout {
+                return;
+            }
+            self.command.iter_mut().for_each(|c| *c = rng.random_range(-a..=a));
+            if self.micro_action().is_none() {
+                return;
+            }
+            *used += 1;
+        }
+    }
+
+    /// One reaching attempt at `target`: reaching phase, exploration phases when
+    /// the local model fails, until reached, timeout or the end of the budget.
+    fn reach_point(&mut self, target: [f64; 2], rng: &mut Rng) {
+        let min_samples = self.params.explore_actions.max(1) as usize;
+        let mut used = 0;
+        while used < self.params.timeout && !self.exhausted() {
+            let planned = plan(
+                &self.params,
+                &self.memory,
+                &mut self.jacobian,
+                &self.theta,
+                self.hand,
+                target,
+                min_samples,
+                &mut self.command,
+            );
+            match planned {
+                Plan::Reached => return,
+                Plan::NoModel => self.explore(rng, &mut used),
+                Plan::Move(wanted) => {
+                    let Some(dx) = self.micro_action() else { return };
+                    used += 1;
+                    let error = distance(&dx, &wanted);
+                    if error > self.params.error_threshold {
+                        self.explore(rng, &mut used);
+                    }
+                }
+            }
+        }
+    }
+
+    /// Reaches each test goal with the learned model only and records the
+    /// errors; a no-op if this step was already evaluated.
+    fn evaluate(&mut self) {
+        if self.last_eval == Some(self.steps) {
+            return;
+        }
+        self.last_eval = Some(self.steps);
+        let Self { body, memory, eval_jacobian, params, test_goals, key, .. } = self;
+        let mut theta = body.rest();
+        let mut errors = Vec::with_capacity(test_goals.len());
+        for (i, goal) in test_goals.iter().enumerate() {
+            if i % 2 == 0 {
+                theta.fill(0.0);
+            }
+            let mut hand = body.hand(&theta);
+            let start = hand;
+            for k in 1..=params.subgoals {
+                let target = along(start, *goal, k, params.subgoals);
+                for _ in 0..params.timeout {
+                    match plan(params, memory, eval_jacobian, &theta, hand, target, 1, key) {
+                        Plan::Move(_) => {
+                            body.actuate(&mut theta, key);
+                            hand = body.hand(&theta);
+                        }
+                        Plan::Reached | Plan::NoModel => break,
+                    }
+                }
+            }
+            errors.push(distance(&hand, goal));
+        }
+        self.evaluations.push(summarize(self.steps, &errors));
+    }
+}
+
+/// What the controller decided for the next micro-action.
+enum Plan {
+    Reached,
+    /// Not enough data to estimate a Jacobian at θ.
+    NoModel,
+    /// A command was written; this is the wanted Δx_next.
+    Move([f64; 2]),
+}
+
+/// The reaching phase's next command: Δx_next = v·(x_g − x_c)/‖x_g − x_c‖ (the
+/// speed bounded by the remaining distance, so that the last step does not
+/// overshoot), Δθ = J⁺ Δx_next, scaled down to the joint speed limit.
+#[allow(clippy::too_many_arguments)]
+fn plan(
+    params: &ReachingParams,
+    memory: &Memory,
+    jacobian: &mut LocalJacobian,
+    theta: &[f64],
+    hand: [f64; 2],
+    target: [f64; 2],
+    min_samples: usize,
+    command: &mut [f64],
+) -> Plan {
+    let gap = [target[0] - hand[0], target[1] - hand[1]];
+    let d = gap[0].hypot(gap[1]);
+    if d <= params.tolerance {
+        return Plan::Reached;
+    }
+    if !jacobian.estimate(memory, theta, params.neighbours, min_samples) {
+        return Plan::NoModel;
+    }
+    let speed = params.velocity.min(d) / d;
+    let wanted = [gap[0] * speed, gap[1] * speed];
+    jacobian.command(&wanted, command);
+    let largest = command.iter().fold(0.0f64, |m, c| m.max(c.abs()));
+    if !largest.is_finite() {
+        return Plan::NoModel;
+    }
+    if largest > params.max_joint_step {
+        let s = params.max_joint_step / largest;
+        command.iter_mut().for_each(|c| *c *= s);
+    }
+    Plan::Move(wanted)
+}
+
+/// The k-th of l points on the straight path from `start` to `goal`:
+/// x_k = x_start + (k/l)(x_g − x_start) (SPEC §3: the chapter omits x_start).
+pub fn along(start: [f64; 2], goal: [f64; 2], k: u32, l: u32) -> [f64; 2] {
+    let f = f64::from(k) / f64::from(l.max(1));
+    [start[0] + f * (goal[0] - start[0]), start[1] + f * (goal[1] - start[1])]
+}
+
+impl Learner for ArmLearner {
+    fn goal_space(&self) -> &Bounds {
+        &self.goal_space
+    }
+
+    fn steps(&self) -> u64 {
+        self.steps
+    }
+
+    fn budget(&self) -> u64 {
+        self.budget
+    }
+
+    fn reach(&mut self, goal: &[f64], rng: &mut Rng, attempts: &mut Vec<Attempt>) {
+        if self.goals_since_rest >= self.params.rest_every {
+            self.rest();
+            self.goals_since_rest = 0;
+        }
+        self.goals_since_rest += 1;
+        let goal = [goal[0], goal[1]];
+        let start = self.hand;
+        let l = self.params.subgoals.max(1);
+        for k in 1..=l {
+            if self.exhausted() {
+                return;
+            }
+            let target = along(start, goal, k, l);
+            let from = self.hand;
+            self.reach_point(target, rng);
+            attempts.push(Attempt {
+                goal: target.to_vec(),
+                start: from.to_vec(),
+                reached: self.hand.to_vec(),
+                competence: competence(&target, &self.hand, &from, &self.competence),
+                subgoal: (k < l).then_some(k),
+                step: self.steps,
+            });
+        }
+    }
+
+    fn motor_space(&self) -> &MotorSpace {
+        &self.motor_space
+    }
+
+    fn motor_context(&self, out: &mut Vec<f64>) {
+        out.clear();
+        out.extend_from_slice(&self.theta);
+    }
+
+    fn babble(&mut self, command: &[f64], predict: bool, _rng: &mut Rng) -> Option<f64> {
+        if self.babbles_since_rest >= self.params.babble_rest_every {
+            self.rest();
+            self.babbles_since_rest = 0;
+        }
+        self.babbles_since_rest += 1;
+        let mut predicted = [0.0; 2];
+        if predict && self.jacobian.estimate(&self.memory, &self.theta, self.params.neighbours, 1) {
+            self.jacobian.predict(command, &mut predicted);
+        }
+        self.command.copy_from_slice(command);
+        let dx = self.micro_action()?;
+        predict.then(|| distance(&dx, &predicted))
+    }
+
+    fn drain_evaluations(&mut self, out: &mut Vec<EvaluationPoint>) {
+        out.append(&mut self.evaluations);
+    }
+
+    fn outcome(&self) -> Vec<f64> {
+        self.hand.to_vec()
+    }
+
+    fn posture(&self) -> Vec<[f64; 2]> {
+        self.body.joints(&self.theta)
+    }
+
+    fn memory_len(&self) -> usize {
+        self.memory.len()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::SeedableRng;
+
+    #[test]
+    fn subgoals_lie_on_the_straight_path_from_the_start() {
+        // From (50, 0) to (0, 50) with l = 5: (40, 10), (30, 20), …, (0, 50).
+        let pts: Vec<[f64; 2]> = (1..=5).map(|k| along([50.0, 0.0], [0.0, 50.0], k, 5)).collect();
+        assert_eq!(pts, vec![[40.0, 10.0], [30.0, 20.0], [20.0, 30.0], [10.0, 40.0], [0.0, 50.0]]);
+    }
+
+    fn learner(dofs: usize, budget: u64) -> ArmLearner {
+        let arm = ArmConfig { dofs, ..ArmConfig::default() };
+        let goals = vec![[30.0, 10.0], [40.0, -20.0]];
+        ArmLearner::new(&arm, ReachingParams::default(), CompetenceParams::default(), IndexKind::Kiddo, budget, goals, 500)
+    }
+
+    /// A reachable goal near the rest hand is reached by learning alone: the
+    /// learner starts knowing nothing, explores, and closes in.
+    #[test]
+    fn learns_to_reach_a_near_goal() {
+        let mut l = learner(7, 50_000);
+        let mut rng = Rng::seed_from_u64(2);
+        let mut attempts = Vec::new();
+        for _ in 0..6 {
+            l.reach(&[40.0, 15.0], &mut rng, &mut attempts);
+        }
+        assert_eq!(attempts.len(), 30);
+        let last = attempts.last().unwrap();
+        assert_eq!(last.subgoal, None);
+        assert!(distance(&last.reached, &[40.0, 15.0]) < 1.0, "{last:?}");
+        assert!(l.memory_len() > 20 && l.steps() > 20);
+    }
+
+    #[test]
+    fn budget_and_evaluation_schedule() {
+        let mut l = learner(3, 1_200);
+        let mut rng = Rng::seed_from_u64(1);
+        let mut attempts = Vec::new();
+        while !l.exhausted() {
+            l.reach(&[120.0, 100.0], &mut rng, &mut attempts);
+        }
+        assert_eq!(l.steps(), 1_200);
+        let mut evals = Vec::new();
+        l.drain_evaluations(&mut evals);
+        let steps: Vec<u64> = evals.iter().map(|e| e.step).collect();
+        assert_eq!(steps, vec![0, 500, 1000, 1200]);
+        // Before learning the arm cannot move: the error is the distance from rest.
+        let rest_err = (distance(&[50.0, 0.0], &[30.0, 10.0]) + distance(&[50.0, 0.0], &[40.0, -20.0])) / 2.0;
+        assert!((evals[0].mean - rest_err).abs() < 1e-9);
+        // An unreachable goal: the final attempts fail with low competence.
+        assert!(attempts.iter().rev().take(3).all(|a| a.competence < -0.3), "{:?}", &attempts[attempts.len() - 3..]);
+    }
+
+    #[test]
+    fn babbling_rests_every_max_steps() {
+        let mut l = learner(15, 1_000);
+        let mut rng = Rng::seed_from_u64(4);
+        let mut cmd = vec![0.0; 15];
+        cmd[0] = 0.001;
+        for _ in 0..200 {
+            assert!(l.babble(&cmd, true, &mut rng).is_some());
+        }
+        assert!((l.theta()[0] - 0.2).abs() < 1e-9);
+        l.babble(&cmd, false, &mut rng);
+        // Back to rest before the 201st, then one move.
+        assert!((l.theta()[0] - 0.001).abs() < 1e-12);
+        assert_eq!(l.steps(), 201);
+    }
+}

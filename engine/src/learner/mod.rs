@@ -1,0 +1,69 @@
+//! Learners: a body together with the learner's memory and its lower level of
+//! active learning. Strategies drive a learner through the [`Learner`] trait
+//! and never see which body is behind it.
+//!
+//! - [`arm::ArmLearner`]: the planar arm moved by micro-actions, with the
+//!   reaching and exploration phases of §2.3.3;
+//! - [`episodic_arm::EpisodicArmLearner`]: the same arm commanded one whole
+//!   posture at a time, as episodic goal-babbling libraries do.
+
+pub mod arm;
+pub mod episodic_arm;
+
+use crate::Rng;
+use crate::evaluation::EvaluationPoint;
+use crate::space::Bounds;
+
+/// One reaching attempt (a sub-goal or the goal itself) and its result.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Attempt {
+    pub goal: Vec<f64>,
+    pub start: Vec<f64>,
+    pub reached: Vec<f64>,
+    /// γ of eq. 4.
+    pub competence: f64,
+    /// `Some(i)` for the i-th of l sub-goals (1-based), `None` for the goal itself.
+    pub subgoal: Option<u32>,
+    /// The learner's step count when the attempt ended.
+    pub step: u64,
+}
+
+/// The space a motor-babbling strategy explores: `context` leading coordinates
+/// that the learner's state fixes (the current θ for the arm) followed by the
+/// coordinates of the command it chooses (Δθ).
+#[derive(Clone, Debug, PartialEq)]
+pub struct MotorSpace {
+    pub bounds: Bounds,
+    pub context_dims: usize,
+}
+
+/// What a strategy can ask of a body and its lower level.
+pub trait Learner: Send {
+    /// The goal space S'.
+    fn goal_space(&self) -> &Bounds;
+    /// Steps done so far (micro-actions, or experimentations for episodic bodies).
+    fn steps(&self) -> u64;
+    /// The step budget of the run.
+    fn budget(&self) -> u64;
+    fn exhausted(&self) -> bool {
+        self.steps() >= self.budget()
+    }
+    /// Tries to reach `goal`, learning on the way; pushes one [`Attempt`] per
+    /// reaching attempt, sub-goals first and the goal last.
+    fn reach(&mut self, goal: &[f64], rng: &mut Rng, attempts: &mut Vec<Attempt>);
+    /// The motor space of the ACTUATOR strategies.
+    fn motor_space(&self) -> &MotorSpace;
+    /// The current context (see [`MotorSpace`]), written into `out`.
+    fn motor_context(&self, out: &mut Vec<f64>);
+    /// Executes one motor command, learning from it. With `predict`, returns the
+    /// error of the prediction the learner's model made beforehand.
+    fn babble(&mut self, command: &[f64], predict: bool, rng: &mut Rng) -> Option<f64>;
+    /// Evaluations that fell due since the last call.
+    fn drain_evaluations(&mut self, out: &mut Vec<EvaluationPoint>);
+    /// The hand (outcome) position now.
+    fn outcome(&self) -> Vec<f64>;
+    /// Points to draw the body's current posture with (base, joints, hand).
+    fn posture(&self) -> Vec<[f64; 2]>;
+    /// Samples in memory.
+    fn memory_len(&self) -> usize;
+}

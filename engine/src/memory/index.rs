@@ -1,0 +1,234 @@
+//! Nearest-neighbour indexes over the memory's keys.
+//!
+//! Three are offered so that the choice stays a measurement, not a belief
+//! (`cargo bench -p babble-engine --bench arm -- index` compares them on the
+//! queries of a real run; docs/benchmarks.md has the figures):
+//! - [`IndexKind::Kiddo`], a bucketed k-d tree (the `kiddo` crate) with the
+//!   dimension fixed at compile time — the default;
+//! - [`IndexKind::KdTree`], the dynamic-dimension k-d tree of the `kdtree` crate;
+//! - [`IndexKind::BruteForce`], a linear scan, exact and allocation-free.
+
+use serde::{Deserialize, Serialize};
+
+/// One neighbour: sample id (insertion order) and squared distance.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Neighbour {
+    pub id: usize,
+    pub dist2: f64,
+}
+
+/// Which index a memory uses.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum IndexKind {
+    #[default]
+    Kiddo,
+    KdTree,
+    BruteForce,
+}
+
+/// An incremental k-nearest-neighbour index; ids are insertion order.
+pub trait NeighbourIndex: Send + Sync {
+    fn len(&self) -> usize;
+    fn insert(&mut self, point: &[f64]);
+    /// Writes the `k` nearest points to `query` into `out`, nearest first.
+    fn nearest(&self, query: &[f64], k: usize, out: &mut Vec<Neighbour>);
+    fn heap_bytes(&self) -> usize;
+}
+
+pub fn build(kind: IndexKind, dims: usize) -> Box<dyn NeighbourIndex> {
+    match kind {
+        IndexKind::BruteForce => Box::new(BruteForce::new(dims)),
+        IndexKind::KdTree => Box::new(DynKdTree::new(dims)),
+        IndexKind::Kiddo => kiddo_for(dims),
+    }
+}
+
+/// Kiddo needs the dimension as a constant: the common ones get their own tree,
+/// others are padded with zeros up to the next one (padding keeps distances).
+fn kiddo_for(dims: usize) -> Box<dyn NeighbourIndex> {
+    macro_rules! pick {
+        ($($k:literal),*) => {
+            match dims {
+                $(d if d <= $k => Box::new(Kiddo::<$k>::new(dims)),)*
+                _ => Box::new(BruteForce::new(dims)),
+            }
+        };
+    }
+    pick!(1, 2, 3, 4, 6, 7, 8, 12, 15, 16, 24, 30, 32, 48, 64)
+}
+
+/// Keeps `out` as the k best (smallest dist2) seen so far, sorted.
+#[inline]
+fn offer(out: &mut Vec<Neighbour>, k: usize, id: usize, dist2: f64) {
+    if out.len() == k {
+        if dist2 >= out[k - 1].dist2 {
+            return;
+        }
+        out.pop();
+    }
+    let at = out.partition_point(|n| n.dist2 <= dist2);
+    out.insert(at, Neighbour { id, dist2 });
+}
+
+/// Linear scan over a flat array.
+pub struct BruteForce {
+    dims: usize,
+    points: Vec<f64>,
+}
+
+impl BruteForce {
+    pub fn new(dims: usize) -> Self {
+        Self { dims, points: Vec::new() }
+    }
+}
+
+impl NeighbourIndex for BruteForce {
+    fn len(&self) -> usize {
+        self.points.len() / self.dims.max(1)
+    }
+
+    fn insert(&mut self, point: &[f64]) {
+        self.points.extend_from_slice(point);
+    }
+
+    fn nearest(&self, query: &[f64], k: usize, out: &mut Vec<Neighbour>) {
+        out.clear();
+        if k == 0 {
+            return;
+        }
+        for (id, p) in self.points.chunks_exact(self.dims).enumerate() {
+            let d: f64 = p.iter().zip(query).map(|(a, b)| (a - b) * (a - b)).sum();
+            offer(out, k, id, d);
+        }
+    }
+
+    fn heap_bytes(&self) -> usize {
+        8 * self.points.capacity()
+    }
+}
+
+/// Kiddo's mutable k-d tree in K dimensions, for points of `dims ≤ K`.
+pub struct Kiddo<const K: usize> {
+    dims: usize,
+    len: usize,
+    tree: kiddo::float::kdtree::KdTree<f64, u32, K, 32, u32>,
+}
+
+impl<const K: usize> Kiddo<K> {
+    pub fn new(dims: usize) -> Self {
+        assert!(dims <= K);
+        Self { dims, len: 0, tree: kiddo::float::kdtree::KdTree::new() }
+    }
+
+    fn padded(&self, point: &[f64]) -> [f64; K] {
+        let mut p = [0.0; K];
+        p[..self.dims].copy_from_slice(point);
+        p
+    }
+}
+
+impl<const K: usize> NeighbourIndex for Kiddo<K> {
+    fn len(&self) -> usize {
+        self.len
+    }
+
+    fn insert(&mut self, point: &[f64]) {
+        let p = self.padded(point);
+        self.tree.add(&p, self.len as u32);
+        self.len += 1;
+    }
+
+    fn nearest(&self, query: &[f64], k: usize, out: &mut Vec<Neighbour>) {
+        out.clear();
+        if k == 0 || self.len == 0 {
+            return;
+        }
+        let q = self.padded(query);
+        for n in self.tree.nearest_n::<kiddo::SquaredEuclidean>(&q, k) {
+            out.push(Neighbour { id: n.item as usize, dist2: n.distance });
+        }
+    }
+
+    fn heap_bytes(&self) -> usize {
+        // Points and ids in buckets of 32 that are on average ~¾ full.
+        self.len * (8 * K + 4) * 4 / 3
+    }
+}
+
+/// The `kdtree` crate's tree; dimension chosen at run time.
+pub struct DynKdTree {
+    dims: usize,
+    tree: kdtree::KdTree<f64, u32, Vec<f64>>,
+}
+
+impl DynKdTree {
+    pub fn new(dims: usize) -> Self {
+        Self { dims, tree: kdtree::KdTree::new(dims) }
+    }
+}
+
+impl NeighbourIndex for DynKdTree {
+    fn len(&self) -> usize {
+        self.tree.size()
+    }
+
+    fn insert(&mut self, point: &[f64]) {
+        let id = self.tree.size() as u32;
+        self.tree.add(point.to_vec(), id).expect("finite point of the index's dimension");
+    }
+
+    fn nearest(&self, query: &[f64], k: usize, out: &mut Vec<Neighbour>) {
+        out.clear();
+        if k == 0 || self.tree.size() == 0 {
+            return;
+        }
+        let found = self.tree.nearest(query, k, &kdtree::distance::squared_euclidean).expect("finite query");
+        out.extend(found.into_iter().map(|(d, &id)| Neighbour { id: id as usize, dist2: d }));
+    }
+
+    fn heap_bytes(&self) -> usize {
+        self.tree.size() * (8 * self.dims + 24 + 4)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::{Rng as _, SeedableRng};
+
+    /// Every index returns the same neighbours as the brute-force scan.
+    #[test]
+    fn indexes_agree_with_brute_force() {
+        let mut rng = crate::Rng::seed_from_u64(11);
+        for dims in [2, 5, 15, 30] {
+            let mut all: Vec<Box<dyn NeighbourIndex>> =
+                [IndexKind::BruteForce, IndexKind::Kiddo, IndexKind::KdTree].map(|k| build(k, dims)).into();
+            for _ in 0..3000 {
+                let p: Vec<f64> = (0..dims).map(|_| rng.random_range(-1.0..1.0)).collect();
+                all.iter_mut().for_each(|i| i.insert(&p));
+            }
+            let (mut want, mut got) = (Vec::new(), Vec::new());
+            for _ in 0..50 {
+                let q: Vec<f64> = (0..dims).map(|_| rng.random_range(-1.0..1.0)).collect();
+                all[0].nearest(&q, 20, &mut want);
+                assert_eq!(want.len(), 20);
+                for idx in &all[1..] {
+                    idx.nearest(&q, 20, &mut got);
+                    let ids = |v: &[Neighbour]| v.iter().map(|n| n.id).collect::<Vec<_>>();
+                    assert_eq!(ids(&got), ids(&want), "dims {dims}");
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn fewer_points_than_k() {
+        let mut i = build(IndexKind::Kiddo, 3);
+        i.insert(&[0.0, 0.0, 1.0]);
+        i.insert(&[0.0, 0.0, 0.0]);
+        let mut out = Vec::new();
+        i.nearest(&[0.0, 0.0, 0.1], 5, &mut out);
+        assert_eq!(out.iter().map(|n| n.id).collect::<Vec<_>>(), vec![1, 0]);
+    }
+}

@@ -1,0 +1,173 @@
+//! A run: a learner, a strategy and a random stream, seen as an iterator of
+//! [`Event`]s. The command line and the server consume the same events.
+
+use std::collections::VecDeque;
+
+use rand::SeedableRng;
+
+use crate::Rng;
+use crate::config::{BodyKind, Config, ConfigError};
+use crate::event::Event;
+use crate::goal_selection::ModeProbabilities;
+use crate::learner::Learner;
+use crate::learner::arm::ArmLearner;
+use crate::learner::episodic_arm::EpisodicArmLearner;
+use crate::region_tree::RegionParams;
+use crate::strategy::{self, Strategy, Unsupported};
+
+/// A goal from outside the learner that cannot be attempted.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum GoalError {
+    #[error("goal has {got} coordinates, the goal space has {want}")]
+    Dims { got: usize, want: usize },
+    #[error("goal coordinate {index} is {value}, not a finite number")]
+    NotFinite { index: usize, value: f64 },
+    #[error("goal {goal:?} lies outside the goal space {space:?}")]
+    Outside { goal: Vec<f64>, space: Vec<[f64; 2]> },
+}
+
+pub struct Run {
+    config: Config,
+    learner: Box<dyn Learner>,
+    strategy: Box<dyn Strategy>,
+    rng: Rng,
+    pending: VecDeque<Event>,
+    social: VecDeque<Vec<f64>>,
+    scratch: Vec<Event>,
+    evals: Vec<crate::evaluation::EvaluationPoint>,
+    finished: bool,
+}
+
+impl Run {
+    /// Validates `config` and builds the run; `test_goals` are the evaluation set.
+    pub fn new(config: Config, test_goals: Vec<[f64; 2]>) -> Result<Self, ConfigError> {
+        config.validate()?;
+        let every = config.evaluation.every;
+        let learner: Box<dyn Learner> = match config.body {
+            BodyKind::Arm => Box::new(ArmLearner::new(
+                &config.arm,
+                config.reaching.clone(),
+                config.competence,
+                config.memory.index,
+                config.steps,
+                test_goals,
+                every,
+            )),
+            BodyKind::EpisodicArm => Box::new(EpisodicArmLearner::new(
+                &config.arm,
+                config.episodic.clone(),
+                config.competence,
+                config.memory.index,
+                config.steps,
+                test_goals,
+                every,
+            )),
+        };
+        let strategy = strategy::build(config.strategy, learner.as_ref(), config.modes, config.regions);
+        let rng = Rng::seed_from_u64(config.seed);
+        Ok(Self {
+            config,
+            learner,
+            strategy,
+            rng,
+            pending: VecDeque::new(),
+            social: VecDeque::new(),
+            scratch: Vec::new(),
+            evals: Vec::new(),
+            finished: false,
+        })
+    }
+
+    pub fn config(&self) -> &Config {
+        &self.config
+    }
+
+    pub fn learner(&self) -> &dyn Learner {
+        self.learner.as_ref()
+    }
+
+    pub fn strategy(&self) -> &dyn Strategy {
+        self.strategy.as_ref()
+    }
+
+    pub fn steps(&self) -> u64 {
+        self.learner.steps()
+    }
+
+    pub fn is_finished(&self) -> bool {
+        self.finished
+    }
+
+    /// Queues a social-guidance goal: it is attempted next, ahead of the
+    /// strategy's own goals (§4, §7 of SPEC).
+    pub fn inject_goal(&mut self, goal: Vec<f64>) -> Result<(), GoalError> {
+        let space = self.learner.goal_space();
+        if goal.len() != space.dims() {
+            return Err(GoalError::Dims { got: goal.len(), want: space.dims() });
+        }
+        if let Some((index, &value)) = goal.iter().enumerate().find(|(_, v)| !v.is_finite()) {
+            return Err(GoalError::NotFinite { index, value });
+        }
+        if !space.contains(&goal) {
+            return Err(GoalError::Outside { goal, space: space.intervals().to_vec() });
+        }
+        self.social.push_back(goal);
+        Ok(())
+    }
+
+    /// Changes p1/p2/p3 from now on.
+    pub fn set_modes(&mut self, modes: ModeProbabilities) -> Result<(), Unsupported> {
+        self.strategy.set_modes(modes)?;
+        self.config.modes = modes;
+        Ok(())
+    }
+
+    /// Changes g_max and ζ from now on.
+    pub fn set_region_params(&mut self, params: RegionParams) -> Result<(), Unsupported> {
+        self.strategy.set_region_params(params)?;
+        self.config.regions = params;
+        Ok(())
+    }
+
+    /// Runs one unit of exploration (a goal, or a motor command) and queues its
+    /// events. Returns false once the budget is spent.
+    fn advance(&mut self) -> bool {
+        if self.finished {
+            return false;
+        }
+        if self.learner.exhausted() {
+            self.finished = true;
+            self.flush_evaluations();
+            return !self.pending.is_empty();
+        }
+        self.scratch.clear();
+        let learner = self.learner.as_mut();
+        match self.social.pop_front() {
+            Some(goal) => self.strategy.pursue(learner, &goal, &mut self.rng, &mut self.scratch),
+            None => self.strategy.explore(learner, &mut self.rng, &mut self.scratch),
+        }
+        self.pending.extend(self.scratch.drain(..));
+        self.flush_evaluations();
+        true
+    }
+
+    fn flush_evaluations(&mut self) {
+        self.learner.drain_evaluations(&mut self.evals);
+        self.pending.extend(self.evals.drain(..).map(Event::Evaluation));
+    }
+}
+
+impl Iterator for Run {
+    type Item = Event;
+
+    fn next(&mut self) -> Option<Event> {
+        loop {
+            if let Some(e) = self.pending.pop_front() {
+                return Some(e);
+            }
+            if !self.advance() {
+                return None;
+            }
+        }
+    }
+}

@@ -1,0 +1,129 @@
+//! Axis-aligned boxes: the goal space S', the motor space S and every region of a region tree.
+
+use rand::Rng as _;
+use serde::{Deserialize, Serialize};
+
+use crate::Rng;
+
+/// A closed axis-aligned box, one `[lo, hi]` interval per dimension.
+///
+/// Serialised as a list of intervals, which is how presets write spaces:
+/// `goal_space = [[0, 150], [-150, 150]]`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(transparent)]
+pub struct Bounds(Vec<[f64; 2]>);
+
+impl Bounds {
+    /// A box from its intervals; each must satisfy `lo <= hi`.
+    pub fn new(intervals: Vec<[f64; 2]>) -> Self {
+        debug_assert!(intervals.iter().all(|[lo, hi]| lo <= hi));
+        Self(intervals)
+    }
+
+    /// The cube `[-half, half]^dims`.
+    pub fn symmetric(dims: usize, half: f64) -> Self {
+        Self(vec![[-half, half]; dims])
+    }
+
+    pub fn dims(&self) -> usize {
+        self.0.len()
+    }
+
+    pub fn intervals(&self) -> &[[f64; 2]] {
+        &self.0
+    }
+
+    pub fn lo(&self, dim: usize) -> f64 {
+        self.0[dim][0]
+    }
+
+    pub fn hi(&self, dim: usize) -> f64 {
+        self.0[dim][1]
+    }
+
+    pub fn width(&self, dim: usize) -> f64 {
+        self.0[dim][1] - self.0[dim][0]
+    }
+
+    /// Lebesgue measure (area for 2-D goal spaces).
+    pub fn volume(&self) -> f64 {
+        (0..self.dims()).map(|d| self.width(d)).product()
+    }
+
+    /// Whether `point` lies in the closed box.
+    pub fn contains(&self, point: &[f64]) -> bool {
+        point.len() == self.dims()
+            && point
+                .iter()
+                .zip(&self.0)
+                .all(|(x, [lo, hi])| *lo <= *x && *x <= *hi)
+    }
+
+    /// The two halves of the box cut at `cut` along `dim`: `(lower, upper)`.
+    pub fn split(&self, dim: usize, cut: f64) -> (Bounds, Bounds) {
+        let mut lower = self.clone();
+        let mut upper = self.clone();
+        lower.0[dim][1] = cut;
+        upper.0[dim][0] = cut;
+        (lower, upper)
+    }
+
+    /// Writes a point drawn uniformly in the box into `out` (resized to `dims`).
+    pub fn sample_into(&self, rng: &mut Rng, out: &mut Vec<f64>) {
+        out.clear();
+        out.extend(self.0.iter().map(|&[lo, hi]| uniform(rng, lo, hi)));
+    }
+
+    /// A point drawn uniformly in the box.
+    pub fn sample(&self, rng: &mut Rng) -> Vec<f64> {
+        let mut out = Vec::with_capacity(self.dims());
+        self.sample_into(rng, &mut out);
+        out
+    }
+
+    /// Clamps `point` into the box, dimension by dimension.
+    pub fn clamp(&self, point: &mut [f64]) {
+        for (x, [lo, hi]) in point.iter_mut().zip(&self.0) {
+            *x = x.clamp(*lo, *hi);
+        }
+    }
+}
+
+/// Uniform in `[lo, hi]`, and exactly `lo` when the interval is degenerate.
+pub(crate) fn uniform(rng: &mut Rng, lo: f64, hi: f64) -> f64 {
+    if hi > lo { rng.random_range(lo..hi) } else { lo }
+}
+
+/// Euclidean distance.
+pub fn distance(a: &[f64], b: &[f64]) -> f64 {
+    a.iter().zip(b).map(|(x, y)| (x - y) * (x - y)).sum::<f64>().sqrt()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::SeedableRng;
+
+    #[test]
+    fn split_and_contains() {
+        let b = Bounds::new(vec![[0.0, 150.0], [-150.0, 150.0]]);
+        assert_eq!(b.volume(), 150.0 * 300.0);
+        let (lo, hi) = b.split(1, 10.0);
+        assert_eq!(lo.intervals(), &[[0.0, 150.0], [-150.0, 10.0]]);
+        assert_eq!(hi.intervals(), &[[0.0, 150.0], [10.0, 150.0]]);
+        assert!(b.contains(&[150.0, -150.0]));
+        assert!(!b.contains(&[150.1, 0.0]));
+        assert!(!b.contains(&[f64::NAN, 0.0]));
+    }
+
+    #[test]
+    fn samples_stay_inside() {
+        let b = Bounds::new(vec![[0.0, 1.0], [5.0, 5.0]]);
+        let mut rng = Rng::seed_from_u64(3);
+        for _ in 0..1000 {
+            let p = b.sample(&mut rng);
+            assert!(b.contains(&p));
+            assert_eq!(p[1], 5.0);
+        }
+    }
+}

@@ -1,0 +1,134 @@
+//! Exploration strategies (§2.4.3): what to try next.
+//!
+//! Goal-space strategies choose goals in S' and let the learner's lower level
+//! reach them; motor-space strategies choose motor commands directly. All
+//! implement [`Strategy`], so a new one plugs in by implementing it and adding
+//! a [`StrategyKind`].
+
+mod actuator_random;
+mod actuator_riac;
+mod sagg_random;
+mod sagg_riac;
+
+pub use actuator_random::ActuatorRandom;
+pub use actuator_riac::ActuatorRiac;
+pub use sagg_random::SaggRandom;
+pub use sagg_riac::SaggRiac;
+
+use serde::{Deserialize, Serialize};
+
+use crate::Rng;
+use crate::event::Event;
+use crate::goal_selection::{Mode, ModeProbabilities};
+use crate::learner::{Attempt, Learner};
+use crate::region_tree::{RegionParams, RegionTree};
+
+/// The strategies a preset can name.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum StrategyKind {
+    SaggRiac,
+    SaggRandom,
+    ActuatorRandom,
+    ActuatorRiac,
+}
+
+impl StrategyKind {
+    pub const ALL: [StrategyKind; 4] =
+        [StrategyKind::SaggRiac, StrategyKind::SaggRandom, StrategyKind::ActuatorRandom, StrategyKind::ActuatorRiac];
+
+    pub fn as_str(self) -> &'static str {
+        match self {
+            StrategyKind::SaggRiac => "sagg-riac",
+            StrategyKind::SaggRandom => "sagg-random",
+            StrategyKind::ActuatorRandom => "actuator-random",
+            StrategyKind::ActuatorRiac => "actuator-riac",
+        }
+    }
+
+    pub fn parse(s: &str) -> Option<Self> {
+        Self::ALL.into_iter().find(|k| k.as_str() == s)
+    }
+
+    /// Whether the strategy explores the goal space (and so can take social goals
+    /// into its own bookkeeping).
+    pub fn is_goal_babbling(self) -> bool {
+        matches!(self, StrategyKind::SaggRiac | StrategyKind::SaggRandom)
+    }
+}
+
+/// A change of a live parameter the strategy does not have.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+#[error("{strategy} has no {parameter}")]
+pub struct Unsupported {
+    pub strategy: &'static str,
+    pub parameter: &'static str,
+}
+
+pub trait Strategy: Send {
+    fn kind(&self) -> StrategyKind;
+
+    /// One unit of exploration: a goal with its sub-goals, or one motor command.
+    fn explore(&mut self, learner: &mut dyn Learner, rng: &mut Rng, events: &mut Vec<Event>);
+
+    /// Attempts a goal given from outside (social guidance) right now.
+    fn pursue(&mut self, learner: &mut dyn Learner, goal: &[f64], rng: &mut Rng, events: &mut Vec<Event>) {
+        attempt_goal(learner, goal, Mode::Social, None, rng, events, &mut Vec::new(), |_, _| None);
+    }
+
+    /// The region tree, for strategies that keep one.
+    fn regions(&self) -> Option<&RegionTree> {
+        None
+    }
+
+    /// The goal-selection probabilities, for strategies that have them.
+    fn modes(&self) -> Option<ModeProbabilities> {
+        None
+    }
+
+    fn set_modes(&mut self, _modes: ModeProbabilities) -> Result<(), Unsupported> {
+        Err(Unsupported { strategy: self.kind().as_str(), parameter: "p1/p2/p3" })
+    }
+
+    fn set_region_params(&mut self, _params: RegionParams) -> Result<(), Unsupported> {
+        Err(Unsupported { strategy: self.kind().as_str(), parameter: "region tree (g_max, zeta)" })
+    }
+}
+
+/// The flow every goal-space strategy shares: report the goal, let the learner
+/// reach it, report each attempt; `record` files an attempt (in a region tree,
+/// say) and returns the region it went to plus any split it caused.
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn attempt_goal(
+    learner: &mut dyn Learner,
+    goal: &[f64],
+    mode: Mode,
+    region: Option<usize>,
+    rng: &mut Rng,
+    events: &mut Vec<Event>,
+    attempts: &mut Vec<Attempt>,
+    mut record: impl FnMut(&Attempt, &mut Vec<Event>) -> Option<usize>,
+) {
+    events.push(Event::GoalChosen { step: learner.steps(), goal: goal.to_vec(), mode, region });
+    attempts.clear();
+    learner.reach(goal, rng, attempts);
+    for a in attempts.drain(..) {
+        let region = record(&a, events);
+        events.push(Event::attempt(a, mode, region));
+    }
+}
+
+/// Builds the strategy a config names, sized for `learner`.
+pub fn build(
+    kind: StrategyKind,
+    learner: &dyn Learner,
+    modes: ModeProbabilities,
+    regions: RegionParams,
+) -> Box<dyn Strategy> {
+    match kind {
+        StrategyKind::SaggRiac => Box::new(SaggRiac::new(learner.goal_space().clone(), modes, regions)),
+        StrategyKind::SaggRandom => Box::new(SaggRandom::new(learner.goal_space().clone())),
+        StrategyKind::ActuatorRandom => Box::new(ActuatorRandom::new(learner.motor_space().clone())),
+        StrategyKind::ActuatorRiac => Box::new(ActuatorRiac::new(learner.motor_space().clone(), modes, regions)),
+    }
+}

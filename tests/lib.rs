@@ -1,0 +1,1 @@
+//! (intentionally empty: the tests live in tests/tests/)
