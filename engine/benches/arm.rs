@@ -1,1 +1,171 @@
-fn main(){}
+//! Speed of the arm learner: `cargo bench -p babble-engine --bench arm -- [SECTION…]`
+//! with sections `index` (nearest-neighbour indexes on a real run's memory),
+//! `scaling` (cost per micro-action from 20 000 to 2 000 000 steps), `eval`
+//! (cost of evaluations), `episodic` (goals/s of the episodic arm). No section
+//! runs them all. Results print as Markdown tables (docs/benchmarks.md keeps them).
+
+use std::time::Instant;
+
+use babble_engine::learner::arm::{ArmLearner, ReachingParams};
+use babble_engine::learner::Learner;
+use babble_engine::memory::index::{self, IndexKind, Neighbour};
+use babble_engine::strategy::{self, StrategyKind};
+use babble_engine::{Config, Rng, Run};
+use rand::{Rng as _, SeedableRng};
+
+fn config(strategy: &str, dofs: usize, steps: u64, index: &str, every: u64, body: &str) -> Config {
+    let text = format!(
+        "strategy = \"{strategy}\"\nsteps = {steps}\nseed = 1\nbody = \"{body}\"\n[arm]\ndofs = {dofs}\n[memory]\nindex = \"{index}\"\n[evaluation]\nevery = {every}\n"
+    );
+    toml_config(&text)
+}
+
+fn toml_config(text: &str) -> Config {
+    toml::from_str(text).expect("bench config")
+}
+
+fn test_goals() -> Vec<[f64; 2]> {
+    babble_engine::evaluation::half_disc_goals(100, 50.0, &mut Rng::seed_from_u64(2012))
+}
+
+/// Peak resident memory of this process so far (Linux), in MiB.
+fn peak_rss_mib() -> f64 {
+    std::fs::read_to_string("/proc/self/status")
+        .ok()
+        .and_then(|s| s.lines().find(|l| l.starts_with("VmHWM:")).map(str::to_owned))
+        .and_then(|l| l.split_whitespace().nth(1)?.parse::<f64>().ok())
+        .map_or(f64::NAN, |kb| kb / 1024.0)
+}
+
+/// Runs a whole run, returning (seconds, steps).
+fn time_run(config: Config) -> (f64, u64) {
+    let start = Instant::now();
+    let mut run = Run::new(config, test_goals()).expect("valid");
+    for _ in run.by_ref() {}
+    (start.elapsed().as_secs_f64(), run.steps())
+}
+
+/// A SAGG-RIAC learner driven for `steps` micro-actions, without evaluations.
+fn learned_arm(dofs: usize, steps: u64) -> ArmLearner {
+    let c = config("sagg-riac", dofs, steps, "kd-tree", 0, "arm");
+    let mut learner = ArmLearner::new(
+        &c.arm,
+        ReachingParams::default(),
+        c.competence,
+        IndexKind::KdTree,
+        steps,
+        vec![],
+        0,
+    );
+    let mut strategy = strategy::build(StrategyKind::SaggRiac, &learner, c.modes, c.regions);
+    let mut rng = Rng::seed_from_u64(1);
+    let mut events = Vec::new();
+    while !learner.exhausted() {
+        events.clear();
+        strategy.explore(&mut learner, &mut rng, &mut events);
+    }
+    learner
+}
+
+fn index_section() {
+    println!("\n## Nearest-neighbour index (15 DOF, k = 20, keys of a real SAGG-RIAC run)\n");
+    println!("| samples | index | insert all (ms) | query (µs) | same neighbours as brute force |");
+    println!("|---|---|---|---|---|");
+    for steps in [20_000u64, 200_000] {
+        let learner = learned_arm(15, steps);
+        let memory = learner.memory();
+        let n = memory.len();
+        let mut rng = Rng::seed_from_u64(5);
+        // Queries like the controller's: a stored posture, slightly moved.
+        let queries: Vec<Vec<f64>> = (0..2_000)
+            .map(|_| {
+                let i = rng.random_range(0..n);
+                memory.key(i).iter().map(|k| k + rng.random_range(-0.005..0.005)).collect()
+            })
+            .collect();
+        let mut reference: Vec<Vec<usize>> = Vec::new();
+        for kind in [IndexKind::BruteForce, IndexKind::KdTree, IndexKind::Kiddo] {
+            let t = Instant::now();
+            let mut idx = index::build(kind, 15);
+            for i in 0..n {
+                idx.insert(memory.key(i));
+            }
+            let insert_ms = t.elapsed().as_secs_f64() * 1e3;
+            let mut out: Vec<Neighbour> = Vec::new();
+            let t = Instant::now();
+            let mut found = Vec::with_capacity(queries.len());
+            for q in &queries {
+                idx.nearest(q, 20, &mut out);
+                found.push(out.iter().map(|nb| nb.id).collect::<Vec<_>>());
+            }
+            let query_us = t.elapsed().as_secs_f64() * 1e6 / queries.len() as f64;
+            let same = if reference.is_empty() {
+                reference = found;
+                "(reference)".to_owned()
+            } else {
+                let agree = found.iter().zip(&reference).filter(|(a, b)| a == b).count();
+                format!("{agree}/{}", queries.len())
+            };
+            println!("| {n} | {kind:?} | {insert_ms:.1} | {query_us:.2} | {same} |");
+        }
+    }
+}
+
+fn scaling_section() {
+    println!("\n## Cost per micro-action, 15-DOF SAGG-RIAC, learning only (no evaluations)\n");
+    println!("| steps | seconds | micro-actions/s | µs per micro-action | peak RSS so far (MiB) |");
+    println!("|---|---|---|---|---|");
+    let sizes: Vec<u64> = match std::env::var("BABBLE_BENCH_MAX") {
+        Ok(v) => [20_000, 200_000, 2_000_000].into_iter().filter(|s| *s <= v.parse().unwrap_or(u64::MAX)).collect(),
+        Err(_) => vec![20_000, 200_000, 2_000_000],
+    };
+    for steps in sizes {
+        let (secs, done) = time_run(config("sagg-riac", 15, steps, "kd-tree", 0, "arm"));
+        println!(
+            "| {done} | {secs:.2} | {:.0} | {:.2} | {:.0} |",
+            done as f64 / secs,
+            secs * 1e6 / done as f64,
+            peak_rss_mib()
+        );
+    }
+}
+
+fn eval_section() {
+    println!("\n## Evaluations (15-DOF SAGG-RIAC, 200 000 steps, 100 test goals)\n");
+    println!("| evaluation every | evaluations | seconds | share of the run |");
+    println!("|---|---|---|---|");
+    let (base, _) = time_run(config("sagg-riac", 15, 200_000, "kd-tree", 0, "arm"));
+    for every in [0u64, 20_000, 10_000] {
+        let (secs, _) = if every == 0 { (base, 0) } else { time_run(config("sagg-riac", 15, 200_000, "kd-tree", every, "arm")) };
+        let evals = if every == 0 { 2 } else { 200_000 / every + 1 };
+        println!("| {} | {evals} | {secs:.2} | {:.0} % |", if every == 0 { "end only".into() } else { every.to_string() }, 100.0 * (secs - base).max(0.0) / secs);
+    }
+}
+
+fn episodic_section() {
+    println!("\n## Episodic arm (15 DOF), goals (experimentations) per second\n");
+    println!("| strategy | experimentations | seconds | per second |");
+    println!("|---|---|---|---|");
+    for s in ["sagg-riac", "sagg-random", "actuator-random"] {
+        let (secs, done) = time_run(config(s, 15, 100_000, "kiddo", 0, "episodic-arm"));
+        println!("| {s} | {done} | {secs:.2} | {:.0} |", done as f64 / secs);
+    }
+}
+
+fn main() {
+    let args: Vec<String> = std::env::args().skip(1).filter(|a| !a.starts_with('-')).collect();
+    let want = |s: &str| args.is_empty() || args.iter().any(|a| a == s);
+    println!("# babble-engine arm benchmarks ({} build)", if cfg!(debug_assertions) { "debug" } else { "release" });
+    if want("index") {
+        index_section();
+    }
+    if want("scaling") {
+        scaling_section();
+    }
+    if want("eval") {
+        eval_section();
+    }
+    if want("episodic") {
+        episodic_section();
+    }
+}

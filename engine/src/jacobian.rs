@@ -3,7 +3,7 @@
 //! Moore–Penrose pseudo-inverse, which turns a wanted hand displacement into a
 //! joint command.
 
-use nalgebra::{DMatrix, DVector};
+use nalgebra::DMatrix;
 
 use crate::memory::{Memory, Neighbour};
 
@@ -12,10 +12,20 @@ use crate::memory::{Memory, Neighbour};
 /// straight arm at rest, say) would otherwise ask for huge joint moves.
 const RCOND: f64 = 1e-2;
 
+/// Ridge added to the normal equations, relative to their mean diagonal: keeps
+/// them solvable when samples are collinear without biasing well-posed fits.
+const RIDGE: f64 = 1e-6;
+
 /// Scratch space and result of one Jacobian estimate.
 #[derive(Debug)]
 pub struct LocalJacobian {
     neighbours: Vec<Neighbour>,
+    /// The previous estimate's neighbours: hints that bound the next search.
+    hints: Vec<usize>,
+    /// k × n: the neighbours' Δθ, one per row.
+    a: DMatrix<f64>,
+    /// k × m: their Δx.
+    b: DMatrix<f64>,
     /// m × n estimate.
     j: DMatrix<f64>,
     /// n × m pseudo-inverse of `j`.
@@ -26,50 +36,89 @@ impl LocalJacobian {
     pub fn new(joints: usize, outcome_dims: usize) -> Self {
         Self {
             neighbours: Vec::new(),
+            hints: Vec::new(),
+            a: DMatrix::zeros(0, joints),
+            b: DMatrix::zeros(0, outcome_dims),
             j: DMatrix::zeros(outcome_dims, joints),
             j_pinv: DMatrix::zeros(joints, outcome_dims),
         }
     }
 
     /// Estimates J at `key` from the `k` nearest samples (Δθ_i, Δx_i) of `memory`,
-    /// minimising Σ‖J Δθ_i − Δx_i‖². Returns false when the memory holds fewer
-    /// than `min_samples` samples: there is nothing to estimate from yet.
+    /// minimising Σ‖J Δθ_i − Δx_i‖², the minimum-norm solution when the samples
+    /// do not determine J (fewer than n of them: q = 20 explorations of a
+    /// 30-joint arm), so that J stays within the span that was explored.
+    /// Returns false when the memory holds fewer than `min_samples` samples.
     pub fn estimate(&mut self, memory: &Memory, key: &[f64], k: usize, min_samples: usize) -> bool {
         if memory.len() < min_samples.max(1) {
             return false;
         }
-        memory.nearest(key, k, &mut self.neighbours);
+        memory.nearest_hinted(key, k, &self.hints, &mut self.neighbours);
+        self.hints.clear();
+        self.hints.extend(self.neighbours.iter().map(|n| n.id));
         let (m, n) = self.j.shape();
         let rows = self.neighbours.len();
-        let a = DMatrix::from_fn(rows, n, |r, c| memory.command(self.neighbours[r].id)[c]);
-        let b = DMatrix::from_fn(rows, m, |r, c| memory.outcome(self.neighbours[r].id)[c]);
-        // Minimum-norm least squares Jᵀ = A⁺ B: with fewer samples than joints
-        // (q = 20 explorations for 30 joints) J stays within the explored span.
-        let Ok(jt) = a.svd(true, true).solve(&b, 1e-12) else { return false };
-        self.j = jt.transpose();
-        let svd = self.j.clone().svd(true, true);
-        let cutoff = RCOND * svd.singular_values.max();
-        match svd.pseudo_inverse(cutoff.max(f64::MIN_POSITIVE)) {
-            Ok(p) => {
-                self.j_pinv = p;
-                true
+        self.a.resize_mut(rows, n, 0.0);
+        self.b.resize_mut(rows, m, 0.0);
+        for (r, nb) in self.neighbours.iter().enumerate() {
+            for (c, v) in memory.command(nb.id).iter().enumerate() {
+                self.a[(r, c)] = *v;
             }
-            Err(_) => false,
+            for (c, v) in memory.outcome(nb.id).iter().enumerate() {
+                self.b[(r, c)] = *v;
+            }
         }
+        // Normal equations on the smaller side: (AᵀA + λI) Jᵀ = AᵀB when there
+        // are at least as many samples as joints, else J = Bᵀ(AAᵀ + λI)⁻¹A —
+        // the same ridge solution either way (push-through identity).
+        let jt = if rows >= n {
+            let mut g = self.a.tr_mul(&self.a);
+            regularise(&mut g);
+            let Some(ch) = g.cholesky() else { return false };
+            ch.solve(&self.a.tr_mul(&self.b))
+        } else {
+            let mut g = &self.a * self.a.transpose();
+            regularise(&mut g);
+            let Some(ch) = g.cholesky() else { return false };
+            self.a.tr_mul(&ch.solve(&self.b))
+        };
+        self.j = jt.transpose();
+        self.pseudo_inverse()
+    }
+
+    /// J⁺ = Jᵀ (J Jᵀ)⁺ through the eigen-decomposition of the small m × m J Jᵀ,
+    /// dropping directions whose singular value is below RCOND of the largest.
+    fn pseudo_inverse(&mut self) -> bool {
+        let jjt = &self.j * self.j.transpose();
+        let eig = jjt.symmetric_eigen();
+        let top = eig.eigenvalues.max();
+        if !(top.is_finite() && top > 0.0) {
+            return false;
+        }
+        let cutoff = RCOND * RCOND * top;
+        let mut inv = DMatrix::zeros(eig.eigenvalues.len(), eig.eigenvalues.len());
+        for (i, &l) in eig.eigenvalues.iter().enumerate() {
+            if l > cutoff {
+                let u = eig.eigenvectors.column(i);
+                inv += (u * u.transpose()) / l;
+            }
+        }
+        self.j_pinv = self.j.tr_mul(&inv);
+        true
     }
 
     /// Δθ = J⁺ Δx, written into `out`.
     pub fn command(&self, dx: &[f64], out: &mut [f64]) {
-        let dx = DVector::from_column_slice(dx);
-        let dtheta = &self.j_pinv * dx;
-        out.copy_from_slice(dtheta.as_slice());
+        for (r, o) in out.iter_mut().enumerate() {
+            *o = dx.iter().enumerate().map(|(c, d)| self.j_pinv[(r, c)] * d).sum();
+        }
     }
 
     /// The predicted outcome J Δθ, written into `out`.
     pub fn predict(&self, dtheta: &[f64], out: &mut [f64]) {
-        let dt = DVector::from_column_slice(dtheta);
-        let dx = &self.j * dt;
-        out.copy_from_slice(dx.as_slice());
+        for (r, o) in out.iter_mut().enumerate() {
+            *o = dtheta.iter().enumerate().map(|(c, d)| self.j[(r, c)] * d).sum();
+        }
     }
 
     pub fn matrix(&self) -> &DMatrix<f64> {
@@ -77,10 +126,19 @@ impl LocalJacobian {
     }
 }
 
+fn regularise(g: &mut DMatrix<f64>) {
+    let n = g.nrows();
+    let lambda = RIDGE * g.trace() / n as f64 + f64::MIN_POSITIVE;
+    for i in 0..n {
+        g[(i, i)] += lambda;
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
     use crate::memory::IndexKind;
+    use nalgebra::DVector;
     use rand::{Rng as _, SeedableRng};
 
     /// On samples of an exact linear map the estimate recovers it, and J⁺ gives
@@ -97,12 +155,34 @@ mod tests {
         }
         let mut jac = LocalJacobian::new(3, 2);
         assert!(jac.estimate(&memory, &[0.0; 3], 20, 5));
-        assert!((jac.matrix() - &truth).abs().max() < 1e-9);
+        assert!((jac.matrix() - &truth).abs().max() < 1e-5);
         let mut dtheta = [0.0; 3];
         jac.command(&[0.3, -0.4], &mut dtheta);
         let mut dx = [0.0; 2];
         jac.predict(&dtheta, &mut dx);
-        assert!((dx[0] - 0.3).abs() < 1e-9 && (dx[1] + 0.4).abs() < 1e-9);
+        assert!((dx[0] - 0.3).abs() < 1e-9 && (dx[1] + 0.4).abs() < 1e-9, "{dx:?}");
+    }
+
+    /// Fewer samples than joints: J is the minimum-norm fit, and still reproduces
+    /// every sample it was fitted on.
+    #[test]
+    fn underdetermined_fit_is_exact_on_its_samples() {
+        let mut memory = Memory::new(IndexKind::BruteForce, 6, 6, 2);
+        let mut rng = crate::Rng::seed_from_u64(9);
+        let mut samples = Vec::new();
+        for _ in 0..4 {
+            let dt: Vec<f64> = (0..6).map(|_| rng.random_range(-0.1..0.1)).collect();
+            let dx = [dt[0] + dt[5], dt[1] - dt[2]];
+            memory.push(&[0.0; 6], &dt, &dx);
+            samples.push((dt, dx));
+        }
+        let mut jac = LocalJacobian::new(6, 2);
+        assert!(jac.estimate(&memory, &[0.0; 6], 20, 1));
+        let mut dx = [0.0; 2];
+        for (dt, want) in &samples {
+            jac.predict(dt, &mut dx);
+            assert!((dx[0] - want[0]).abs() < 1e-6 && (dx[1] - want[1]).abs() < 1e-6);
+        }
     }
 
     #[test]

@@ -1,0 +1,329 @@
+//! `babble compare`: strategies × DOFs × seeds, in parallel, then the table and
+//! the chapter's figures (Fig. 7 error curves, Fig. 6 goal histograms).
+
+use std::collections::BTreeMap;
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicU64, Ordering};
+
+use anyhow::{Context, Result, bail};
+use babble_engine::evaluation::EvaluationPoint;
+use babble_engine::strategy::StrategyKind;
+use clap::Args;
+use rayon::prelude::*;
+
+use super::CommonArgs;
+use super::run::{execute, progress_bar};
+use crate::assets;
+use crate::report::plots::{self, CurvePanel, HistogramWindow, Series};
+use crate::report::stats::{mean_sd, one_way_anova, welch_t_test};
+use crate::run_folder::{self, RegionsFile, Summary};
+
+#[derive(Debug, Clone, Args)]
+pub struct CompareArgs {
+    /// Strategies to compare, comma-separated.
+    #[arg(long, value_delimiter = ',', default_value = "sagg-riac,sagg-random,actuator-random,actuator-riac")]
+    pub strategies: Vec<String>,
+    /// Arm sizes, comma-separated.
+    #[arg(long, value_delimiter = ',', default_value = "7,15,30")]
+    pub dofs: Vec<usize>,
+    /// Number of seeds (1..=N) per strategy and DOF.
+    #[arg(long, default_value_t = 5)]
+    pub seeds: u64,
+    /// Step budget of every run (default: the presets').
+    #[arg(long)]
+    pub steps: Option<u64>,
+    /// Preset name pattern; {dofs} and {strategy} are filled in.
+    #[arg(long, default_value = "arm{dofs}-{strategy}")]
+    pub template: String,
+    /// Output folder: runs/ with one run folder per run, then the table and plots.
+    #[arg(long, value_name = "DIR", default_value = "runs/compare")]
+    pub out: PathBuf,
+    /// Override a config field of every run (repeatable).
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    pub overrides: Vec<String>,
+    /// Worker threads (default: all cores).
+    #[arg(long)]
+    pub jobs: Option<usize>,
+    /// Replace earlier runs in the output folder.
+    #[arg(long)]
+    pub force: bool,
+    #[arg(long, short)]
+    pub quiet: bool,
+    #[command(flatten)]
+    pub common: CommonArgs,
+}
+
+struct Cell {
+    strategy: String,
+    dofs: usize,
+    seed: u64,
+    dir: PathBuf,
+}
+
+struct Outcome {
+    summary: Summary,
+    curve: Vec<EvaluationPoint>,
+}
+
+pub fn main(args: CompareArgs) -> Result<()> {
+    let assets = assets::locate(args.common.assets.as_deref())?;
+    for s in &args.strategies {
+        if StrategyKind::parse(s).is_none() {
+            bail!("unknown strategy `{s}` (known: sagg-riac, sagg-random, actuator-random, actuator-riac)");
+        }
+    }
+    if args.seeds == 0 {
+        bail!("--seeds must be at least 1");
+    }
+    let mut cells = Vec::new();
+    let mut configs = Vec::new();
+    for &dofs in &args.dofs {
+        for strategy in &args.strategies {
+            let preset = args.template.replace("{dofs}", &dofs.to_string()).replace("{strategy}", strategy);
+            for seed in 1..=args.seeds {
+                let mut o = args.overrides.clone();
+                o.push(format!("seed={seed}"));
+                if let Some(steps) = args.steps {
+                    o.push(format!("steps={steps}"));
+                }
+                let config = assets::load_config(&assets, &preset, &o)?;
+                let goals = assets::test_goals(&assets, &config.evaluation.test_goals)?;
+                let dir = args.out.join("runs").join(format!("{preset}-s{seed}"));
+                run_folder::prepare(&dir, args.force)?;
+                cells.push(Cell { strategy: strategy.clone(), dofs, seed, dir });
+                configs.push((config, goals));
+            }
+        }
+    }
+    let total: u64 = configs.iter().map(|(c, _)| c.steps).sum();
+    let bar = if args.quiet { indicatif::ProgressBar::hidden() } else { progress_bar(total) };
+    let done = AtomicU64::new(0);
+    let pool = rayon::ThreadPoolBuilder::new().num_threads(args.jobs.unwrap_or(0)).build()?;
+    let started = std::time::Instant::now();
+    let outcomes: Vec<Outcome> = pool.install(|| {
+        cells
+            .par_iter()
+            .zip(configs.into_par_iter())
+            .map(|(cell, (config, goals))| {
+                let mut seen = 0;
+                let summary = execute(config, goals, &cell.dir, |s| {
+                    bar.set_position(done.fetch_add(s - seen, Ordering::Relaxed) + s - seen);
+                    seen = s;
+                })?;
+                let curve = read_curve(&cell.dir)?;
+                Ok(Outcome { summary, curve })
+            })
+            .collect::<Result<_>>()
+    })?;
+    bar.finish_and_clear();
+    let secs = started.elapsed().as_secs_f64();
+    let report = Report::new(&cells, &outcomes);
+    report.write(&args.out)?;
+    plot_curves(&args.out, &report)?;
+    plot_histograms(&args.out, &cells)?;
+    if !args.quiet {
+        print!("{}", report.markdown);
+    }
+    eprintln!("{} runs, {} steps in {:.1} s; report in {}", cells.len(), total, secs, args.out.display());
+    Ok(())
+}
+
+fn read_curve(dir: &Path) -> Result<Vec<EvaluationPoint>> {
+    let mut r = csv::Reader::from_path(dir.join("evaluation.csv"))?;
+    r.deserialize::<(u64, f64, f64)>()
+        .map(|row| row.map(|(step, mean, median)| EvaluationPoint { step, mean, median }).map_err(Into::into))
+        .collect()
+}
+
+/// The aggregated comparison.
+struct Report {
+    /// (dofs, strategy) → final mean errors over seeds.
+    finals: BTreeMap<(usize, String), Vec<f64>>,
+    /// (dofs, strategy) → step → errors over seeds.
+    curves: BTreeMap<(usize, String), BTreeMap<u64, Vec<f64>>>,
+    strategies: Vec<String>,
+    per_run: String,
+    markdown: String,
+}
+
+impl Report {
+    fn new(cells: &[Cell], outcomes: &[Outcome]) -> Self {
+        let mut finals: BTreeMap<(usize, String), Vec<f64>> = BTreeMap::new();
+        let mut curves: BTreeMap<(usize, String), BTreeMap<u64, Vec<f64>>> = BTreeMap::new();
+        let mut strategies: Vec<String> = Vec::new();
+        let mut per_run = String::from("strategy,dofs,seed,steps,final_mean_error,final_median_error,goals,goals_reachable_fraction\n");
+        for (c, o) in cells.iter().zip(outcomes) {
+            if !strategies.contains(&c.strategy) {
+                strategies.push(c.strategy.clone());
+            }
+            let key = (c.dofs, c.strategy.clone());
+            let fe = o.summary.final_evaluation;
+            if let Some(e) = fe {
+                finals.entry(key.clone()).or_default().push(e.mean);
+            }
+            for p in &o.curve {
+                curves.entry(key.clone()).or_default().entry(p.step).or_default().push(p.mean);
+            }
+            let _ = writeln!(
+                per_run,
+                "{},{},{},{},{},{},{},{}",
+                c.strategy,
+                c.dofs,
+                c.seed,
+                o.summary.steps,
+                fe.map_or(String::new(), |e| e.mean.to_string()),
+                fe.map_or(String::new(), |e| e.median.to_string()),
+                o.summary.goals,
+                o.summary.goals_reachable_fraction.map_or(String::new(), |f| f.to_string())
+            );
+        }
+        let mut r = Self { finals, curves, strategies, per_run, markdown: String::new() };
+        r.markdown = r.table();
+        r
+    }
+
+    /// Mean ± sd of the final error per strategy and DOF, Welch's t-test of each
+    /// strategy against the best one, and a one-way ANOVA across strategies.
+    fn table(&self) -> String {
+        let mut dofs: Vec<usize> = self.finals.keys().map(|(d, _)| *d).collect();
+        dofs.dedup();
+        let mut md = String::from("| DOF | strategy | n | final test error (mean ± sd) | rank | Welch p vs best |\n|---|---|---|---|---|---|\n");
+        let mut anovas = String::new();
+        for d in dofs {
+            let mut rows: Vec<(&String, &Vec<f64>, f64, f64)> = self
+                .strategies
+                .iter()
+                .filter_map(|s| self.finals.get(&(d, s.clone())).map(|v| (s, v)))
+                .map(|(s, v)| {
+                    let (m, sd) = mean_sd(v);
+                    (s, v, m, sd)
+                })
+                .collect();
+            rows.sort_by(|a, b| a.2.total_cmp(&b.2));
+            let best = rows.first().map(|r| r.1.clone()).unwrap_or_default();
+            for (rank, (s, v, m, sd)) in rows.iter().enumerate() {
+                let p = if rank == 0 {
+                    "—".to_owned()
+                } else {
+                    welch_t_test(&best, v).map_or("n/a".into(), |t| format!("{:.3}", t.p))
+                };
+                let _ = writeln!(md, "| {d} | {s} | {} | {m:.3} ± {sd:.3} | {} | {p} |", v.len(), rank + 1);
+            }
+            let groups: Vec<&[f64]> = rows.iter().map(|r| r.1.as_slice()).collect();
+            if let Some(a) = one_way_anova(&groups) {
+                let _ = writeln!(
+                    anovas,
+                    "- {d} DOF: one-way ANOVA across strategies F({}, {}) = {:.2}, p = {:.2e}",
+                    a.df_between, a.df_within, a.f, a.p
+                );
+            }
+        }
+        if !anovas.is_empty() {
+            md.push('\n');
+            md.push_str(&anovas);
+        }
+        md
+    }
+
+    fn write(&self, out: &Path) -> Result<()> {
+        std::fs::write(out.join("runs.csv"), &self.per_run)?;
+        std::fs::write(out.join("compare.md"), &self.markdown)?;
+        let mut curves = String::from("strategy,dofs,step,mean_error,sd_error,seeds\n");
+        for ((d, s), by_step) in &self.curves {
+            for (step, v) in by_step {
+                let (m, sd) = mean_sd(v);
+                let _ = writeln!(curves, "{s},{d},{step},{m},{sd},{}", v.len());
+            }
+        }
+        std::fs::write(out.join("curves.csv"), curves)?;
+        Ok(())
+    }
+}
+
+/// Fig. 7: test error over steps, one panel per DOF, mean ± sd over seeds.
+fn plot_curves(out: &Path, report: &Report) -> Result<()> {
+    let mut dofs: Vec<usize> = report.curves.keys().map(|(d, _)| *d).collect();
+    dofs.dedup();
+    let panels: Vec<CurvePanel> = dofs
+        .iter()
+        .map(|&d| CurvePanel {
+            title: format!("{d} DOF"),
+            x_label: "micro-actions".into(),
+            y_label: "mean test error".into(),
+            series: report
+                .strategies
+                .iter()
+                .filter_map(|s| report.curves.get(&(d, s.clone())).map(|c| (s, c)))
+                .map(|(s, by_step)| {
+                    let stats: Vec<(f64, f64, f64)> = by_step
+                        .iter()
+                        .map(|(step, v)| {
+                            let (m, sd) = mean_sd(v);
+                            (*step as f64, m, sd)
+                        })
+                        .collect();
+                    Series {
+                        label: s.clone(),
+                        x: stats.iter().map(|t| t.0).collect(),
+                        mean: stats.iter().map(|t| t.1).collect(),
+                        sd: stats.iter().map(|t| t.2).collect(),
+                    }
+                })
+                .collect(),
+        })
+        .collect();
+    if panels.is_empty() {
+        return Ok(());
+    }
+    plots::error_curves(&out.join("fig7-error-curves"), "Reaching error on 100 test goals (mean ± sd over seeds)", &panels)
+}
+
+/// Fig. 6: for the first seed of SAGG-RIAC at each DOF, the goal histogram in
+/// four windows of the goal sequence, with the leaves at the end of each window.
+fn plot_histograms(out: &Path, cells: &[Cell]) -> Result<()> {
+    for c in cells.iter().filter(|c| c.strategy == "sagg-riac" && c.seed == 1) {
+        goal_histogram(&c.dir, &out.join(format!("fig6-goals-{}dof", c.dofs)), &format!("SAGG-RIAC goals, {} DOF", c.dofs))?;
+    }
+    Ok(())
+}
+
+/// Draws the Fig. 6 histogram of one run folder into `stem`.{png,svg}.
+pub fn goal_histogram(run: &Path, stem: &Path, title: &str) -> Result<()> {
+    let regions: RegionsFile = serde_json::from_reader(std::fs::File::open(run.join("regions.json"))?)
+        .context("reading regions.json")?;
+    let config: babble_engine::Config = toml::from_str(&std::fs::read_to_string(run.join("config.toml"))?)?;
+    let mut reader = csv::Reader::from_path(run.join("goals.csv"))?;
+    // Self-generated goals only (no sub-goals), with their step.
+    let mut goals: Vec<(u64, [f64; 2])> = Vec::new();
+    for row in reader.records() {
+        let row = row?;
+        let (step, sub, mode) = (&row[0], &row[1], &row[2]);
+        if sub.is_empty() && mode != "social" {
+            goals.push((step.parse()?, [row[4].parse()?, row[5].parse()?]));
+        }
+    }
+    if goals.is_empty() {
+        return Ok(());
+    }
+    let n = goals.len();
+    // The chapter's windows are indexed by goal count; here: the first 20 goals,
+    // the first half, the second half, and all.
+    let windows = [(0, 20.min(n)), (0, n / 2), (n / 2, n), (0, n)];
+    let titles = ["first 20 goals".to_owned(), format!("goals 1–{}", n / 2), format!("goals {}–{n}", n / 2 + 1), format!("all {n} goals")];
+    let hist: Vec<HistogramWindow> = windows
+        .iter()
+        .zip(titles)
+        .map(|(&(a, b), title)| {
+            let end_step = goals[b.max(1) - 1].0;
+            HistogramWindow {
+                title,
+                goals: goals[a..b].iter().map(|g| g.1).collect(),
+                regions: regions.leaves_at(end_step).iter().map(|r| [r.bounds[0], r.bounds[1]]).collect(),
+            }
+        })
+        .collect();
+    let space = config.arm.goal_space.intervals();
+    let reach = config.arm.wall.then_some(config.arm.length);
+    plots::goal_histogram(stem, title, [space[0], space[1]], &hist, reach, (30, 60))
+}

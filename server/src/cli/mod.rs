@@ -1,0 +1,97 @@
+//! The `babble` command line.
+
+mod compare;
+mod run;
+
+use std::path::PathBuf;
+
+use anyhow::{Context, Result};
+use clap::{Args, Parser, Subcommand};
+
+pub use compare::CompareArgs;
+pub use run::{RunArgs, execute};
+
+/// Curiosity-driven learning of sensorimotor skills (SAGG-RIAC and its
+/// baselines), run headless: single runs into run folders, and comparisons of
+/// strategies over seeds with the chapter's figures.
+#[derive(Debug, Parser)]
+#[command(name = "babble", version, propagate_version = true)]
+pub struct Cli {
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+#[derive(Debug, Subcommand)]
+pub enum Command {
+    /// Run one experiment from a preset into a run folder.
+    Run(RunArgs),
+    /// Run a grid of strategies × DOFs × seeds in parallel and compare them
+    /// (table with significance tests, error curves, goal histograms).
+    Compare(CompareArgs),
+    /// List the presets.
+    Presets(CommonArgs),
+    /// Print a preset's resolved config (after --set overrides) as TOML.
+    Show {
+        /// Preset name, e.g. arm15-sagg-riac.
+        preset: String,
+        /// Override a config field: --set modes.p1=0.5 (repeatable).
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        overrides: Vec<String>,
+        #[command(flatten)]
+        common: CommonArgs,
+    },
+    /// Write a test-goal set: N points uniform in the half disc x ≥ 0 of radius R
+    /// (the arm's reachable area), as x,y CSV.
+    TestGoals {
+        #[arg(long, default_value_t = 100)]
+        n: usize,
+        #[arg(long, default_value_t = 50.0)]
+        radius: f64,
+        #[arg(long, default_value_t = 2012)]
+        seed: u64,
+        /// Output file (default: standard output).
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
+}
+
+#[derive(Debug, Clone, Args)]
+pub struct CommonArgs {
+    /// The assets folder (presets, test goals). Default: $BABBLE_ASSETS, ./assets,
+    /// or the source tree's.
+    #[arg(long, value_name = "DIR", global = true)]
+    pub assets: Option<PathBuf>,
+}
+
+pub fn main(cli: Cli) -> Result<()> {
+    match cli.command {
+        Command::Run(args) => run::main(args),
+        Command::Compare(args) => compare::main(args),
+        Command::Presets(common) => {
+            let assets = crate::assets::locate(common.assets.as_deref())?;
+            for name in crate::assets::preset_names(&assets)? {
+                println!("{name}");
+            }
+            Ok(())
+        }
+        Command::Show { preset, overrides, common } => {
+            let assets = crate::assets::locate(common.assets.as_deref())?;
+            let config = crate::assets::load_config(&assets, &preset, &overrides)?;
+            print!("{}", toml::to_string(&config)?);
+            Ok(())
+        }
+        Command::TestGoals { n, radius, seed, out } => {
+            use rand::SeedableRng;
+            let goals = babble_engine::evaluation::half_disc_goals(n, radius, &mut babble_engine::Rng::seed_from_u64(seed));
+            let mut text = String::from("x,y\n");
+            for [x, y] in goals {
+                text.push_str(&format!("{x},{y}\n"));
+            }
+            match out {
+                Some(path) => std::fs::write(&path, text).with_context(|| format!("writing {}", path.display()))?,
+                None => print!("{text}"),
+            }
+            Ok(())
+        }
+    }
+}

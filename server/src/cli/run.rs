@@ -1,0 +1,95 @@
+//! `babble run`: one experiment into a run folder.
+
+use std::path::{Path, PathBuf};
+use std::time::{Duration, Instant};
+
+use anyhow::Result;
+use babble_engine::{Config, Run};
+use clap::Args;
+use indicatif::{ProgressBar, ProgressStyle};
+
+use super::CommonArgs;
+use crate::assets;
+use crate::run_folder::{self, RunWriter, Summary};
+
+#[derive(Debug, Clone, Args)]
+pub struct RunArgs {
+    /// Preset name (see `babble presets`), e.g. arm15-sagg-riac.
+    #[arg(long)]
+    pub preset: String,
+    /// Step budget: micro-actions for the arm, experimentations for episodic bodies.
+    #[arg(long)]
+    pub steps: Option<u64>,
+    /// Random seed; the same preset, overrides and seed give the same run folder.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Run folder. Default: runs/PRESET-sSEED.
+    #[arg(long, value_name = "DIR")]
+    pub out: Option<PathBuf>,
+    /// Override a config field: --set modes.p1=0.5 --set reaching.timeout=200.
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    pub overrides: Vec<String>,
+    /// Replace an earlier run in the same folder.
+    #[arg(long)]
+    pub force: bool,
+    /// No progress bar.
+    #[arg(long, short)]
+    pub quiet: bool,
+    #[command(flatten)]
+    pub common: CommonArgs,
+}
+
+pub fn main(args: RunArgs) -> Result<()> {
+    let assets = assets::locate(args.common.assets.as_deref())?;
+    let mut overrides = args.overrides.clone();
+    overrides.push(format!("seed={}", args.seed));
+    if let Some(steps) = args.steps {
+        overrides.push(format!("steps={steps}"));
+    }
+    let config = assets::load_config(&assets, &args.preset, &overrides)?;
+    let goals = assets::test_goals(&assets, &config.evaluation.test_goals)?;
+    let out = args.out.clone().unwrap_or_else(|| PathBuf::from(format!("runs/{}-s{}", args.preset, args.seed)));
+    run_folder::prepare(&out, args.force)?;
+    let bar = if args.quiet { ProgressBar::hidden() } else { progress_bar(config.steps) };
+    let started = Instant::now();
+    let summary = execute(config, goals, &out, |steps| bar.set_position(steps))?;
+    bar.finish_and_clear();
+    let secs = started.elapsed().as_secs_f64();
+    eprintln!(
+        "{}: {} steps in {:.2} s ({:.0} steps/s); final test error {}; run folder {}",
+        summary.name,
+        summary.steps,
+        secs,
+        summary.steps as f64 / secs.max(1e-9),
+        summary.final_evaluation.map_or("n/a".into(), |e| format!("mean {:.3}, median {:.3}", e.mean, e.median)),
+        out.display()
+    );
+    Ok(())
+}
+
+/// Runs `config` to the end into the (prepared) folder `out`, calling
+/// `progress` with the step count now and then.
+pub fn execute(config: Config, goals: Vec<[f64; 2]>, out: &Path, mut progress: impl FnMut(u64)) -> Result<Summary> {
+    let mut writer = RunWriter::create(out, &config)?;
+    let mut run = Run::new(config, goals)?;
+    let mut last = Instant::now();
+    while let Some(event) = run.next() {
+        writer.record(&event)?;
+        if last.elapsed() > Duration::from_millis(100) {
+            progress(run.steps());
+            last = Instant::now();
+        }
+    }
+    progress(run.steps());
+    writer.finish(&run)
+}
+
+pub(crate) fn progress_bar(len: u64) -> ProgressBar {
+    let bar = ProgressBar::new(len);
+    bar.set_style(
+        ProgressStyle::with_template("{elapsed_precise} [{bar:40}] {human_pos}/{human_len} steps  {per_sec}  eta {eta}")
+            .expect("valid template")
+            .progress_chars("=> "),
+    );
+    bar
+}

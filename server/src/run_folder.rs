@@ -1,0 +1,257 @@
+//! A run folder: what a run leaves on disk, written as the run's events come.
+//!
+//! - `config.toml`: the resolved config (seed included): enough to run it again;
+//! - `goals.csv`: one row per reaching attempt (sub-goals included);
+//! - `evaluation.csv`: the test-error curve;
+//! - `regions.json`: the region tree, every region with its creation step;
+//! - `summary.json`: final figures.
+//!
+//! Nothing in the folder depends on the clock or the machine: the same config
+//! gives byte-identical folders.
+
+use std::fs::File;
+use std::io::{BufWriter, Write};
+use std::path::{Path, PathBuf};
+
+use anyhow::{Context, Result, bail};
+use babble_engine::config::BodyKind;
+use babble_engine::evaluation::EvaluationPoint;
+use babble_engine::goal_selection::Mode;
+use babble_engine::region_tree::RegionTree;
+use babble_engine::{Config, Event, Run};
+use serde::{Deserialize, Serialize};
+
+/// The files a run folder holds, in the order they are described above.
+pub const FILES: [&str; 5] = ["config.toml", "goals.csv", "evaluation.csv", "regions.json", "summary.json"];
+
+/// Final figures of a run (`summary.json`).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Summary {
+    pub name: String,
+    pub strategy: String,
+    pub body: String,
+    pub dofs: usize,
+    pub seed: u64,
+    pub steps: u64,
+    pub final_evaluation: Option<EvaluationPoint>,
+    /// Goals the strategy chose itself (sub-goals and social goals not counted).
+    pub goals: u64,
+    /// Of those, the share inside the arm's reachable half disc.
+    pub goals_reachable_fraction: Option<f64>,
+    pub social_goals: u64,
+    pub attempts: u64,
+    pub regions: usize,
+    pub leaves: usize,
+    pub memory_samples: usize,
+}
+
+/// Writes a run folder as events arrive.
+pub struct RunWriter {
+    dir: PathBuf,
+    goals: csv::Writer<BufWriter<File>>,
+    evaluation: csv::Writer<BufWriter<File>>,
+    dims: usize,
+    reach: Option<f64>,
+    own_goals: u64,
+    own_goals_reachable: u64,
+    social_goals: u64,
+    attempts: u64,
+    last_evaluation: Option<EvaluationPoint>,
+    row: Vec<String>,
+}
+
+/// Creates `dir` for a new run; refuses to mix a new run into an old folder
+/// unless `overwrite`, in which case the old run's files are removed.
+pub fn prepare(dir: &Path, overwrite: bool) -> Result<()> {
+    if dir.exists() {
+        let used = FILES.iter().any(|f| dir.join(f).exists());
+        if used && !overwrite {
+            bail!("{} already holds a run; pass --force to overwrite it", dir.display());
+        }
+        for f in FILES {
+            let p = dir.join(f);
+            if p.exists() {
+                std::fs::remove_file(&p).with_context(|| format!("removing {}", p.display()))?;
+            }
+        }
+    }
+    std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))
+}
+
+impl RunWriter {
+    /// Starts the folder: writes the config and the CSV headers.
+    pub fn create(dir: &Path, config: &Config) -> Result<Self> {
+        let text = toml::to_string(config).context("serialising the config")?;
+        std::fs::write(dir.join("config.toml"), text).context("writing config.toml")?;
+        let dims = config.arm.goal_space.dims();
+        let open = |name: &str| -> Result<csv::Writer<BufWriter<File>>> {
+            let f = File::create(dir.join(name)).with_context(|| format!("creating {name}"))?;
+            Ok(csv::Writer::from_writer(BufWriter::new(f)))
+        };
+        let mut goals = open("goals.csv")?;
+        let mut header = vec!["step".to_owned(), "subgoal".to_owned(), "mode".to_owned(), "region".to_owned()];
+        for what in ["goal", "start", "reached"] {
+            header.extend((0..dims).map(|d| format!("{what}_{d}")));
+        }
+        header.push("competence".to_owned());
+        goals.write_record(&header)?;
+        let mut evaluation = open("evaluation.csv")?;
+        evaluation.write_record(["step", "mean_error", "median_error"])?;
+        // The arm's reachable area, for reporting only (the learner never sees it).
+        let reach = (matches!(config.body, BodyKind::Arm | BodyKind::EpisodicArm) && config.arm.wall)
+            .then_some(config.arm.length);
+        Ok(Self {
+            dir: dir.to_path_buf(),
+            goals,
+            evaluation,
+            dims,
+            reach,
+            own_goals: 0,
+            own_goals_reachable: 0,
+            social_goals: 0,
+            attempts: 0,
+            last_evaluation: None,
+            row: Vec::new(),
+        })
+    }
+
+    pub fn dir(&self) -> &Path {
+        &self.dir
+    }
+
+    pub fn record(&mut self, event: &Event) -> Result<()> {
+        match event {
+            Event::GoalChosen { goal, mode, .. } => match mode {
+                Mode::Social => self.social_goals += 1,
+                Mode::Motor => {}
+                _ => {
+                    self.own_goals += 1;
+                    if let Some(r) = self.reach
+                        && goal[0] >= 0.0
+                        && goal[0].hypot(goal[1]) <= r
+                    {
+                        self.own_goals_reachable += 1;
+                    }
+                }
+            },
+            Event::AttemptFinished { step, goal, start, reached, competence, subgoal, mode, region } => {
+                self.attempts += 1;
+                self.row.clear();
+                self.row.push(step.to_string());
+                self.row.push(subgoal.map(|s| s.to_string()).unwrap_or_default());
+                self.row.push(mode.as_str().to_owned());
+                self.row.push(region.map(|r| r.to_string()).unwrap_or_default());
+                for v in [goal, start, reached] {
+                    debug_assert_eq!(v.len(), self.dims);
+                    self.row.extend(v.iter().map(f64::to_string));
+                }
+                self.row.push(competence.to_string());
+                self.goals.write_record(&self.row)?;
+            }
+            Event::Evaluation(e) => {
+                self.evaluation.write_record([e.step.to_string(), e.mean.to_string(), e.median.to_string()])?;
+                self.last_evaluation = Some(*e);
+            }
+            Event::RegionSplit { .. } => {}
+        }
+        Ok(())
+    }
+
+    /// Writes `regions.json` and `summary.json` from the finished run.
+    pub fn finish(mut self, run: &Run) -> Result<Summary> {
+        self.goals.flush()?;
+        self.evaluation.flush()?;
+        let tree = run.strategy().regions();
+        write_json(&self.dir.join("regions.json"), &regions_json(tree))?;
+        let config = run.config();
+        let summary = Summary {
+            name: config.name.clone(),
+            strategy: config.strategy.as_str().to_owned(),
+            body: serde_json::to_value(config.body)?.as_str().unwrap_or_default().to_owned(),
+            dofs: config.arm.dofs,
+            seed: config.seed,
+            steps: run.steps(),
+            final_evaluation: self.last_evaluation,
+            goals: self.own_goals,
+            goals_reachable_fraction: (self.reach.is_some() && self.own_goals > 0)
+                .then(|| self.own_goals_reachable as f64 / self.own_goals as f64),
+            social_goals: self.social_goals,
+            attempts: self.attempts,
+            regions: tree.map_or(0, |t| t.regions().len()),
+            leaves: tree.map_or(0, |t| t.leaves().len()),
+            memory_samples: run.learner().memory_len(),
+        };
+        write_json(&self.dir.join("summary.json"), &summary)?;
+        Ok(summary)
+    }
+}
+
+fn write_json(path: &Path, value: &impl Serialize) -> Result<()> {
+    let mut f = BufWriter::new(File::create(path).with_context(|| format!("creating {}", path.display()))?);
+    serde_json::to_writer_pretty(&mut f, value)?;
+    f.write_all(b"\n")?;
+    f.flush()?;
+    Ok(())
+}
+
+/// One region of `regions.json`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct RegionRecord {
+    pub id: usize,
+    pub parent: Option<usize>,
+    pub depth: u32,
+    pub bounds: Vec<[f64; 2]>,
+    pub created_at: u64,
+    /// Step of the region's split, if it was split.
+    pub split_at: Option<u64>,
+    pub split_dim: Option<usize>,
+    pub split_cut: Option<f64>,
+    pub children: Option<[usize; 2]>,
+    pub samples: usize,
+    pub interest: f64,
+    pub mean_value: Option<f64>,
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct RegionsFile {
+    pub space: Option<Vec<[f64; 2]>>,
+    pub g_max: Option<usize>,
+    pub zeta: Option<usize>,
+    pub regions: Vec<RegionRecord>,
+}
+
+impl RegionsFile {
+    /// The boxes of the leaves as they were at `step`: regions created by then
+    /// and not yet split.
+    pub fn leaves_at(&self, step: u64) -> Vec<&RegionRecord> {
+        self.regions.iter().filter(|r| r.created_at <= step && r.split_at.is_none_or(|s| s > step)).collect()
+    }
+}
+
+fn regions_json(tree: Option<&RegionTree>) -> RegionsFile {
+    let Some(tree) = tree else { return RegionsFile { space: None, g_max: None, zeta: None, regions: vec![] } };
+    let regions = tree
+        .regions()
+        .iter()
+        .map(|r| RegionRecord {
+            id: r.id,
+            parent: r.parent,
+            depth: r.depth,
+            bounds: r.bounds.intervals().to_vec(),
+            created_at: r.created_at,
+            split_at: r.split.map(|s| s.step),
+            split_dim: r.split.map(|s| s.dim),
+            split_cut: r.split.map(|s| s.cut),
+            children: r.split.map(|s| s.children),
+            samples: r.len(),
+            interest: r.interest(),
+            mean_value: r.mean(),
+        })
+        .collect();
+    RegionsFile {
+        space: Some(tree.space().intervals().to_vec()),
+        g_max: Some(tree.params().g_max),
+        zeta: Some(tree.params().zeta),
+        regions,
+    }
+}
