@@ -171,3 +171,75 @@ impl Iterator for Run {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::goal_selection::Mode;
+
+    fn config(strategy: &str, steps: u64, seed: u64) -> Config {
+        let text = format!("strategy = \"{strategy}\"\nsteps = {steps}\nseed = {seed}\n[arm]\ndofs = 7\n[evaluation]\nevery = 1000\n");
+        toml::from_str(&text).unwrap()
+    }
+
+    fn goals() -> Vec<[f64; 2]> {
+        vec![[30.0, 10.0], [20.0, -30.0], [45.0, 5.0], [10.0, 40.0]]
+    }
+
+    #[test]
+    fn same_seed_same_events_other_seed_other_events() {
+        for s in ["sagg-riac", "sagg-random", "actuator-random", "actuator-riac"] {
+            let a: Vec<Event> = Run::new(config(s, 3000, 1), goals()).unwrap().collect();
+            let b: Vec<Event> = Run::new(config(s, 3000, 1), goals()).unwrap().collect();
+            let c: Vec<Event> = Run::new(config(s, 3000, 2), goals()).unwrap().collect();
+            assert_eq!(a, b, "{s}");
+            assert_ne!(a, c, "{s}");
+            let evals: Vec<u64> = a.iter().filter_map(|e| matches!(e, Event::Evaluation(_)).then(|| e.step())).collect();
+            assert_eq!(evals, vec![0, 1000, 2000, 3000], "{s}");
+        }
+    }
+
+    #[test]
+    fn an_injected_goal_is_attempted_next() {
+        let mut run = Run::new(config("sagg-riac", 5000, 3), goals()).unwrap();
+        // Let it choose a few goals of its own first.
+        let mut own = 0;
+        for e in run.by_ref() {
+            if matches!(e, Event::GoalChosen { .. }) {
+                own += 1;
+                if own == 3 {
+                    break;
+                }
+            }
+        }
+        run.inject_goal(vec![12.5, -20.0]).unwrap();
+        let mut after = run.by_ref().filter_map(|e| match e {
+            Event::GoalChosen { goal, mode, .. } => Some((goal, mode)),
+            _ => None,
+        });
+        // The goal in flight finishes first; the next one chosen is the social
+        // goal, then the strategy goes on with its own.
+        assert_eq!(after.next(), Some((vec![12.5, -20.0], Mode::Social)));
+        assert_ne!(after.next().map(|g| g.1), Some(Mode::Social));
+    }
+
+    #[test]
+    fn bad_goals_are_refused_with_the_reason() {
+        let mut run = Run::new(config("sagg-riac", 100, 1), goals()).unwrap();
+        assert_eq!(run.inject_goal(vec![1.0]), Err(GoalError::Dims { got: 1, want: 2 }));
+        assert!(matches!(run.inject_goal(vec![f64::NAN, 0.0]), Err(GoalError::NotFinite { index: 0, .. })));
+        assert!(matches!(run.inject_goal(vec![200.0, 0.0]), Err(GoalError::Outside { .. })));
+        assert!(matches!(run.inject_goal(vec![-1.0, 0.0]), Err(GoalError::Outside { .. })));
+        assert!(run.inject_goal(vec![150.0, -150.0]).is_ok());
+    }
+
+    #[test]
+    fn live_modes_change_the_strategy_or_say_why_not() {
+        let mut run = Run::new(config("sagg-riac", 100, 1), goals()).unwrap();
+        let m = ModeProbabilities { p1: 0.1, p2: 0.8, p3: 0.1 };
+        run.set_modes(m).unwrap();
+        assert_eq!(run.strategy().modes(), Some(m));
+        let mut random = Run::new(config("sagg-random", 100, 1), goals()).unwrap();
+        assert!(random.set_modes(m).unwrap_err().to_string().contains("sagg-random"));
+    }
+}

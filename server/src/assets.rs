@@ -88,7 +88,9 @@ fn parse_value(raw: &str) -> toml::Value {
 pub fn to_config(table: toml::Table) -> Result<Config> {
     let config: Config = serde_path_to_error::deserialize(toml::Value::Table(table)).map_err(|e| {
         let path = e.path().to_string();
-        anyhow::anyhow!("{path}: {}", e.into_inner())
+        // The TOML error repeats the key on a second line; the path says it already.
+        let inner = e.into_inner().to_string();
+        anyhow::anyhow!("{path}: {}", inner.lines().next().unwrap_or_default().trim())
     })?;
     config.validate()?;
     Ok(config)

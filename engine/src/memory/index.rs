@@ -2,11 +2,16 @@
 //!
 //! Three are offered so that the choice stays a measurement, not a belief
 //! (`cargo bench -p babble-engine --bench arm -- index` compares them on the
-//! queries of a real run; docs/benchmarks.md has the figures):
-//! - [`IndexKind::Kiddo`], a bucketed k-d tree (the `kiddo` crate) with the
-//!   dimension fixed at compile time — the default;
-//! - [`IndexKind::KdTree`], the dynamic-dimension k-d tree of the `kdtree` crate;
+//! keys of a real run; docs/benchmarks.md has the figures, and those of the
+//! other crates we tried):
+//! - [`IndexKind::KdTree`], the dynamic-dimension k-d tree of the `kdtree`
+//!   crate — the default: the fastest on the learner's own query stream (it
+//!   splits the axis of widest spread, where kiddo cycles through the axes);
+//! - [`IndexKind::Kiddo`], kiddo's bucketed k-d tree, the dimension fixed at
+//!   compile time;
 //! - [`IndexKind::BruteForce`], a linear scan, exact and allocation-free.
+//!
+//! All are exact, so a run's results do not depend on the choice.
 
 use serde::{Deserialize, Serialize};
 
@@ -21,8 +26,8 @@ pub struct Neighbour {
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum IndexKind {
-    #[default]
     Kiddo,
+    #[default]
     KdTree,
     BruteForce,
 }

@@ -39,7 +39,8 @@ pub struct CompareArgs {
     /// Output folder: runs/ with one run folder per run, then the table and plots.
     #[arg(long, value_name = "DIR", default_value = "runs/compare")]
     pub out: PathBuf,
-    /// Override a config field of every run (repeatable).
+    /// Override a config field of every run (repeatable; wins over --steps and
+    /// the seed).
     #[arg(long = "set", value_name = "KEY=VALUE")]
     pub overrides: Vec<String>,
     /// Worker threads (default: all cores).
@@ -48,6 +49,7 @@ pub struct CompareArgs {
     /// Replace earlier runs in the output folder.
     #[arg(long)]
     pub force: bool,
+    /// No progress bar, and the table goes only to compare.md.
     #[arg(long, short)]
     pub quiet: bool,
     #[command(flatten)]
@@ -82,11 +84,11 @@ pub fn main(args: CompareArgs) -> Result<()> {
         for strategy in &args.strategies {
             let preset = args.template.replace("{dofs}", &dofs.to_string()).replace("{strategy}", strategy);
             for seed in 1..=args.seeds {
-                let mut o = args.overrides.clone();
-                o.push(format!("seed={seed}"));
+                let mut o = vec![format!("seed={seed}")];
                 if let Some(steps) = args.steps {
                     o.push(format!("steps={steps}"));
                 }
+                o.extend(args.overrides.iter().cloned());
                 let config = assets::load_config(&assets, &preset, &o)?;
                 let goals = assets::test_goals(&assets, &config.evaluation.test_goals)?;
                 let dir = args.out.join("runs").join(format!("{preset}-s{seed}"));

@@ -45,7 +45,7 @@ pub enum Command {
     TestGoals {
         #[arg(long, default_value_t = 100)]
         n: usize,
-        #[arg(long, default_value_t = 50.0)]
+        #[arg(long, default_value_t = 50.0, allow_negative_numbers = true)]
         radius: f64,
         #[arg(long, default_value_t = 2012)]
         seed: u64,
@@ -82,6 +82,12 @@ pub fn main(cli: Cli) -> Result<()> {
         }
         Command::TestGoals { n, radius, seed, out } => {
             use rand::SeedableRng;
+            if n == 0 {
+                anyhow::bail!("--n: must be at least 1");
+            }
+            if !(radius.is_finite() && radius > 0.0) {
+                anyhow::bail!("--radius: {radius} must be a finite number > 0");
+            }
             let goals = babble_engine::evaluation::half_disc_goals(n, radius, &mut babble_engine::Rng::seed_from_u64(seed));
             let mut text = String::from("x,y\n");
             for [x, y] in goals {

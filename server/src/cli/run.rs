@@ -20,19 +20,21 @@ pub struct RunArgs {
     /// Step budget: micro-actions for the arm, experimentations for episodic bodies.
     #[arg(long)]
     pub steps: Option<u64>,
-    /// Random seed; the same preset, overrides and seed give the same run folder.
-    #[arg(long, default_value_t = 1)]
-    pub seed: u64,
+    /// Random seed (default 1); the same preset, overrides and seed give the
+    /// same run folder.
+    #[arg(long)]
+    pub seed: Option<u64>,
     /// Run folder. Default: runs/PRESET-sSEED.
     #[arg(long, value_name = "DIR")]
     pub out: Option<PathBuf>,
-    /// Override a config field: --set modes.p1=0.5 --set reaching.timeout=200.
+    /// Override a config field: --set reaching.timeout=200 (repeatable; applied
+    /// after --steps and --seed, so it wins over them).
     #[arg(long = "set", value_name = "KEY=VALUE")]
     pub overrides: Vec<String>,
     /// Replace an earlier run in the same folder.
     #[arg(long)]
     pub force: bool,
-    /// No progress bar.
+    /// No progress bar and no closing line.
     #[arg(long, short)]
     pub quiet: bool,
     #[command(flatten)]
@@ -41,19 +43,22 @@ pub struct RunArgs {
 
 pub fn main(args: RunArgs) -> Result<()> {
     let assets = assets::locate(args.common.assets.as_deref())?;
-    let mut overrides = args.overrides.clone();
-    overrides.push(format!("seed={}", args.seed));
+    let mut overrides = vec![format!("seed={}", args.seed.unwrap_or(1))];
     if let Some(steps) = args.steps {
         overrides.push(format!("steps={steps}"));
     }
+    overrides.extend(args.overrides.iter().cloned());
     let config = assets::load_config(&assets, &args.preset, &overrides)?;
     let goals = assets::test_goals(&assets, &config.evaluation.test_goals)?;
-    let out = args.out.clone().unwrap_or_else(|| PathBuf::from(format!("runs/{}-s{}", args.preset, args.seed)));
+    let out = args.out.clone().unwrap_or_else(|| PathBuf::from(format!("runs/{}-s{}", args.preset, config.seed)));
     run_folder::prepare(&out, args.force)?;
     let bar = if args.quiet { ProgressBar::hidden() } else { progress_bar(config.steps) };
     let started = Instant::now();
     let summary = execute(config, goals, &out, |steps| bar.set_position(steps))?;
     bar.finish_and_clear();
+    if args.quiet {
+        return Ok(());
+    }
     let secs = started.elapsed().as_secs_f64();
     eprintln!(
         "{}: {} steps in {:.2} s ({:.0} steps/s); final test error {}; run folder {}",

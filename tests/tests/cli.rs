@@ -1,0 +1,605 @@
+//! End-to-end tests of the `babble` command line: they run the real binary on
+//! small experiments (a few thousand micro-actions of the 7-DOF arm) and read
+//! the run folders it writes.
+//!
+//! The binary belongs to another package (`babble`), so Cargo does not build it
+//! for this test crate. The first test that needs it runs
+//! `cargo build -p babble` once, with the profile this test binary was built
+//! with, and then uses `target/<profile>/babble`.
+//!
+//! Run them with `cargo test -p babble-tests --release`: a debug build of the
+//! engine is about 100× slower and the suite then takes ~10 minutes.
+
+use std::collections::BTreeSet;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+use std::sync::OnceLock;
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+use serde_json::Value;
+
+// ---------------------------------------------------------------------------
+// Helpers
+// ---------------------------------------------------------------------------
+
+/// The workspace root (the parent of this crate).
+fn workspace() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).parent().expect("tests/ has a parent").to_path_buf()
+}
+
+fn assets() -> PathBuf {
+    workspace().join("assets")
+}
+
+/// The `babble` binary next to this test binary (target/<profile>/babble),
+/// built once per test process.
+fn babble_bin() -> &'static Path {
+    static BIN: OnceLock<PathBuf> = OnceLock::new();
+    BIN.get_or_init(|| {
+        let exe = std::env::current_exe().expect("current_exe");
+        // target/<profile>/deps/cli-<hash>  →  target/<profile>
+        let profile_dir = exe.parent().and_then(Path::parent).expect("test binary lives in target/<profile>/deps");
+        let bin = profile_dir.join(format!("babble{}", std::env::consts::EXE_SUFFIX));
+        let profile = profile_dir.file_name().and_then(|n| n.to_str()).unwrap_or("");
+        let cargo = std::env::var_os("CARGO").unwrap_or_else(|| "cargo".into());
+        let mut build = Command::new(cargo);
+        build.args(["build", "--quiet", "-p", "babble", "--bin", "babble", "--manifest-path"]);
+        build.arg(workspace().join("Cargo.toml"));
+        match profile {
+            "debug" => {}
+            "release" => {
+                build.arg("--release");
+            }
+            other if !other.is_empty() => {
+                build.args(["--profile", other]);
+            }
+            _ => {}
+        }
+        let status = build.status();
+        match status {
+            Ok(s) if s.success() => {}
+            Ok(s) => panic!("`cargo build -p babble` failed ({s}); build the binary first"),
+            Err(e) => eprintln!("could not run cargo ({e}); looking for an existing binary"),
+        }
+        assert!(
+            bin.is_file(),
+            "babble binary not found at {}: run `cargo build -p babble{}` first",
+            bin.display(),
+            if cfg!(debug_assertions) { "" } else { " --release" }
+        );
+        bin
+    })
+}
+
+/// A fresh, empty directory under the system temp dir, removed on drop unless
+/// the test failed (then it is kept, and its path printed, for a look).
+struct TempDir(PathBuf);
+
+impl TempDir {
+    fn new(name: &str) -> Self {
+        static COUNTER: AtomicUsize = AtomicUsize::new(0);
+        let n = COUNTER.fetch_add(1, Ordering::Relaxed);
+        let dir = std::env::temp_dir().join(format!("babble-tests-{}-{n}-{name}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        std::fs::create_dir_all(&dir).expect("create temp dir");
+        TempDir(dir)
+    }
+
+    fn join(&self, p: &str) -> PathBuf {
+        self.0.join(p)
+    }
+}
+
+impl Drop for TempDir {
+    fn drop(&mut self) {
+        if std::thread::panicking() {
+            eprintln!("kept {} for inspection", self.0.display());
+        } else {
+            let _ = std::fs::remove_dir_all(&self.0);
+        }
+    }
+}
+
+/// Runs `babble ARGS` in `cwd` with the workspace's assets.
+fn babble_in(cwd: &Path, args: &[&str]) -> Output {
+    Command::new(babble_bin())
+        .args(args)
+        .current_dir(cwd)
+        .env("BABBLE_ASSETS", assets())
+        .output()
+        .expect("spawn babble")
+}
+
+fn describe(args: &[&str], out: &Output) -> String {
+    format!(
+        "babble {}\nstatus: {}\n--- stdout\n{}\n--- stderr\n{}",
+        args.join(" "),
+        out.status,
+        String::from_utf8_lossy(&out.stdout),
+        String::from_utf8_lossy(&out.stderr)
+    )
+}
+
+/// Runs babble and asserts success; returns stdout.
+fn ok(cwd: &Path, args: &[&str]) -> String {
+    let out = babble_in(cwd, args);
+    assert!(out.status.success(), "expected success:\n{}", describe(args, &out));
+    String::from_utf8(out.stdout).expect("utf-8 stdout")
+}
+
+/// Runs babble and asserts failure (non-zero exit); returns stderr.
+fn fails(cwd: &Path, args: &[&str]) -> String {
+    let out = babble_in(cwd, args);
+    assert!(!out.status.success(), "expected a non-zero exit:\n{}", describe(args, &out));
+    assert_ne!(out.status.code(), None, "killed by a signal:\n{}", describe(args, &out));
+    String::from_utf8(out.stderr).expect("utf-8 stderr")
+}
+
+const STEPS: &str = "3000";
+const EVERY: &str = "evaluation.every=1000";
+
+/// `babble run` of the 7-DOF SAGG-RIAC preset, 3000 steps, into `out`.
+fn small_run(tmp: &TempDir, out: &Path, seed: &str, extra: &[&str]) {
+    let out = out.to_str().unwrap();
+    let mut args = vec!["run", "--preset", "arm7-sagg-riac", "--steps", STEPS, "--seed", seed, "--set", EVERY];
+    args.extend_from_slice(extra);
+    args.extend_from_slice(&["--out", out, "--quiet"]);
+    ok(&tmp.0, &args);
+}
+
+const RUN_FILES: [&str; 5] = ["config.toml", "goals.csv", "evaluation.csv", "regions.json", "summary.json"];
+
+fn read(p: &Path) -> Vec<u8> {
+    std::fs::read(p).unwrap_or_else(|e| panic!("reading {}: {e}", p.display()))
+}
+
+fn read_str(p: &Path) -> String {
+    String::from_utf8(read(p)).unwrap_or_else(|_| panic!("{} is not UTF-8", p.display()))
+}
+
+fn read_json(p: &Path) -> Value {
+    serde_json::from_str(&read_str(p)).unwrap_or_else(|e| panic!("{} is not JSON: {e}", p.display()))
+}
+
+/// A CSV file without quoting (all babble's are numbers and bare words):
+/// the header and the rows.
+fn read_csv(p: &Path) -> (Vec<String>, Vec<Vec<String>>) {
+    let text = read_str(p);
+    let mut lines = text.lines();
+    let header = lines.next().unwrap_or_else(|| panic!("{} is empty", p.display()));
+    let split = |l: &str| l.split(',').map(str::to_owned).collect::<Vec<_>>();
+    let header = split(header);
+    let rows: Vec<_> = lines.map(split).collect();
+    for (i, r) in rows.iter().enumerate() {
+        assert_eq!(r.len(), header.len(), "{} row {} has {} fields, header {}", p.display(), i + 1, r.len(), header.len());
+    }
+    (header, rows)
+}
+
+fn files_in(dir: &Path) -> BTreeSet<String> {
+    std::fs::read_dir(dir)
+        .unwrap_or_else(|e| panic!("reading {}: {e}", dir.display()))
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect()
+}
+
+// ---------------------------------------------------------------------------
+// Determinism
+// ---------------------------------------------------------------------------
+
+#[test]
+fn same_preset_and_seed_give_byte_identical_run_folders() {
+    let tmp = TempDir::new("determinism");
+    let (a, b) = (tmp.join("a"), tmp.join("b"));
+    small_run(&tmp, &a, "1", &[]);
+    small_run(&tmp, &b, "1", &[]);
+    assert_eq!(files_in(&a), RUN_FILES.iter().map(|s| s.to_string()).collect());
+    assert_eq!(files_in(&a), files_in(&b));
+    for f in RUN_FILES {
+        assert!(read(&a.join(f)) == read(&b.join(f)), "{f} differs between two runs with the same seed");
+    }
+}
+
+#[test]
+fn a_different_seed_gives_different_goals() {
+    let tmp = TempDir::new("seeds");
+    let (a, b) = (tmp.join("s1"), tmp.join("s2"));
+    small_run(&tmp, &a, "1", &[]);
+    small_run(&tmp, &b, "2", &[]);
+    assert_ne!(read(&a.join("goals.csv")), read(&b.join("goals.csv")), "seeds 1 and 2 chose the same goals");
+    assert!(read_str(&b.join("config.toml")).lines().any(|l| l.trim() == "seed = 2"), "config.toml does not record seed 2");
+}
+
+// ---------------------------------------------------------------------------
+// The run folder
+// ---------------------------------------------------------------------------
+
+#[test]
+fn run_folder_holds_the_documented_files() {
+    let tmp = TempDir::new("folder");
+    let dir = tmp.join("run");
+    small_run(&tmp, &dir, "1", &[]);
+
+    // goals.csv: one row per reaching attempt; 2-D goal space of the arm.
+    let (header, rows) = read_csv(&dir.join("goals.csv"));
+    assert_eq!(
+        header,
+        ["step", "subgoal", "mode", "region", "goal_0", "goal_1", "start_0", "start_1", "reached_0", "reached_1", "competence"]
+    );
+    assert!(!rows.is_empty(), "no reaching attempt in 3000 steps");
+    let mut last_step = 0;
+    for r in &rows {
+        let step: u64 = r[0].parse().expect("step is an integer");
+        assert!(step >= last_step && step <= 3000, "steps not increasing within 0..=3000: {step} after {last_step}");
+        last_step = step;
+        let c: f64 = r[10].parse().expect("competence is a number");
+        assert!((-1.0..=0.0).contains(&c), "competence {c} outside [min_C, 0] = [-1, 0]");
+        for v in &r[4..10] {
+            assert!(v.parse::<f64>().expect("coordinates are numbers").is_finite());
+        }
+    }
+
+    // evaluation.csv: every 1000 steps, 0 included, the last step included.
+    let (header, rows) = read_csv(&dir.join("evaluation.csv"));
+    assert_eq!(header, ["step", "mean_error", "median_error"]);
+    let steps: Vec<&str> = rows.iter().map(|r| r[0].as_str()).collect();
+    assert_eq!(steps, ["0", "1000", "2000", "3000"]);
+    for r in &rows {
+        let mean: f64 = r[1].parse().unwrap();
+        let median: f64 = r[2].parse().unwrap();
+        assert!(mean.is_finite() && mean >= 0.0 && median.is_finite() && median >= 0.0, "bad errors {r:?}");
+    }
+
+    // summary.json
+    let s = read_json(&dir.join("summary.json"));
+    assert_eq!(s["name"], "arm7-sagg-riac");
+    assert_eq!(s["strategy"], "sagg-riac");
+    assert_eq!(s["body"], "arm");
+    assert_eq!(s["dofs"], 7);
+    assert_eq!(s["seed"], 1);
+    assert_eq!(s["steps"], 3000);
+    assert_eq!(s["final_evaluation"]["step"], 3000);
+    let final_mean = s["final_evaluation"]["mean"].as_f64().expect("final_evaluation.mean");
+    let last_mean: f64 = rows.last().unwrap()[1].parse().unwrap();
+    assert_eq!(final_mean, last_mean, "summary's final mean differs from evaluation.csv's last row");
+    for field in ["goals", "social_goals", "attempts", "regions", "leaves", "memory_samples"] {
+        assert!(s[field].is_u64(), "summary.json: `{field}` missing or not a count: {}", s[field]);
+    }
+    assert_eq!(s["memory_samples"], 3000, "one memory sample per micro-action");
+    let attempts = read_csv(&dir.join("goals.csv")).1.len() as u64;
+    assert_eq!(s["attempts"].as_u64().unwrap(), attempts, "summary attempts vs goals.csv rows");
+
+    // regions.json
+    let regions = read_json(&dir.join("regions.json"));
+    check_regions(&regions, 3000, &s);
+
+    // config.toml is the resolved config, overrides and --steps included.
+    let config = read_str(&dir.join("config.toml"));
+    assert!(config.lines().any(|l| l.trim() == "steps = 3000"), "config.toml:\n{config}");
+    assert!(config.lines().any(|l| l.trim() == "every = 1000"), "config.toml:\n{config}");
+}
+
+/// Checks the region tree: ids, parents and children agree, every region was
+/// created (and split) within the run, and the counts match summary.json.
+fn check_regions(regions: &Value, steps: u64, summary: &Value) {
+    let list = regions["regions"].as_array().expect("regions.json: `regions` array");
+    assert!(!list.is_empty(), "no region at all");
+    assert_eq!(regions["space"].as_array().map(Vec::len), Some(2), "the arm's goal space is 2-D");
+    let mut leaves = 0;
+    for (i, r) in list.iter().enumerate() {
+        assert_eq!(r["id"].as_u64(), Some(i as u64), "regions are listed by id");
+        let created = r["created_at"].as_u64().expect("created_at");
+        assert!(created <= steps, "region {i} created at {created} > {steps}");
+        if let Some(split) = r["split_at"].as_u64() {
+            assert!(created <= split && split <= steps, "region {i} split at {split}");
+        }
+        match r["children"].as_array() {
+            None => leaves += 1,
+            Some(children) => {
+                assert_eq!(children.len(), 2, "region {i}: a split makes two children");
+                for c in children {
+                    let c = &list[c.as_u64().unwrap() as usize];
+                    assert_eq!(c["parent"].as_u64(), Some(i as u64));
+                    assert_eq!(c["created_at"], r["split_at"], "children are created when their parent splits");
+                }
+            }
+        }
+        match r["parent"].as_u64() {
+            None => assert_eq!(i, 0, "only the root has no parent"),
+            Some(p) => assert!(p < i as u64, "region {i}'s parent {p} is listed after it"),
+        }
+    }
+    assert_eq!(summary["regions"].as_u64(), Some(list.len() as u64), "summary regions vs regions.json");
+    assert_eq!(summary["leaves"].as_u64(), Some(leaves), "summary leaves vs regions.json");
+}
+
+#[test]
+fn regions_split_and_keep_their_history() {
+    // A small g_max makes the tree split within 3000 steps.
+    let tmp = TempDir::new("regions");
+    let dir = tmp.join("run");
+    small_run(&tmp, &dir, "1", &["--set", "regions.g_max=5"]);
+    let s = read_json(&dir.join("summary.json"));
+    let regions = read_json(&dir.join("regions.json"));
+    assert_eq!(regions["g_max"], 5);
+    check_regions(&regions, 3000, &s);
+    assert!(s["regions"].as_u64().unwrap() >= 3, "no split with g_max = 5: {s}");
+    // goals.csv names the leaf each attempt went to: an existing region.
+    let n = s["regions"].as_u64().unwrap();
+    let modes: BTreeSet<String> = read_csv(&dir.join("goals.csv"))
+        .1
+        .into_iter()
+        .map(|r| {
+            if !r[3].is_empty() {
+                assert!(r[3].parse::<u64>().unwrap() < n, "goals.csv region {} not in regions.json", r[3]);
+            }
+            r[2].clone()
+        })
+        .collect();
+    let known: BTreeSet<String> =
+        ["uniform", "interest", "random", "lowest-competence"].iter().map(|s| s.to_string()).collect();
+    assert!(modes.is_subset(&known), "unexpected goal modes {modes:?}");
+    assert!(modes.contains("interest"), "mode 1 (interest) never used after splits: {modes:?}");
+}
+
+#[test]
+fn every_listed_preset_loads_with_show() {
+    let tmp = TempDir::new("presets");
+    let list = ok(&tmp.0, &["presets"]);
+    let names: Vec<&str> = list.lines().map(str::trim).filter(|l| !l.is_empty()).collect();
+    for expected in ["arm7-sagg-riac", "arm15-sagg-riac", "arm30-sagg-riac", "arm15-actuator-random"] {
+        assert!(names.contains(&expected), "`babble presets` does not list {expected}:\n{list}");
+    }
+    for name in &names {
+        let toml = ok(&tmp.0, &["show", name]);
+        assert!(
+            toml.lines().any(|l| l.trim() == format!("name = \"{name}\"")),
+            "`babble show {name}` does not print its name:\n{toml}"
+        );
+        assert!(toml.contains("[modes]") && toml.contains("[evaluation]"), "`babble show {name}`:\n{toml}");
+    }
+}
+
+#[test]
+fn show_applies_overrides() {
+    let tmp = TempDir::new("show");
+    let toml = ok(&tmp.0, &["show", "arm15-sagg-riac", "--set", "modes.p1=0.5", "--set", "modes.p2=0.4"]);
+    let lines: Vec<&str> = toml.lines().map(str::trim).collect();
+    assert!(lines.contains(&"p1 = 0.5") && lines.contains(&"p2 = 0.4") && lines.contains(&"p3 = 0.1"), "{toml}");
+}
+
+#[test]
+fn custom_assets_folder() {
+    // --assets points at another folder with its own presets and test goals.
+    let tmp = TempDir::new("assets");
+    let custom = tmp.join("my-assets");
+    std::fs::create_dir_all(custom.join("presets")).unwrap();
+    std::fs::create_dir_all(custom.join("test-goals")).unwrap();
+    std::fs::copy(assets().join("presets/arm7-sagg-riac.toml"), custom.join("presets/mini.toml")).unwrap();
+    let goals = ok(&tmp.0, &["test-goals", "--n", "10", "--seed", "7"]);
+    std::fs::write(custom.join("test-goals/arm-half-disc-100.csv"), goals).unwrap();
+    let a = custom.to_str().unwrap();
+    assert_eq!(ok(&tmp.0, &["presets", "--assets", a]).trim(), "mini");
+    let out = tmp.join("run");
+    ok(&tmp.0, &["run", "--assets", a, "--preset", "mini", "--steps", "500", "--set", "evaluation.every=250", "--out", out.to_str().unwrap(), "-q"]);
+    let s = read_json(&out.join("summary.json"));
+    assert_eq!(s["name"], "mini");
+    assert_eq!(s["final_evaluation"]["step"], 500);
+}
+
+// ---------------------------------------------------------------------------
+// Bad input is refused, naming what is wrong
+// ---------------------------------------------------------------------------
+
+/// `babble run --preset arm7-sagg-riac EXTRA` must fail, say `needle` on
+/// stderr, and leave no run folder behind. `--steps 1000` keeps a run that is
+/// wrongly accepted short (it would override `--set steps=…`, so the tests of
+/// `steps` pass `with_steps = false`).
+fn refused_with(with_steps: bool, extra: &[&str], needle: &str) -> String {
+    let tmp = TempDir::new("refused");
+    let out = tmp.join("run");
+    let mut args = vec!["run", "--preset", "arm7-sagg-riac", "-q", "--out", out.to_str().unwrap()];
+    if with_steps {
+        args.extend_from_slice(&["--steps", "1000"]);
+    }
+    args.extend_from_slice(extra);
+    let err = fails(&tmp.0, &args);
+    assert!(err.contains(needle), "stderr of `babble {}` does not mention `{needle}`:\n{err}", args.join(" "));
+    assert!(!out.join("summary.json").exists() && !out.join("config.toml").exists(), "a refused run wrote files");
+    err
+}
+
+fn refused(extra: &[&str], needle: &str) -> String {
+    refused_with(true, extra, needle)
+}
+
+#[test]
+fn unknown_preset_is_refused_with_the_known_ones() {
+    let tmp = TempDir::new("unknown-preset");
+    let err = fails(&tmp.0, &["run", "--preset", "arm7-no-such-strategy", "--steps", "10", "-q", "--out", tmp.join("r").to_str().unwrap()]);
+    assert!(err.contains("arm7-no-such-strategy"), "{err}");
+    assert!(err.contains("arm7-sagg-riac") && err.contains("arm15-sagg-riac"), "known presets not listed:\n{err}");
+    let err = fails(&tmp.0, &["show", "nope"]);
+    assert!(err.contains("nope") && err.contains("arm15-sagg-riac"), "{err}");
+}
+
+#[test]
+fn mode_probabilities_must_sum_to_one() {
+    refused(&["--set", "modes.p3=0.5"], "modes");
+}
+
+#[test]
+fn negative_steps_are_refused() {
+    refused_with(false, &["--set", "steps=-5"], "steps");
+}
+
+#[test]
+fn zero_steps_are_refused() {
+    refused_with(false, &["--set", "steps=0"], "steps");
+    refused_with(false, &["--steps", "0"], "steps");
+}
+
+#[test]
+fn nan_velocity_is_refused() {
+    refused(&["--set", "reaching.velocity=nan"], "reaching.velocity");
+}
+
+#[test]
+fn too_many_dofs_are_refused() {
+    refused(&["--set", "arm.dofs=1000"], "arm.dofs");
+}
+
+#[test]
+fn unknown_fields_are_refused() {
+    refused(&["--set", "stepz=3"], "stepz");
+    refused(&["--set", "arm.foo=1"], "foo");
+}
+
+#[test]
+fn malformed_override_is_refused() {
+    refused(&["--set", "modes.p1"], "modes.p1");
+}
+
+#[test]
+fn bad_overrides_are_refused_by_show_too() {
+    let tmp = TempDir::new("show-bad");
+    let err = fails(&tmp.0, &["show", "arm7-sagg-riac", "--set", "modes.p3=0.5"]);
+    assert!(err.contains("modes"), "{err}");
+}
+
+#[test]
+fn an_existing_run_is_kept_without_force_and_replaced_with_it() {
+    let tmp = TempDir::new("force");
+    let dir = tmp.join("run");
+    small_run(&tmp, &dir, "1", &[]);
+    let before: Vec<Vec<u8>> = RUN_FILES.iter().map(|f| read(&dir.join(f))).collect();
+
+    let d = dir.to_str().unwrap();
+    let err = fails(&tmp.0, &["run", "--preset", "arm7-sagg-riac", "--steps", "1000", "--seed", "2", "--out", d, "-q"]);
+    assert!(err.contains("--force"), "the refusal does not say how to overwrite:\n{err}");
+    for (f, old) in RUN_FILES.iter().zip(&before) {
+        assert!(&read(&dir.join(f)) == old, "{f} changed although the run was refused");
+    }
+
+    // With --force the folder holds the new run, identical to a fresh one.
+    ok(&tmp.0, &["run", "--preset", "arm7-sagg-riac", "--steps", "1000", "--seed", "2", "--out", d, "-q", "--force"]);
+    let fresh = tmp.join("fresh");
+    ok(&tmp.0, &["run", "--preset", "arm7-sagg-riac", "--steps", "1000", "--seed", "2", "--out", fresh.to_str().unwrap(), "-q"]);
+    assert_eq!(files_in(&dir), files_in(&fresh));
+    for f in RUN_FILES {
+        assert!(read(&dir.join(f)) == read(&fresh.join(f)), "{f}: --force left traces of the old run");
+    }
+}
+
+// ---------------------------------------------------------------------------
+// compare
+// ---------------------------------------------------------------------------
+
+#[test]
+fn compare_writes_table_curves_and_figures() {
+    let tmp = TempDir::new("compare");
+    let out = tmp.join("cmp");
+    let o = out.to_str().unwrap();
+    let args = [
+        "compare", "--strategies", "sagg-riac,actuator-random", "--dofs", "7", "--seeds", "2", "--steps", "2000", "--set",
+        EVERY, "--jobs", "2", "--out", o, "--quiet",
+    ];
+    ok(&tmp.0, &args);
+
+    let table = read_str(&out.join("compare.md"));
+    for s in ["sagg-riac", "actuator-random"] {
+        assert!(table.lines().any(|l| l.starts_with("| 7 |") && l.contains(&format!(" {s} "))), "{s} missing:\n{table}");
+    }
+
+    let (header, rows) = read_csv(&out.join("runs.csv"));
+    assert_eq!(&header[..4], ["strategy", "dofs", "seed", "steps"]);
+    assert_eq!(rows.len(), 4, "2 strategies × 1 DOF × 2 seeds");
+    let cells: BTreeSet<(String, String)> = rows.iter().map(|r| (r[0].clone(), r[2].clone())).collect();
+    assert_eq!(cells.len(), 4, "duplicate rows in runs.csv: {rows:?}");
+    assert!(rows.iter().all(|r| r[1] == "7" && r[3] == "2000"), "{rows:?}");
+
+    let (header, rows) = read_csv(&out.join("curves.csv"));
+    assert_eq!(&header[..3], ["strategy", "dofs", "step"]);
+    assert_eq!(rows.len(), 2 * 3, "2 strategies × evaluation at 0, 1000, 2000");
+
+    for f in ["fig7-error-curves.png", "fig7-error-curves.svg", "fig6-goals-7dof.png"] {
+        let p = out.join(f);
+        assert!(p.is_file() && std::fs::metadata(&p).unwrap().len() > 0, "{f} missing or empty");
+    }
+    assert!(read(&out.join("fig7-error-curves.png")).starts_with(b"\x89PNG"), "not a PNG");
+    assert!(read_str(&out.join("fig7-error-curves.svg")).contains("<svg"), "not an SVG");
+
+    // Each run of the grid is an ordinary run folder, the same as `babble run`.
+    let one = out.join("runs/arm7-sagg-riac-s2");
+    assert_eq!(files_in(&one), RUN_FILES.iter().map(|s| s.to_string()).collect());
+    let single = tmp.join("single");
+    ok(
+        &tmp.0,
+        &["run", "--preset", "arm7-sagg-riac", "--steps", "2000", "--seed", "2", "--set", EVERY, "--out", single.to_str().unwrap(), "-q"],
+    );
+    for f in RUN_FILES {
+        assert!(read(&one.join(f)) == read(&single.join(f)), "{f}: compare's run differs from `babble run`'s");
+    }
+}
+
+#[test]
+fn compare_refuses_unknown_strategy_and_missing_presets() {
+    let tmp = TempDir::new("compare-bad");
+    let o = tmp.join("cmp");
+    let o = o.to_str().unwrap();
+    let err = fails(&tmp.0, &["compare", "--strategies", "bogus", "--dofs", "7", "--seeds", "1", "--steps", "10", "--out", o, "-q"]);
+    assert!(err.contains("bogus"), "{err}");
+    // There are no 3-DOF presets.
+    let err = fails(&tmp.0, &["compare", "--strategies", "sagg-riac", "--dofs", "3", "--seeds", "1", "--steps", "10", "--out", o, "-q"]);
+    assert!(err.contains("arm3-sagg-riac"), "{err}");
+}
+
+// ---------------------------------------------------------------------------
+// test-goals
+// ---------------------------------------------------------------------------
+
+#[test]
+fn test_goals_are_reproducible_and_in_the_half_disc() {
+    let tmp = TempDir::new("test-goals");
+    let a = ok(&tmp.0, &["test-goals", "--n", "50", "--radius", "50", "--seed", "3"]);
+    let b = ok(&tmp.0, &["test-goals", "--n", "50", "--radius", "50", "--seed", "3"]);
+    assert_eq!(a, b);
+    let c = ok(&tmp.0, &["test-goals", "--n", "50", "--radius", "50", "--seed", "4"]);
+    assert_ne!(a, c);
+    let mut lines = a.lines();
+    assert_eq!(lines.next(), Some("x,y"));
+    let points: Vec<(f64, f64)> = lines
+        .map(|l| {
+            let (x, y) = l.split_once(',').expect("x,y");
+            (x.parse().unwrap(), y.parse().unwrap())
+        })
+        .collect();
+    assert_eq!(points.len(), 50);
+    for (x, y) in points {
+        assert!(x >= 0.0 && x.hypot(y) <= 50.0, "({x}, {y}) outside the half disc");
+    }
+    // --out writes the same as standard output.
+    let f = tmp.join("g.csv");
+    ok(&tmp.0, &["test-goals", "--n", "50", "--radius", "50", "--seed", "3", "--out", f.to_str().unwrap()]);
+    assert_eq!(read_str(&f), a);
+    // The default set is the one shipped in assets/.
+    let default = ok(&tmp.0, &["test-goals"]);
+    assert_eq!(default, read_str(&assets().join("test-goals/arm-half-disc-100.csv")));
+}
+
+#[test]
+fn set_seed_is_honoured_by_run() {
+    let tmp = TempDir::new("set-seed");
+    let dir = tmp.join("run");
+    ok(&tmp.0, &["run", "--preset", "arm7-sagg-riac", "--steps", "500", "--set", "seed=5", "--out", dir.to_str().unwrap(), "-q"]);
+    let s = read_json(&dir.join("summary.json"));
+    assert_eq!(s["seed"], 5, "--set seed=5 was ignored");
+}
+
+#[test]
+fn test_goals_refuses_a_bad_radius() {
+    let tmp = TempDir::new("radius");
+    fails(&tmp.0, &["test-goals", "--n", "3", "--radius=nan"]);
+    fails(&tmp.0, &["test-goals", "--n", "3", "--radius", "-1"]);
+    fails(&tmp.0, &["test-goals", "--n", "0"]);
+}
