@@ -55,7 +55,7 @@ fn learned_arm(dofs: usize, steps: u64) -> ArmLearner {
         IndexKind::KdTree,
         steps,
         vec![],
-        0,
+        &c.evaluation,
     );
     let mut strategy = strategy::build(StrategyKind::SaggRiac, &learner, c.modes, c.regions);
     let mut rng = Rng::seed_from_u64(1);

@@ -141,6 +141,7 @@ impl Config {
         if !(c.min.is_finite() && c.min < c.epsilon) {
             return Err(err("competence.min", format!("{} must be finite and below competence.epsilon", c.min)));
         }
+        at_least("evaluation.timeout", self.evaluation.timeout.into(), 1)?;
         at_least("regions.g_max", self.regions.g_max as u64, 2)?;
         at_least("regions.zeta", self.regions.zeta as u64, 2)?;
         self.modes.validate().map_err(|e| match e {

@@ -25,11 +25,40 @@ pub struct EvaluationConfig {
     pub every: u64,
     /// The test-goal file, relative to `assets/test-goals/` (the engine receives the points).
     pub test_goals: String,
+    /// Micro-actions allowed per (sub-)goal when reaching a test goal. Kept
+    /// apart from the learning timeout so that changing how long the learner
+    /// persists does not change the yardstick it is measured with.
+    pub timeout: u32,
 }
 
 impl Default for EvaluationConfig {
     fn default() -> Self {
-        Self { every: 10_000, test_goals: "arm-half-disc-100.csv".into() }
+        Self { every: 10_000, test_goals: "arm-half-disc-100.csv".into(), timeout: 100 }
+    }
+}
+
+/// When evaluations fall due: at step 0, every `every` steps (0: never in
+/// between) and at the last step of the budget — each step at most once.
+#[derive(Clone, Debug)]
+pub struct Schedule {
+    every: u64,
+    budget: u64,
+    last: Option<u64>,
+}
+
+impl Schedule {
+    pub fn new(every: u64, budget: u64) -> Self {
+        Self { every, budget, last: None }
+    }
+
+    /// Whether an evaluation is due at `step` and not yet done; marks it done.
+    pub fn take(&mut self, step: u64) -> bool {
+        let due = step == 0 || (self.every > 0 && step % self.every == 0) || step == self.budget;
+        let fresh = self.last != Some(step);
+        if due && fresh {
+            self.last = Some(step);
+        }
+        due && fresh
     }
 }
 
@@ -62,6 +91,15 @@ pub fn half_disc_goals(n: usize, r: f64, rng: &mut Rng) -> Vec<[f64; 2]> {
 mod tests {
     use super::*;
     use rand::SeedableRng;
+
+    #[test]
+    fn schedule_at_zero_multiples_and_the_end_once() {
+        let mut s = Schedule::new(500, 1200);
+        let due: Vec<u64> = (0..=1200).chain([1200]).filter(|&t| s.take(t)).collect();
+        assert_eq!(due, vec![0, 500, 1000, 1200]);
+        let mut only_ends = Schedule::new(0, 10);
+        assert_eq!((0..=10).filter(|&t| only_ends.take(t)).collect::<Vec<_>>(), vec![0, 10]);
+    }
 
     #[test]
     fn mean_and_median() {

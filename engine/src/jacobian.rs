@@ -5,7 +5,7 @@
 
 use nalgebra::DMatrix;
 
-use crate::memory::{Memory, Neighbour};
+use crate::memory::{Memory, Neighbour, NeighbourCursor};
 
 /// Singular values of J below this fraction of the largest are treated as zero
 /// in J⁺: directions the local data barely excites (the radial direction of the
@@ -20,8 +20,8 @@ const RIDGE: f64 = 1e-6;
 #[derive(Debug)]
 pub struct LocalJacobian {
     neighbours: Vec<Neighbour>,
-    /// The previous estimate's neighbours: hints that bound the next search.
-    hints: Vec<usize>,
+    /// Consecutive estimates are at nearby postures: their searches share a cache.
+    cursor: NeighbourCursor,
     /// k × n: the neighbours' Δθ, one per row.
     a: DMatrix<f64>,
     /// k × m: their Δx.
@@ -36,7 +36,7 @@ impl LocalJacobian {
     pub fn new(joints: usize, outcome_dims: usize) -> Self {
         Self {
             neighbours: Vec::new(),
-            hints: Vec::new(),
+            cursor: NeighbourCursor::new(),
             a: DMatrix::zeros(0, joints),
             b: DMatrix::zeros(0, outcome_dims),
             j: DMatrix::zeros(outcome_dims, joints),
@@ -53,9 +53,7 @@ impl LocalJacobian {
         if memory.len() < min_samples.max(1) {
             return false;
         }
-        memory.nearest_hinted(key, k, &self.hints, &mut self.neighbours);
-        self.hints.clear();
-        self.hints.extend(self.neighbours.iter().map(|n| n.id));
+        memory.nearest_with(&mut self.cursor, key, k, &mut self.neighbours);
         let (m, n) = self.j.shape();
         let rows = self.neighbours.len();
         self.a.resize_mut(rows, n, 0.0);

@@ -42,7 +42,6 @@ impl Run {
     /// Validates `config` and builds the run; `test_goals` are the evaluation set.
     pub fn new(config: Config, test_goals: Vec<[f64; 2]>) -> Result<Self, ConfigError> {
         config.validate()?;
-        let every = config.evaluation.every;
         let learner: Box<dyn Learner> = match config.body {
             BodyKind::Arm => Box::new(ArmLearner::new(
                 &config.arm,
@@ -51,7 +50,7 @@ impl Run {
                 config.memory.index,
                 config.steps,
                 test_goals,
-                every,
+                &config.evaluation,
             )),
             BodyKind::EpisodicArm => Box::new(EpisodicArmLearner::new(
                 &config.arm,
@@ -60,7 +59,7 @@ impl Run {
                 config.memory.index,
                 config.steps,
                 test_goals,
-                every,
+                &config.evaluation,
             )),
         };
         let strategy = strategy::build(config.strategy, learner.as_ref(), config.modes, config.regions);

@@ -9,7 +9,7 @@ use super::{Attempt, Learner, MotorSpace};
 use crate::Rng;
 use crate::body::{ArmConfig, PlanarArm};
 use crate::competence::{CompetenceParams, competence};
-use crate::evaluation::{EvaluationPoint, summarize};
+use crate::evaluation::{EvaluationConfig, EvaluationPoint, Schedule, summarize};
 use crate::jacobian::LocalJacobian;
 use crate::memory::{IndexKind, Memory};
 use crate::space::{Bounds, distance};
@@ -88,8 +88,8 @@ pub struct ArmLearner {
     goals_since_rest: u32,
     babbles_since_rest: u64,
     test_goals: Vec<[f64; 2]>,
-    eval_every: u64,
-    last_eval: Option<u64>,
+    schedule: Schedule,
+    eval_timeout: u32,
     evaluations: Vec<EvaluationPoint>,
     // Scratch buffers of the hot path, so that a micro-action does not allocate.
     command: Vec<f64>,
@@ -105,7 +105,7 @@ impl ArmLearner {
         index: IndexKind,
         budget: u64,
         test_goals: Vec<[f64; 2]>,
-        eval_every: u64,
+        evaluation: &EvaluationConfig,
     ) -> Self {
         let body = PlanarArm::new(arm);
         let n = body.dofs();
@@ -127,8 +127,8 @@ impl ArmLearner {
             goals_since_rest: 0,
             babbles_since_rest: 0,
             test_goals,
-            eval_every,
-            last_eval: None,
+            schedule: Schedule::new(evaluation.every, budget),
+            eval_timeout: evaluation.timeout,
             evaluations: Vec::new(),
             command: vec![0.0; n],
             moved: vec![0.0; n],
@@ -137,7 +137,9 @@ impl ArmLearner {
             params,
             competence,
         };
-        learner.evaluate();
+        if learner.schedule.take(0) {
+            learner.evaluate();
+        }
         learner
     }
 
@@ -194,7 +196,7 @@ impl ArmLearner {
             self.memory.push(&self.key, &self.moved, &dx);
         }
         self.steps += 1;
-        if (self.eval_every > 0 && self.steps % self.eval_every == 0) || self.steps == self.budget {
+        if self.schedule.take(self.steps) {
             self.evaluate();
         }
         Some(dx)
@@ -247,14 +249,10 @@ impl ArmLearner {
         }
     }
 
-    /// Reaches each test goal with the learned model only and records the
-    /// errors; a no-op if this step was already evaluated.
+    /// Reaches each test goal with the learned model only (no exploration, no
+    /// learning, the arm's own state untouched) and records the errors.
     fn evaluate(&mut self) {
-        if self.last_eval == Some(self.steps) {
-            return;
-        }
-        self.last_eval = Some(self.steps);
-        let Self { body, memory, eval_jacobian, params, test_goals, key, .. } = self;
+        let Self { body, memory, eval_jacobian, params, test_goals, key, eval_timeout, .. } = self;
         let mut theta = body.rest();
         let mut errors = Vec::with_capacity(test_goals.len());
         for (i, goal) in test_goals.iter().enumerate() {
@@ -265,7 +263,7 @@ impl ArmLearner {
             let start = hand;
             for k in 1..=params.subgoals {
                 let target = along(start, *goal, k, params.subgoals);
-                for _ in 0..params.timeout {
+                for _ in 0..*eval_timeout {
                     match plan(params, memory, eval_jacobian, &theta, hand, target, 1, key) {
                         Plan::Move(_) => {
                             body.actuate(&mut theta, key);
@@ -429,7 +427,8 @@ mod tests {
     fn learner(dofs: usize, budget: u64) -> ArmLearner {
         let arm = ArmConfig { dofs, ..ArmConfig::default() };
         let goals = vec![[30.0, 10.0], [40.0, -20.0]];
-        ArmLearner::new(&arm, ReachingParams::default(), CompetenceParams::default(), IndexKind::Kiddo, budget, goals, 500)
+        let evaluation = EvaluationConfig { every: 500, ..EvaluationConfig::default() };
+        ArmLearner::new(&arm, ReachingParams::default(), CompetenceParams::default(), IndexKind::Kiddo, budget, goals, &evaluation)
     }
 
     /// A reachable goal near the rest hand is reached by learning alone: the

@@ -14,7 +14,7 @@ use super::{Attempt, Learner, MotorSpace};
 use crate::Rng;
 use crate::body::{ArmConfig, PlanarArm};
 use crate::competence::{CompetenceParams, competence};
-use crate::evaluation::{EvaluationPoint, summarize};
+use crate::evaluation::{EvaluationConfig, EvaluationPoint, Schedule, summarize};
 use crate::memory::{IndexKind, Memory, Neighbour, NeighbourIndex, index};
 use crate::space::{Bounds, distance};
 
@@ -49,8 +49,7 @@ pub struct EpisodicArmLearner {
     steps: u64,
     budget: u64,
     test_goals: Vec<[f64; 2]>,
-    eval_every: u64,
-    last_eval: Option<u64>,
+    schedule: Schedule,
     evaluations: Vec<EvaluationPoint>,
     neighbours: Vec<Neighbour>,
 }
@@ -63,7 +62,7 @@ impl EpisodicArmLearner {
         index_kind: IndexKind,
         budget: u64,
         test_goals: Vec<[f64; 2]>,
-        eval_every: u64,
+        evaluation: &EvaluationConfig,
     ) -> Self {
         let body = PlanarArm::new(arm);
         let n = body.dofs();
@@ -80,15 +79,16 @@ impl EpisodicArmLearner {
             steps: 0,
             budget,
             test_goals,
-            eval_every,
-            last_eval: None,
+            schedule: Schedule::new(evaluation.every, budget),
             evaluations: Vec::new(),
             neighbours: Vec::new(),
             body,
             params,
             competence,
         };
-        learner.evaluate();
+        if learner.schedule.take(0) {
+            learner.evaluate();
+        }
         learner
     }
 
@@ -103,7 +103,7 @@ impl EpisodicArmLearner {
         self.inverse.push(&self.hand, &self.theta, &self.hand);
         self.forward.insert(&self.theta);
         self.steps += 1;
-        if (self.eval_every > 0 && self.steps % self.eval_every == 0) || self.steps == self.budget {
+        if self.schedule.take(self.steps) {
             self.evaluate();
         }
         Some(self.hand)
@@ -119,10 +119,6 @@ impl EpisodicArmLearner {
     }
 
     fn evaluate(&mut self) {
-        if self.last_eval == Some(self.steps) {
-            return;
-        }
-        self.last_eval = Some(self.steps);
         let mut errors = Vec::with_capacity(self.test_goals.len());
         let mut neighbours = Vec::new();
         for goal in &self.test_goals {
@@ -223,7 +219,7 @@ mod tests {
             IndexKind::Kiddo,
             2_000,
             vec![[20.0, 20.0]],
-            1_000,
+            &EvaluationConfig { every: 1_000, ..EvaluationConfig::default() },
         );
         let mut rng = Rng::seed_from_u64(3);
         let mut attempts = Vec::new();

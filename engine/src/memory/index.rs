@@ -72,7 +72,7 @@ fn kiddo_for(dims: usize) -> Box<dyn NeighbourIndex> {
 
 /// Keeps `out` as the k best (smallest dist2) seen so far, sorted.
 #[inline]
-fn offer(out: &mut Vec<Neighbour>, k: usize, id: usize, dist2: f64) {
+pub(crate) fn offer(out: &mut Vec<Neighbour>, k: usize, id: usize, dist2: f64) {
     if out.len() == k {
         if dist2 >= out[k - 1].dist2 {
             return;

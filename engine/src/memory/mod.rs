@@ -7,6 +7,9 @@
 
 pub mod index;
 
+mod cursor;
+
+pub use cursor::NeighbourCursor;
 pub use index::{IndexKind, Neighbour, NeighbourIndex};
 
 /// Append-only sample store with a nearest-neighbour index over the keys.
@@ -68,38 +71,18 @@ impl Memory {
         self.index.nearest(key, k, out);
     }
 
-    pub fn key(&self, i: usize) -> &[f64] {
-        &self.keys[i * self.key_dims..(i + 1) * self.key_dims]
+    /// The same answer as [`Self::nearest`], through a caller's cursor that
+    /// remembers the neighbourhood of its previous query (see [`NeighbourCursor`]).
+    pub fn nearest_with(&self, cursor: &mut NeighbourCursor, key: &[f64], k: usize, out: &mut Vec<Neighbour>) {
+        cursor.nearest(self, key, k, out);
     }
 
-    /// The k nearest samples to `key`, searching only as far as the k-th
-    /// nearest of the `hints` (sample ids the caller expects to be close, such
-    /// as the previous query's neighbours) and of the newest samples: consecutive
-    /// queries of a moving arm are close, so this bound prunes most of the index
-    /// while the answer stays exact.
-    pub fn nearest_hinted(&self, key: &[f64], k: usize, hints: &[usize], out: &mut Vec<Neighbour>) {
-        const NEWEST: usize = 8;
-        let n = self.len();
-        let mut bound = [f64::INFINITY; 64];
-        let k_b = k.min(bound.len());
-        let mut seen = 0;
-        let newest = n.saturating_sub(NEWEST)..n;
-        for id in hints.iter().copied().filter(|id| !newest.contains(id)).chain(newest.clone()) {
-            let d: f64 = self.key(id).iter().zip(key).map(|(a, b)| (a - b) * (a - b)).sum();
-            seen += 1;
-            // Keep the k_b smallest distances, sorted.
-            if d < bound[k_b - 1] {
-                let at = bound[..k_b].partition_point(|b| *b <= d);
-                bound.copy_within(at..k_b - 1, at + 1);
-                bound[at] = d;
-            }
-        }
-        if k > 0 && k == k_b && seen >= k && bound[k - 1].is_finite() {
-            // Inclusive of the bound itself, with room for rounding.
-            self.index.nearest_within(key, k, bound[k - 1] * (1.0 + 1e-9), out);
-        } else {
-            self.index.nearest(key, k, out);
-        }
+    pub(crate) fn index(&self) -> &dyn NeighbourIndex {
+        self.index.as_ref()
+    }
+
+    pub fn key(&self, i: usize) -> &[f64] {
+        &self.keys[i * self.key_dims..(i + 1) * self.key_dims]
     }
 
     pub fn command(&self, i: usize) -> &[f64] {

@@ -49,6 +49,10 @@ pub struct CompareArgs {
     /// Replace earlier runs in the output folder.
     #[arg(long)]
     pub force: bool,
+    /// Keep finished runs whose folder holds the same config (an interrupted
+    /// or extended comparison picks up where it stopped); rerun the others.
+    #[arg(long, conflicts_with = "force")]
+    pub resume: bool,
     /// No progress bar, and the table goes only to compare.md.
     #[arg(long, short)]
     pub quiet: bool,
@@ -92,13 +96,17 @@ pub fn main(args: CompareArgs) -> Result<()> {
                 let config = assets::load_config(&assets, &preset, &o)?;
                 let goals = assets::test_goals(&assets, &config.evaluation.test_goals)?;
                 let dir = args.out.join("runs").join(format!("{preset}-s{seed}"));
-                run_folder::prepare(&dir, args.force)?;
+                let finished = args.resume.then(|| finished_run(&dir, &config)).flatten();
+                if finished.is_none() {
+                    run_folder::prepare(&dir, args.force || args.resume)?;
+                }
                 cells.push(Cell { strategy: strategy.clone(), dofs, seed, dir });
-                configs.push((config, goals));
+                configs.push((config, goals, finished));
             }
         }
     }
-    let total: u64 = configs.iter().map(|(c, _)| c.steps).sum();
+    let total: u64 = configs.iter().filter(|c| c.2.is_none()).map(|(c, _, _)| c.steps).sum();
+    let reused = configs.iter().filter(|c| c.2.is_some()).count();
     let bar = if args.quiet { indicatif::ProgressBar::hidden() } else { progress_bar(total) };
     let done = AtomicU64::new(0);
     let pool = rayon::ThreadPoolBuilder::new().num_threads(args.jobs.unwrap_or(0)).build()?;
@@ -107,7 +115,10 @@ pub fn main(args: CompareArgs) -> Result<()> {
         cells
             .par_iter()
             .zip(configs.into_par_iter())
-            .map(|(cell, (config, goals))| {
+            .map(|(cell, (config, goals, finished))| {
+                if let Some(summary) = finished {
+                    return Ok(Outcome { summary, curve: read_curve(&cell.dir)? });
+                }
                 let mut seen = 0;
                 let summary = execute(config, goals, &cell.dir, |s| {
                     bar.set_position(done.fetch_add(s - seen, Ordering::Relaxed) + s - seen);
@@ -127,8 +138,23 @@ pub fn main(args: CompareArgs) -> Result<()> {
     if !args.quiet {
         print!("{}", report.markdown);
     }
-    eprintln!("{} runs, {} steps in {:.1} s; report in {}", cells.len(), total, secs, args.out.display());
+    eprintln!(
+        "{} runs ({reused} reused), {} steps run in {:.1} s; report in {}",
+        cells.len(),
+        total,
+        secs,
+        args.out.display()
+    );
     Ok(())
+}
+
+/// The summary of a finished run in `dir`, if its config is `config`.
+fn finished_run(dir: &Path, config: &babble_engine::Config) -> Option<Summary> {
+    let old: babble_engine::Config = toml::from_str(&std::fs::read_to_string(dir.join("config.toml")).ok()?).ok()?;
+    if &old != config {
+        return None;
+    }
+    serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).ok()?).ok()
 }
 
 fn read_curve(dir: &Path) -> Result<Vec<EvaluationPoint>> {
