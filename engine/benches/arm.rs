@@ -9,6 +9,7 @@ use std::time::Instant;
 use babble_engine::learner::arm::{ArmLearner, ReachingParams};
 use babble_engine::learner::Learner;
 use babble_engine::memory::index::{self, IndexKind, Neighbour};
+use babble_engine::memory::{Memory, NeighbourCursor};
 use babble_engine::strategy::{self, StrategyKind};
 use babble_engine::{Config, Rng, Run};
 use rand::{Rng as _, SeedableRng};
@@ -69,8 +70,11 @@ fn learned_arm(dofs: usize, steps: u64) -> ArmLearner {
 
 fn index_section() {
     println!("\n## Nearest-neighbour index (15 DOF, k = 20, keys of a real SAGG-RIAC run)\n");
-    println!("| samples | index | insert all (ms) | query (µs) | same neighbours as brute force |");
-    println!("|---|---|---|---|---|");
+    println!("Scattered: 2 000 queries at random stored postures, moved by ±0.005 rad.");
+    println!("Along paths: 2 000 queries following stored trajectories (50 runs of 40");
+    println!("consecutive postures), as the controller asks them, with and without a cursor.\n");
+    println!("| samples | index | insert all (ms) | scattered query (µs) | along paths (µs) | along paths with cursor (µs) | cursor hits | same neighbours as brute force |");
+    println!("|---|---|---|---|---|---|---|---|");
     for steps in [20_000u64, 200_000] {
         let learner = learned_arm(15, steps);
         let memory = learner.memory();
@@ -99,6 +103,27 @@ fn index_section() {
                 found.push(out.iter().map(|nb| nb.id).collect::<Vec<_>>());
             }
             let query_us = t.elapsed().as_secs_f64() * 1e6 / queries.len() as f64;
+            // Along paths, on a memory holding the same keys under this index.
+            let mut mem = Memory::new(kind, 15, 1, 1);
+            for i in 0..n {
+                mem.push(memory.key(i), &[0.0], &[0.0]);
+            }
+            let path: Vec<usize> = (0..50).flat_map(|r| {
+                let start = (r * 7919) % (n - 40);
+                start..start + 40
+            }).collect();
+            let t = Instant::now();
+            for &j in &path {
+                mem.nearest(mem.key(j), 20, &mut out);
+            }
+            let plain_us = t.elapsed().as_secs_f64() * 1e6 / path.len() as f64;
+            let mut cursor = NeighbourCursor::new();
+            let t = Instant::now();
+            for &j in &path {
+                mem.nearest_with(&mut cursor, mem.key(j), 20, &mut out);
+            }
+            let cursor_us = t.elapsed().as_secs_f64() * 1e6 / path.len() as f64;
+            let hits = format!("{:.0} %", 100.0 * cursor.hits as f64 / (cursor.hits + cursor.misses) as f64);
             let same = if reference.is_empty() {
                 reference = found;
                 "(reference)".to_owned()
@@ -106,7 +131,7 @@ fn index_section() {
                 let agree = found.iter().zip(&reference).filter(|(a, b)| a == b).count();
                 format!("{agree}/{}", queries.len())
             };
-            println!("| {n} | {kind:?} | {insert_ms:.1} | {query_us:.2} | {same} |");
+            println!("| {n} | {kind:?} | {insert_ms:.1} | {query_us:.2} | {plain_us:.2} | {cursor_us:.2} | {hits} | {same} |");
         }
     }
 }

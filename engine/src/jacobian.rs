@@ -5,7 +5,7 @@
 
 use nalgebra::DMatrix;
 
-use crate::memory::{Memory, Neighbour, NeighbourCursor};
+use crate::memory::{Memory, Neighbour};
 
 /// Singular values of J below this fraction of the largest are treated as zero
 /// in J⁺: directions the local data barely excites (the radial direction of the
@@ -20,8 +20,6 @@ const RIDGE: f64 = 1e-6;
 #[derive(Debug)]
 pub struct LocalJacobian {
     neighbours: Vec<Neighbour>,
-    /// Consecutive estimates are at nearby postures: their searches share a cache.
-    cursor: NeighbourCursor,
     /// k × n: the neighbours' Δθ, one per row.
     a: DMatrix<f64>,
     /// k × m: their Δx.
@@ -36,7 +34,6 @@ impl LocalJacobian {
     pub fn new(joints: usize, outcome_dims: usize) -> Self {
         Self {
             neighbours: Vec::new(),
-            cursor: NeighbourCursor::new(),
             a: DMatrix::zeros(0, joints),
             b: DMatrix::zeros(0, outcome_dims),
             j: DMatrix::zeros(outcome_dims, joints),
@@ -53,7 +50,7 @@ impl LocalJacobian {
         if memory.len() < min_samples.max(1) {
             return false;
         }
-        memory.nearest_with(&mut self.cursor, key, k, &mut self.neighbours);
+        memory.nearest(key, k, &mut self.neighbours);
         let (m, n) = self.j.shape();
         let rows = self.neighbours.len();
         self.a.resize_mut(rows, n, 0.0);

@@ -6,8 +6,14 @@
 //! farthest of them. Every other sample is at least `r` from that centre, so
 //! at least `r − ‖q − centre‖` from a new query q: when the k-th nearest among
 //! the kept samples and those stored since is closer than that, it is the exact
-//! answer and the index is not asked. Measured on the 15-DOF arm's own query
-//! stream, about 85 % of queries are answered so (docs/benchmarks.md).
+//! answer and the index is not asked.
+//!
+//! Measured (docs/benchmarks.md, `cargo bench -p babble-engine --bench arm --
+//! index`): 86 % of the controller's queries hit, which makes queries faster at
+//! 20 000 samples (5.8 µs against 9.0 with the k-d tree) but slower at 200 000
+//! (58 against 39), where a 64-nearest refetch costs far more than a
+//! 20-nearest query. The controller therefore queries the index directly; the
+//! cursor stays for streams over small memories and for the benchmark.
 
 use super::{Memory, Neighbour, index::offer};
 
@@ -71,23 +77,10 @@ impl NeighbourCursor {
             }
         }
         self.misses += 1;
-        // The fetch-th nearest among samples we hold bounds the fetch.
-        let mut bound2 = f64::INFINITY;
-        if usable {
-            self.scratch.clear();
-            for id in self.candidates.iter().copied().chain(self.stored_at..n) {
-                offer(&mut self.scratch, fetch, id, dist2(memory.key(id), query));
-            }
-            if self.scratch.len() == fetch {
-                bound2 = self.scratch[fetch - 1].dist2 * (1.0 + 1e-9);
-            }
-        }
-        let index = memory.index();
-        if bound2.is_finite() {
-            index.nearest_within(query, fetch, bound2, &mut self.scratch);
-        } else {
-            index.nearest(query, fetch, &mut self.scratch);
-        }
+        // A plain k-nearest search: bounding it by what the candidates give was
+        // measured slower, since the bound is loose and a radius search then
+        // visits every sample inside it.
+        memory.index().nearest(query, fetch, &mut self.scratch);
         self.centre.clear();
         self.centre.extend_from_slice(query);
         self.stored_at = n;

@@ -38,13 +38,6 @@ pub trait NeighbourIndex: Send + Sync {
     fn insert(&mut self, point: &[f64]);
     /// Writes the `k` nearest points to `query` into `out`, nearest first.
     fn nearest(&self, query: &[f64], k: usize, out: &mut Vec<Neighbour>);
-    /// The same, given that at least `k` points lie within squared distance
-    /// `bound2` of `query` (a bound the caller knows from points it already has):
-    /// the search may ignore everything farther, which prunes most of a tree.
-    fn nearest_within(&self, query: &[f64], k: usize, bound2: f64, out: &mut Vec<Neighbour>) {
-        let _ = bound2;
-        self.nearest(query, k, out);
-    }
     fn heap_bytes(&self) -> usize;
 }
 
@@ -115,19 +108,6 @@ impl NeighbourIndex for BruteForce {
         }
     }
 
-    fn nearest_within(&self, query: &[f64], k: usize, bound2: f64, out: &mut Vec<Neighbour>) {
-        out.clear();
-        if k == 0 {
-            return;
-        }
-        for (id, p) in self.points.chunks_exact(self.dims).enumerate() {
-            let d: f64 = p.iter().zip(query).map(|(a, b)| (a - b) * (a - b)).sum();
-            if d <= bound2 {
-                offer(out, k, id, d);
-            }
-        }
-    }
-
     fn heap_bytes(&self) -> usize {
         8 * self.points.capacity()
     }
@@ -175,18 +155,6 @@ impl<const K: usize> NeighbourIndex for Kiddo<K> {
         }
     }
 
-    fn nearest_within(&self, query: &[f64], k: usize, bound2: f64, out: &mut Vec<Neighbour>) {
-        out.clear();
-        let Some(k) = std::num::NonZero::new(k) else { return };
-        if self.len == 0 {
-            return;
-        }
-        let q = self.padded(query);
-        for n in self.tree.nearest_n_within::<kiddo::SquaredEuclidean>(&q, bound2, k, true) {
-            out.push(Neighbour { id: n.item as usize, dist2: n.distance });
-        }
-    }
-
     fn heap_bytes(&self) -> usize {
         // Points and ids in buckets of 32 that are on average ~¾ full.
         self.len * (8 * K + 4) * 4 / 3
@@ -224,17 +192,6 @@ impl NeighbourIndex for DynKdTree {
         out.extend(found.into_iter().map(|(d, &id)| Neighbour { id: id as usize, dist2: d }));
     }
 
-    fn nearest_within(&self, query: &[f64], k: usize, bound2: f64, out: &mut Vec<Neighbour>) {
-        out.clear();
-        if k == 0 || self.tree.size() == 0 {
-            return;
-        }
-        let found = self.tree.within(query, bound2, &kdtree::distance::squared_euclidean).expect("finite query");
-        for (d, &id) in found {
-            offer(out, k, id as usize, d);
-        }
-    }
-
     fn heap_bytes(&self) -> usize {
         self.tree.size() * (8 * self.dims + 24 + 4)
     }
@@ -266,36 +223,6 @@ mod tests {
                     let ids = |v: &[Neighbour]| v.iter().map(|n| n.id).collect::<Vec<_>>();
                     assert_eq!(ids(&got), ids(&want), "dims {dims}");
                 }
-            }
-        }
-    }
-
-    /// Given a valid bound, the bounded search finds exactly the k nearest.
-    #[test]
-    fn bounded_search_is_exact() {
-        let mut rng = crate::Rng::seed_from_u64(12);
-        let dims = 15;
-        let mut all: Vec<Box<dyn NeighbourIndex>> =
-            [IndexKind::BruteForce, IndexKind::Kiddo, IndexKind::KdTree].map(|k| build(k, dims)).into();
-        let mut points = Vec::new();
-        for _ in 0..5000 {
-            let p: Vec<f64> = (0..dims).map(|_| rng.random_range(-1.0..1.0)).collect();
-            all.iter_mut().for_each(|i| i.insert(&p));
-            points.push(p);
-        }
-        let (mut want, mut got) = (Vec::new(), Vec::new());
-        for t in 0..30 {
-            let q: Vec<f64> = points[t * 7].iter().map(|x| x + 0.01).collect();
-            all[0].nearest(&q, 20, &mut want);
-            // A valid bound: the 20th smallest distance among 40 arbitrary points.
-            let mut d: Vec<f64> = points[100..140]
-                .iter()
-                .map(|p| p.iter().zip(&q).map(|(a, b)| (a - b) * (a - b)).sum())
-                .collect();
-            d.sort_by(f64::total_cmp);
-            for idx in &all {
-                idx.nearest_within(&q, 20, d[19], &mut got);
-                assert_eq!(got, want);
             }
         }
     }
