@@ -162,7 +162,7 @@ fn eval_section() {
     let (base, _) = time_run(config("sagg-riac", 15, 200_000, "kd-tree", 0, "arm"));
     for every in [0u64, 20_000, 10_000] {
         let (secs, _) = if every == 0 { (base, 0) } else { time_run(config("sagg-riac", 15, 200_000, "kd-tree", every, "arm")) };
-        let evals = if every == 0 { 2 } else { 200_000 / every + 1 };
+        let evals = 200_000u64.checked_div(every).map_or(2, |n| n + 1);
         println!("| {} | {evals} | {secs:.2} | {:.0} % |", if every == 0 { "end only".into() } else { every.to_string() }, 100.0 * (secs - base).max(0.0) / secs);
     }
 }

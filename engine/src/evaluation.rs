@@ -53,7 +53,7 @@ impl Schedule {
 
     /// Whether an evaluation is due at `step` and not yet done; marks it done.
     pub fn take(&mut self, step: u64) -> bool {
-        let due = step == 0 || (self.every > 0 && step % self.every == 0) || step == self.budget;
+        let due = step == 0 || (self.every > 0 && step.is_multiple_of(self.every)) || step == self.budget;
         let fresh = self.last != Some(step);
         if due && fresh {
             self.last = Some(step);

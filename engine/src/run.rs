@@ -193,7 +193,7 @@ mod tests {
             let c: Vec<Event> = Run::new(config(s, 3000, 2), goals()).unwrap().collect();
             assert_eq!(a, b, "{s}");
             assert_ne!(a, c, "{s}");
-            let evals: Vec<u64> = a.iter().filter_map(|e| matches!(e, Event::Evaluation(_)).then(|| e.step())).collect();
+            let evals: Vec<u64> = a.iter().filter(|e| matches!(e, Event::Evaluation(_))).map(|e| e.step()).collect();
             assert_eq!(evals, vec![0, 1000, 2000, 3000], "{s}");
         }
     }

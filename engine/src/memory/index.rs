@@ -35,6 +35,9 @@ pub enum IndexKind {
 /// An incremental k-nearest-neighbour index; ids are insertion order.
 pub trait NeighbourIndex: Send + Sync {
     fn len(&self) -> usize;
+    fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
     fn insert(&mut self, point: &[f64]);
     /// Writes the `k` nearest points to `query` into `out`, nearest first.
     fn nearest(&self, query: &[f64], k: usize, out: &mut Vec<Neighbour>);
