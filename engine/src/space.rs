@@ -96,7 +96,13 @@ pub(crate) fn uniform(rng: &mut Rng, lo: f64, hi: f64) -> f64 {
 
 /// Euclidean distance.
 pub fn distance(a: &[f64], b: &[f64]) -> f64 {
-    a.iter().zip(b).map(|(x, y)| (x - y) * (x - y)).sum::<f64>().sqrt()
+    distance2(a, b).sqrt()
+}
+
+/// Squared Euclidean distance (what nearest-neighbour searches compare).
+#[inline]
+pub fn distance2(a: &[f64], b: &[f64]) -> f64 {
+    a.iter().zip(b).map(|(x, y)| (x - y) * (x - y)).sum()
 }
 
 #[cfg(test)]

@@ -16,6 +16,7 @@
 //! cursor stays for streams over small memories and for the benchmark.
 
 use super::{Memory, Neighbour, index::offer};
+use crate::space::distance2;
 
 /// Samples kept around the last fetched query: enough slack for several
 /// micro-actions with k = 20 (64 was the best of 32, 64, 128 measured).
@@ -40,10 +41,6 @@ pub struct NeighbourCursor {
     pub misses: u64,
 }
 
-fn dist2(a: &[f64], b: &[f64]) -> f64 {
-    a.iter().zip(b).map(|(x, y)| (x - y) * (x - y)).sum()
-}
-
 impl NeighbourCursor {
     pub fn new() -> Self {
         Self::default()
@@ -61,10 +58,10 @@ impl NeighbourCursor {
         let usable = self.valid && n >= self.stored_at && n - self.stored_at <= MAX_NEW;
         if usable {
             for id in self.candidates.iter().copied().chain(self.stored_at..n) {
-                offer(out, k, id, dist2(memory.key(id), query));
+                offer(out, k, id, distance2(memory.key(id), query));
             }
             if out.len() == k {
-                let slack = self.radius - dist2(&self.centre, query).sqrt();
+                let slack = self.radius - distance2(&self.centre, query).sqrt();
                 // Strictly inside, with a margin for rounding.
                 if out[k - 1].dist2.sqrt() < slack * (1.0 - 1e-12) {
                     self.hits += 1;

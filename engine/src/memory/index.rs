@@ -15,6 +15,8 @@
 
 use serde::{Deserialize, Serialize};
 
+use crate::space::distance2;
+
 /// One neighbour: sample id (insertion order) and squared distance.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Neighbour {
@@ -106,8 +108,7 @@ impl NeighbourIndex for BruteForce {
             return;
         }
         for (id, p) in self.points.chunks_exact(self.dims).enumerate() {
-            let d: f64 = p.iter().zip(query).map(|(a, b)| (a - b) * (a - b)).sum();
-            offer(out, k, id, d);
+            offer(out, k, id, distance2(p, query));
         }
     }
 
