@@ -3,6 +3,7 @@
 //! exploration phase, timeouts and the rest position.
 
 use rand::Rng as _;
+use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use super::{Attempt, Learner, MotorSpace};
@@ -78,9 +79,6 @@ pub struct ArmLearner {
     competence: CompetenceParams,
     memory: Memory,
     jacobian: LocalJacobian,
-    /// A second scratch Jacobian for evaluations, which run in the middle of a
-    /// reaching attempt.
-    eval_jacobian: LocalJacobian,
     theta: Vec<f64>,
     hand: [f64; 2],
     steps: u64,
@@ -119,7 +117,6 @@ impl ArmLearner {
             motor_space: MotorSpace { bounds: Bounds::new(motor), context_dims: n },
             memory: Memory::new(index, n, n, 2),
             jacobian: LocalJacobian::new(n, 2),
-            eval_jacobian: LocalJacobian::new(n, 2),
             theta,
             hand,
             steps: 0,
@@ -252,29 +249,40 @@ impl ArmLearner {
     /// Reaches each test goal with the learned model only (no exploration, no
     /// learning, the arm's own state untouched) and records the errors.
     fn evaluate(&mut self) {
-        let Self { body, memory, eval_jacobian, params, test_goals, key, eval_timeout, .. } = self;
-        let mut theta = body.rest();
-        let mut errors = Vec::with_capacity(test_goals.len());
-        for (i, goal) in test_goals.iter().enumerate() {
-            if i % 2 == 0 {
-                theta.fill(0.0);
-            }
-            let mut hand = body.hand(&theta);
-            let start = hand;
-            for k in 1..=params.subgoals {
-                let target = along(start, *goal, k, params.subgoals);
-                for _ in 0..*eval_timeout {
-                    match plan(params, memory, eval_jacobian, &theta, hand, target, 1, key) {
-                        Plan::Move(_) => {
-                            body.actuate(&mut theta, key);
-                            hand = body.hand(&theta);
+        let (body, memory, params, timeout) = (&self.body, &self.memory, &self.params, self.eval_timeout);
+        // Goals come in chains of two: the first from rest, the second from
+        // where the first ended ("half the time from rest"). Chains share
+        // nothing but the frozen memory, so they run in parallel; the errors
+        // are collected in goal order, so the result is the sequential one.
+        let errors: Vec<f64> = self
+            .test_goals
+            .par_chunks(2)
+            .flat_map_iter(|chain| {
+                let mut jacobian = LocalJacobian::new(body.dofs(), 2);
+                let mut command = vec![0.0; body.dofs()];
+                let mut theta = body.rest();
+                chain
+                    .iter()
+                    .map(|goal| {
+                        let mut hand = body.hand(&theta);
+                        let start = hand;
+                        for k in 1..=params.subgoals {
+                            let target = along(start, *goal, k, params.subgoals);
+                            for _ in 0..timeout {
+                                match plan(params, memory, &mut jacobian, &theta, hand, target, 1, &mut command) {
+                                    Plan::Move(_) => {
+                                        body.actuate(&mut theta, &command);
+                                        hand = body.hand(&theta);
+                                    }
+                                    Plan::Reached | Plan::NoModel => break,
+                                }
+                            }
                         }
-                        Plan::Reached | Plan::NoModel => break,
-                    }
-                }
-            }
-            errors.push(distance(&hand, goal));
-        }
+                        distance(&hand, goal)
+                    })
+                    .collect::<Vec<f64>>()
+            })
+            .collect();
         self.evaluations.push(summarize(self.steps, &errors));
     }
 }
