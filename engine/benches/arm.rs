@@ -18,11 +18,7 @@ fn config(strategy: &str, dofs: usize, steps: u64, index: &str, every: u64, body
     let text = format!(
         "strategy = \"{strategy}\"\nsteps = {steps}\nseed = 1\nbody = \"{body}\"\n[arm]\ndofs = {dofs}\n[memory]\nindex = \"{index}\"\n[evaluation]\nevery = {every}\n"
     );
-    toml_config(&text)
-}
-
-fn toml_config(text: &str) -> Config {
-    toml::from_str(text).expect("bench config")
+    toml::from_str(&text).expect("bench config")
 }
 
 fn test_goals() -> Vec<[f64; 2]> {

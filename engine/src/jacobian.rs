@@ -13,7 +13,9 @@ use crate::memory::{Memory, Neighbour};
 const RCOND: f64 = 1e-2;
 
 /// Ridge added to the normal equations, relative to their mean diagonal: keeps
-/// them solvable when samples are collinear without biasing well-posed fits.
+/// them solvable when samples are collinear, and shrinks to zero the directions
+/// the samples barely excite (σ below ~1e-3 of the typical σ). Of 1e-12, 1e-6
+/// and 1e-3 tried on two 20 000-step 15-DOF runs, 1e-6 gave the lowest errors.
 const RIDGE: f64 = 1e-6;
 
 /// Scratch space and result of one Jacobian estimate.

@@ -397,15 +397,7 @@ mod tests {
     #[test]
     fn split_cuts_a_two_interest_layout_where_it_changes() {
         let space = Bounds::new(vec![[0.0, 100.0], [0.0, 100.0]]);
-        let mut points = Vec::new();
-        let mut values = Vec::new();
-        for i in 0..40 {
-            let left = i % 2 == 0;
-            let x = if left { 5.0 + (i as f64) * 0.5 } else { 40.0 + (i as f64) };
-            let y = 50.0 + ((i * 7) % 13) as f64; // same spread of y on both sides
-            points.extend([x, y]);
-            values.push(if left { -1.0 + i as f64 / 40.0 } else { -0.5 });
-        }
+        let (points, values) = two_interest_layout();
         // Largest left x: i = 38 → 24; smallest right x: i = 1 → 41.
         let choice = choose_cut(&points, &values, &space, &space, 20, 0);
         assert_eq!(choice.dim, 0);
@@ -429,7 +421,7 @@ mod tests {
         for i in 0..40 {
             let left = i % 2 == 0;
             let x = if left { 5.0 + (i as f64) * 0.5 } else { 40.0 + (i as f64) };
-            let y = 50.0 + ((i * 7) % 13) as f64;
+            let y = 50.0 + ((i * 7) % 13) as f64; // same spread of y on both sides
             points.extend([x, y]);
             values.push(if left { -1.0 + i as f64 / 40.0 } else { -0.5 });
         }
