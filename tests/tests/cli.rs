@@ -176,6 +176,14 @@ fn read_csv(p: &Path) -> (Vec<String>, Vec<Vec<String>>) {
     (header, rows)
 }
 
+/// Asserts every run-folder file is byte-identical in `a` and `b`; `why` says
+/// what a difference would mean.
+fn assert_same_run_files(a: &Path, b: &Path, why: &str) {
+    for f in RUN_FILES {
+        assert!(read(&a.join(f)) == read(&b.join(f)), "{f}: {why}");
+    }
+}
+
 fn files_in(dir: &Path) -> BTreeSet<String> {
     std::fs::read_dir(dir)
         .unwrap_or_else(|e| panic!("reading {}: {e}", dir.display()))
@@ -195,9 +203,7 @@ fn same_preset_and_seed_give_byte_identical_run_folders() {
     small_run(&tmp, &b, "1", &[]);
     assert_eq!(files_in(&a), RUN_FILES.iter().map(|s| s.to_string()).collect());
     assert_eq!(files_in(&a), files_in(&b));
-    for f in RUN_FILES {
-        assert!(read(&a.join(f)) == read(&b.join(f)), "{f} differs between two runs with the same seed");
-    }
+    assert_same_run_files(&a, &b, "differs between two runs with the same seed");
 }
 
 #[test]
@@ -486,9 +492,7 @@ fn an_existing_run_is_kept_without_force_and_replaced_with_it() {
     let fresh = tmp.join("fresh");
     ok(&tmp.0, &["run", "--preset", "arm7-sagg-riac", "--steps", "1000", "--seed", "2", "--out", fresh.to_str().unwrap(), "-q"]);
     assert_eq!(files_in(&dir), files_in(&fresh));
-    for f in RUN_FILES {
-        assert!(read(&dir.join(f)) == read(&fresh.join(f)), "{f}: --force left traces of the old run");
-    }
+    assert_same_run_files(&dir, &fresh, "--force left traces of the old run");
 }
 
 // ---------------------------------------------------------------------------
@@ -537,9 +541,7 @@ fn compare_writes_table_curves_and_figures() {
         &tmp.0,
         &["run", "--preset", "arm7-sagg-riac", "--steps", "2000", "--seed", "2", "--set", EVERY, "--out", single.to_str().unwrap(), "-q"],
     );
-    for f in RUN_FILES {
-        assert!(read(&one.join(f)) == read(&single.join(f)), "{f}: compare's run differs from `babble run`'s");
-    }
+    assert_same_run_files(&one, &single, "compare's run differs from `babble run`'s");
 }
 
 #[test]
