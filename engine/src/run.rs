@@ -35,6 +35,7 @@ pub struct Run {
     social: VecDeque<Vec<f64>>,
     scratch: Vec<Event>,
     evals: Vec<crate::evaluation::EvaluationPoint>,
+    rounds: u64,
     finished: bool,
 }
 
@@ -73,6 +74,7 @@ impl Run {
             social: VecDeque::new(),
             scratch: Vec::new(),
             evals: Vec::new(),
+            rounds: 0,
             finished: false,
         })
     }
@@ -91,6 +93,14 @@ impl Run {
 
     pub fn steps(&self) -> u64 {
         self.learner.steps()
+    }
+
+    /// Rounds of exploration started so far: one goal (with its sub-goals) or one
+    /// motor command each. Changes made between two rounds (a social goal, new
+    /// p1/p2/p3) take effect at the next one, so `rounds()` is the clock an
+    /// intervention log replays against.
+    pub fn rounds(&self) -> u64 {
+        self.rounds
     }
 
     pub fn is_finished(&self) -> bool {
@@ -128,6 +138,19 @@ impl Run {
         Ok(())
     }
 
+    /// Runs the next round and appends its events to `out`; false, with nothing
+    /// appended, once the run is over. Callers that change the run between
+    /// rounds (the server, a replay) use this rather than the iterator, so that
+    /// each change lands exactly between two rounds.
+    pub fn round(&mut self, out: &mut Vec<Event>) -> bool {
+        if self.pending.is_empty() {
+            self.advance();
+        }
+        let any = !self.pending.is_empty();
+        out.extend(self.pending.drain(..));
+        any
+    }
+
     /// Runs one unit of exploration (a goal, or a motor command) and queues its
     /// events. Returns false once the budget is spent.
     fn advance(&mut self) -> bool {
@@ -140,6 +163,7 @@ impl Run {
             return !self.pending.is_empty();
         }
         self.scratch.clear();
+        self.rounds += 1;
         let learner = self.learner.as_mut();
         match self.social.pop_front() {
             Some(goal) => self.strategy.pursue(learner, &goal, &mut self.rng, &mut self.scratch),
@@ -183,6 +207,21 @@ mod tests {
 
     fn goals() -> Vec<[f64; 2]> {
         vec![[30.0, 10.0], [20.0, -30.0], [45.0, 5.0], [10.0, 40.0]]
+    }
+
+    #[test]
+    fn rounds_give_the_iterator_s_events() {
+        let all: Vec<Event> = Run::new(config("sagg-riac", 3000, 1), goals()).unwrap().collect();
+        let mut run = Run::new(config("sagg-riac", 3000, 1), goals()).unwrap();
+        let mut by_round = Vec::new();
+        let mut goals_chosen = 0;
+        while run.round(&mut by_round) {
+            goals_chosen = by_round.iter().filter(|e| matches!(e, Event::GoalChosen { .. })).count();
+            assert_eq!(goals_chosen as u64, run.rounds(), "one goal per round");
+        }
+        assert!(goals_chosen > 3);
+        assert_eq!(all, by_round);
+        assert!(!run.round(&mut by_round), "a finished run stays finished");
     }
 
     #[test]
