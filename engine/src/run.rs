@@ -13,6 +13,7 @@ use crate::learner::Learner;
 use crate::learner::arm::ArmLearner;
 use crate::learner::episodic_arm::EpisodicArmLearner;
 use crate::region_tree::RegionParams;
+use crate::space::Bounds;
 use crate::strategy::{self, Strategy, Unsupported};
 
 /// A goal from outside the learner that cannot be attempted.
@@ -24,6 +25,21 @@ pub enum GoalError {
     NotFinite { index: usize, value: f64 },
     #[error("goal {goal:?} lies outside the goal space {space:?}")]
     Outside { goal: Vec<f64>, space: Vec<[f64; 2]> },
+}
+
+/// Whether `goal` can be given to a learner whose goal space is `space`: the
+/// right number of finite coordinates, inside the space.
+pub fn check_goal(space: &Bounds, goal: &[f64]) -> Result<(), GoalError> {
+    if goal.len() != space.dims() {
+        return Err(GoalError::Dims { got: goal.len(), want: space.dims() });
+    }
+    if let Some((index, &value)) = goal.iter().enumerate().find(|(_, v)| !v.is_finite()) {
+        return Err(GoalError::NotFinite { index, value });
+    }
+    if !space.contains(goal) {
+        return Err(GoalError::Outside { goal: goal.to_vec(), space: space.intervals().to_vec() });
+    }
+    Ok(())
 }
 
 pub struct Run {
@@ -110,16 +126,7 @@ impl Run {
     /// Queues a social-guidance goal: it is attempted next, ahead of the
     /// strategy's own goals (§4, §7 of SPEC).
     pub fn inject_goal(&mut self, goal: Vec<f64>) -> Result<(), GoalError> {
-        let space = self.learner.goal_space();
-        if goal.len() != space.dims() {
-            return Err(GoalError::Dims { got: goal.len(), want: space.dims() });
-        }
-        if let Some((index, &value)) = goal.iter().enumerate().find(|(_, v)| !v.is_finite()) {
-            return Err(GoalError::NotFinite { index, value });
-        }
-        if !space.contains(&goal) {
-            return Err(GoalError::Outside { goal, space: space.intervals().to_vec() });
-        }
+        check_goal(self.learner.goal_space(), &goal)?;
         self.social.push_back(goal);
         Ok(())
     }

@@ -84,16 +84,83 @@ fn parse_value(raw: &str) -> toml::Value {
         .unwrap_or_else(|| toml::Value::String(raw.to_owned()))
 }
 
+/// A config that cannot be built, with the dotted path of the field to blame.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+#[error("{field}: {message}")]
+pub struct FieldError {
+    pub field: String,
+    pub message: String,
+}
+
 /// Types a table into a [`Config`] and validates it; errors name the field.
-pub fn to_config(table: toml::Table) -> Result<Config> {
+pub fn to_config(table: toml::Table) -> Result<Config, FieldError> {
     let config: Config = serde_path_to_error::deserialize(toml::Value::Table(table)).map_err(|e| {
-        let path = e.path().to_string();
+        let field = e.path().to_string();
         // The TOML error repeats the key on a second line; the path says it already.
         let inner = e.into_inner().to_string();
-        anyhow::anyhow!("{path}: {}", inner.lines().next().unwrap_or_default().trim())
+        FieldError { field, message: inner.lines().next().unwrap_or_default().trim().to_owned() }
     })?;
-    config.validate()?;
+    config.validate().map_err(|e| FieldError { field: e.field, message: e.message })?;
     Ok(config)
+}
+
+/// Applies overrides given as JSON (the server's `overrides` object): keys are
+/// field names or dotted paths, nested objects merge into tables. Errors name
+/// the override (`overrides.modes.p1`).
+pub fn apply_json_overrides(
+    table: &mut toml::Table,
+    overrides: &serde_json::Map<String, serde_json::Value>,
+) -> Result<(), FieldError> {
+    fn to_toml(field: &str, v: &serde_json::Value) -> Result<toml::Value, FieldError> {
+        use serde_json::Value as J;
+        let bad = |m: &str| FieldError { field: field.to_owned(), message: m.to_owned() };
+        Ok(match v {
+            J::Null => return Err(bad("null is not a config value")),
+            J::Bool(b) => toml::Value::Boolean(*b),
+            J::Number(n) => match n.as_i64() {
+                Some(i) => toml::Value::Integer(i),
+                None => toml::Value::Float(n.as_f64().ok_or_else(|| bad("number out of range"))?),
+            },
+            J::String(s) => toml::Value::String(s.clone()),
+            J::Array(a) => toml::Value::Array(
+                a.iter().enumerate().map(|(i, x)| to_toml(&format!("{field}[{i}]"), x)).collect::<Result<_, _>>()?,
+            ),
+            J::Object(o) => {
+                let mut t = toml::Table::new();
+                merge(&mut t, field, o)?;
+                toml::Value::Table(t)
+            }
+        })
+    }
+    fn merge(
+        table: &mut toml::Table,
+        prefix: &str,
+        o: &serde_json::Map<String, serde_json::Value>,
+    ) -> Result<(), FieldError> {
+        for (key, v) in o {
+            let field = format!("{prefix}.{key}");
+            let mut at = &mut *table;
+            let parts: Vec<&str> = key.split('.').collect();
+            if parts.iter().any(|p| p.is_empty()) {
+                return Err(FieldError { field, message: "empty key segment".into() });
+            }
+            for part in &parts[..parts.len() - 1] {
+                let next = at.entry(*part).or_insert_with(|| toml::Value::Table(toml::Table::new()));
+                at = next
+                    .as_table_mut()
+                    .ok_or_else(|| FieldError { field: field.clone(), message: format!("`{part}` is not a table") })?;
+            }
+            let last = parts[parts.len() - 1];
+            match (v, at.get_mut(last)) {
+                (serde_json::Value::Object(inner), Some(toml::Value::Table(existing))) => merge(existing, &field, inner)?,
+                _ => {
+                    at.insert(last.to_owned(), to_toml(&field, v)?);
+                }
+            }
+        }
+        Ok(())
+    }
+    merge(table, "overrides", overrides)
 }
 
 /// Loads a preset with overrides into a validated config.
@@ -123,6 +190,23 @@ mod tests {
     use super::*;
 
     #[test]
+    fn json_overrides_merge_and_name_the_field() {
+        let mut t: toml::Table = "strategy = \"sagg-riac\"\nsteps = 10\n[modes]\np1 = 0.7\np2 = 0.2\n".parse().unwrap();
+        let o: serde_json::Value =
+            serde_json::json!({"steps": 20, "modes": {"p1": 0.5}, "arm.dofs": 7, "arm.segments": "golden"});
+        apply_json_overrides(&mut t, o.as_object().unwrap()).unwrap();
+        assert_eq!(t["steps"].as_integer(), Some(20));
+        assert_eq!(t["modes"]["p1"].as_float(), Some(0.5));
+        assert_eq!(t["modes"]["p2"].as_float(), Some(0.2), "merged, not replaced");
+        assert_eq!(t["arm"]["dofs"].as_integer(), Some(7));
+        let o = serde_json::json!({"modes": {"p3": null}});
+        let e = apply_json_overrides(&mut t, o.as_object().unwrap()).unwrap_err();
+        assert_eq!(e.field, "overrides.modes.p3");
+        let o = serde_json::json!({"steps.x": 1});
+        assert_eq!(apply_json_overrides(&mut t, o.as_object().unwrap()).unwrap_err().field, "overrides.steps.x");
+    }
+
+    #[test]
     fn overrides_set_nested_typed_values() {
         let mut t: toml::Table = "strategy = \"sagg-riac\"\nsteps = 10\n[modes]\np1 = 0.7\n".parse().unwrap();
         apply_overrides(&mut t, &["modes.p1=0.5".into(), "arm.segments=golden".into(), "steps=20".into()]).unwrap();
@@ -135,8 +219,8 @@ mod tests {
     #[test]
     fn type_errors_name_the_field() {
         let t: toml::Table = "strategy = \"sagg-riac\"\nsteps = 10\n[reaching]\ntimeout = -3\n".parse().unwrap();
-        let e = to_config(t).unwrap_err().to_string();
-        assert!(e.starts_with("reaching.timeout"), "{e}");
+        let e = to_config(t).unwrap_err();
+        assert_eq!(e.field, "reaching.timeout", "{e}");
         let t: toml::Table = "strategy = \"sagg-riac\"\nsteps = 10\n[modes]\np1 = nan\n".parse().unwrap();
         let e = to_config(t).unwrap_err().to_string();
         assert!(e.starts_with("modes.p1"), "{e}");

@@ -1,11 +1,14 @@
 //! # babble
 //!
-//! The babble command line — headless runs (`babble run`) and comparisons of
-//! strategies over seeds (`babble compare`) — on top of `babble-engine`. The
-//! dashboard server joins it here. Nothing in this crate decides anything about
+//! The babble command line on top of `babble-engine`: the dashboard server
+//! (`babble serve`, [`serve`]), headless runs (`babble run`), replays of
+//! steered runs (`babble replay`, [`intervention`]) and comparisons of
+//! strategies over seeds (`babble compare`). Nothing in this crate decides anything about
 //! learning: it runs the engine and writes, plots and compares what it reports.
 
 pub mod assets;
 pub mod cli;
+pub mod intervention;
 pub mod report;
 pub mod run_folder;
+pub mod serve;

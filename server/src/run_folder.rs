@@ -60,6 +60,10 @@ pub struct RunWriter {
     row: Vec<String>,
 }
 
+/// Files that runs hosted by the server add: the intervention log, the last
+/// checkpoint and the Rerun recording.
+pub const LIVE_FILES: [&str; 3] = ["interventions.jsonl", "checkpoint.json", "recording.rrd"];
+
 /// Creates `dir` for a new run; refuses to mix a new run into an old folder
 /// unless `overwrite`, in which case the old run's files are removed.
 pub fn prepare(dir: &Path, overwrite: bool) -> Result<()> {
@@ -68,7 +72,7 @@ pub fn prepare(dir: &Path, overwrite: bool) -> Result<()> {
         if used && !overwrite {
             bail!("{} already holds a run; pass --force to overwrite it", dir.display());
         }
-        for f in FILES {
+        for f in FILES.iter().chain(&LIVE_FILES) {
             let p = dir.join(f);
             if p.exists() {
                 std::fs::remove_file(&p).with_context(|| format!("removing {}", p.display()))?;
@@ -117,6 +121,14 @@ impl RunWriter {
 
     pub fn dir(&self) -> &Path {
         &self.dir
+    }
+
+    /// Pushes buffered rows to disk, so that a reader (or a crash) sees every
+    /// attempt recorded so far.
+    pub fn flush(&mut self) -> Result<()> {
+        self.goals.flush()?;
+        self.evaluation.flush()?;
+        Ok(())
     }
 
     pub fn record(&mut self, event: &Event) -> Result<()> {

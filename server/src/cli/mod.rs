@@ -1,6 +1,7 @@
 //! The `babble` command line.
 
 mod compare;
+mod replay;
 mod run;
 
 use std::path::PathBuf;
@@ -12,7 +13,8 @@ pub use compare::CompareArgs;
 pub use run::{RunArgs, execute};
 
 /// Curiosity-driven learning of sensorimotor skills (SAGG-RIAC and its
-/// baselines), run headless: single runs into run folders, and comparisons of
+/// baselines): a dashboard server to watch and steer learners live, single
+/// headless runs into run folders, replays of steered runs, and comparisons of
 /// strategies over seeds with the chapter's figures.
 #[derive(Debug, Parser)]
 #[command(name = "babble", version, propagate_version = true)]
@@ -23,6 +25,13 @@ pub struct Cli {
 
 #[derive(Debug, Subcommand)]
 pub enum Command {
+    /// Serve the dashboard (http://127.0.0.1:8080/) with a 15-DOF SAGG-RIAC
+    /// arm already learning; experiments are created, watched and steered there
+    /// or through the JSON API (/api/openapi.json).
+    Serve(crate::serve::ServeArgs),
+    /// Run a run folder again from its config, seed and intervention log into
+    /// a new folder; the files come out byte for byte the same.
+    Replay(replay::ReplayArgs),
     /// Run one experiment from a preset into a run folder.
     Run(RunArgs),
     /// Run a grid of strategies × DOFs × seeds in parallel and compare them
@@ -65,6 +74,8 @@ pub struct CommonArgs {
 
 pub fn main(cli: Cli) -> Result<()> {
     match cli.command {
+        Command::Serve(args) => crate::serve::main(args),
+        Command::Replay(args) => replay::main(args),
         Command::Run(args) => run::main(args),
         Command::Compare(args) => compare::main(args),
         Command::Presets(common) => {

@@ -1,0 +1,424 @@
+//! The JSON API: small handlers over [`State`]; every route is in the OpenAPI
+//! document (`GET /api/openapi.json`).
+
+use std::sync::Arc;
+
+use axum::Json;
+use axum::body::Body as HttpBody;
+use axum::extract::{Path, State as AxState};
+use axum::http::{StatusCode, header};
+use axum::response::{IntoResponse, Response};
+use babble_engine::goal_selection::ModeProbabilities;
+use babble_engine::region_tree::RegionParams;
+use babble_engine::run::check_goal;
+use serde::{Deserialize, Serialize};
+use utoipa::ToSchema;
+
+use super::error::{ApiError, Body, ErrorBody};
+use super::experiment::{Experiment, Landed, lock};
+use super::live::{Progress, Status};
+use super::state::{AppState, CreateRequest, check_speed};
+use crate::assets;
+use crate::intervention::{Action, Intervention};
+
+/// Most goals one `POST …/goals` may carry.
+pub const MAX_GOALS: usize = 100;
+
+/// Files of a run folder that can be downloaded.
+pub const DOWNLOADS: [&str; 9] = [
+    "config.toml",
+    "goals.csv",
+    "evaluation.csv",
+    "regions.json",
+    "summary.json",
+    "interventions.jsonl",
+    "checkpoint.json",
+    "recording.rrd",
+    "maturation.csv",
+];
+
+#[derive(Serialize, ToSchema)]
+pub struct Health {
+    pub status: &'static str,
+    pub version: &'static str,
+    pub experiments: usize,
+}
+
+/// Liveness, version and the number of experiments.
+#[utoipa::path(get, path = "/api/health", responses((status = 200, body = Health)))]
+pub async fn health(AxState(state): AxState<AppState>) -> Json<Health> {
+    Json(Health { status: "ok", version: env!("CARGO_PKG_VERSION"), experiments: state.list().len() })
+}
+
+#[derive(Serialize, ToSchema)]
+pub struct Preset {
+    pub name: String,
+    pub strategy: String,
+    pub body: String,
+    pub dofs: usize,
+    pub steps: u64,
+}
+
+/// The presets experiments can be created from.
+#[utoipa::path(get, path = "/api/presets", responses((status = 200, body = [Preset])))]
+pub async fn presets(AxState(state): AxState<AppState>) -> Result<Json<Vec<Preset>>, ApiError> {
+    let a = &state.settings.assets;
+    let mut out = Vec::new();
+    for name in assets::preset_names(a)? {
+        let config = assets::load_config(a, &name, &[])?;
+        out.push(Preset {
+            strategy: config.strategy.as_str().to_owned(),
+            body: enum_str(&config.body),
+            dofs: config.arm.dofs,
+            steps: config.steps,
+            name,
+        });
+    }
+    Ok(Json(out))
+}
+
+fn enum_str(v: &impl Serialize) -> String {
+    serde_json::to_value(v).ok().and_then(|v| v.as_str().map(str::to_owned)).unwrap_or_default()
+}
+
+/// An experiment as the list shows it.
+#[derive(Serialize, ToSchema)]
+pub struct ExperimentInfo {
+    pub id: String,
+    pub name: String,
+    pub preset: String,
+    pub strategy: String,
+    pub body: String,
+    pub dofs: usize,
+    pub seed: u64,
+    /// Step budget.
+    pub budget: u64,
+    /// The goal space S', one [lo, hi] per dimension.
+    pub goal_space: Vec<[f64; 2]>,
+    /// Radius of the arm's reachable half disc x ≥ 0, where known.
+    pub reach: Option<f64>,
+    #[serde(flatten)]
+    pub progress: Progress,
+}
+
+pub fn info(e: &Experiment) -> ExperimentInfo {
+    info_with(e, e.progress())
+}
+
+/// [`info`] with the progress given (for callers that hold the live lock).
+pub fn info_with(e: &Experiment, progress: Progress) -> ExperimentInfo {
+    let c = &e.config;
+    ExperimentInfo {
+        id: e.id.clone(),
+        name: c.name.clone(),
+        preset: e.preset.clone(),
+        strategy: c.strategy.as_str().to_owned(),
+        body: enum_str(&c.body),
+        dofs: c.arm.dofs,
+        seed: c.seed,
+        budget: c.steps,
+        goal_space: e.goal_space.intervals().to_vec(),
+        reach: e.reach,
+        progress,
+    }
+}
+
+/// One experiment in full.
+#[derive(Serialize, ToSchema)]
+pub struct ExperimentDetail {
+    #[serde(flatten)]
+    pub info: ExperimentInfo,
+    /// The config it started with (live changes are in the event log).
+    #[schema(value_type = Object)]
+    pub config: serde_json::Value,
+    /// `summary.json`, once the run is over.
+    #[schema(value_type = Option<Object>)]
+    pub summary: Option<serde_json::Value>,
+    /// Files of the run folder that exist now (download with `…/files/{name}`).
+    pub files: Vec<String>,
+}
+
+#[derive(Serialize, ToSchema)]
+pub struct Created {
+    pub id: String,
+}
+
+/// Creates an experiment from a preset (with overrides) and starts it.
+#[utoipa::path(post, path = "/api/experiments", request_body = CreateRequest,
+    responses((status = 201, body = Created), (status = 422, body = ErrorBody), (status = 429, body = ErrorBody)))]
+pub async fn create(
+    AxState(state): AxState<AppState>,
+    Body(req): Body<CreateRequest>,
+) -> Result<(StatusCode, Json<Created>), ApiError> {
+    let exp = tokio::task::spawn_blocking(move || state.create(req)).await.map_err(ApiError::internal)??;
+    Ok((StatusCode::CREATED, Json(Created { id: exp.id.clone() })))
+}
+
+/// Every experiment: live ones and those found on disk.
+#[utoipa::path(get, path = "/api/experiments", responses((status = 200, body = [ExperimentInfo])))]
+pub async fn list(AxState(state): AxState<AppState>) -> Json<Vec<ExperimentInfo>> {
+    Json(state.list().iter().map(|e| info(e)).collect())
+}
+
+/// One experiment: config, status, step, steps/s, summary, files.
+#[utoipa::path(get, path = "/api/experiments/{id}", params(("id" = String, Path)),
+    responses((status = 200, body = ExperimentDetail), (status = 404, body = ErrorBody)))]
+pub async fn get(AxState(state): AxState<AppState>, Path(id): Path<String>) -> Result<Json<ExperimentDetail>, ApiError> {
+    let e = state.get(&id)?;
+    let summary = lock(&e.summary).as_ref().map(serde_json::to_value).transpose().map_err(ApiError::internal)?;
+    let files = DOWNLOADS.iter().filter(|f| e.dir.join(f).is_file()).map(|f| f.to_string()).collect();
+    Ok(Json(ExperimentDetail {
+        info: info(&e),
+        config: serde_json::to_value(&e.config).map_err(ApiError::internal)?,
+        summary,
+        files,
+    }))
+}
+
+/// Stops the experiment if it runs, forgets it, and deletes its run folder.
+#[utoipa::path(delete, path = "/api/experiments/{id}", params(("id" = String, Path)),
+    responses((status = 204), (status = 404, body = ErrorBody)))]
+pub async fn delete(AxState(state): AxState<AppState>, Path(id): Path<String>) -> Result<StatusCode, ApiError> {
+    tokio::task::spawn_blocking(move || state.delete(&id)).await.map_err(ApiError::internal)??;
+    Ok(StatusCode::NO_CONTENT)
+}
+
+async fn act(state: &AppState, id: &str, action: Action) -> Result<Json<Landed>, ApiError> {
+    state.get(id)?.act(action).await.map(Json)
+}
+
+/// Pauses between two rounds.
+#[utoipa::path(post, path = "/api/experiments/{id}/pause", params(("id" = String, Path)),
+    responses((status = 200, body = Landed), (status = 404, body = ErrorBody), (status = 409, body = ErrorBody)))]
+pub async fn pause(AxState(state): AxState<AppState>, Path(id): Path<String>) -> Result<Json<Landed>, ApiError> {
+    act(&state, &id, Action::Pause).await
+}
+
+/// Resumes a paused experiment, or continues an interrupted one (found on disk
+/// after a restart) by replaying it to its checkpoint first.
+#[utoipa::path(post, path = "/api/experiments/{id}/resume", params(("id" = String, Path)),
+    responses((status = 200, body = Landed), (status = 404, body = ErrorBody), (status = 409, body = ErrorBody)))]
+pub async fn resume(AxState(state): AxState<AppState>, Path(id): Path<String>) -> Result<Json<Landed>, ApiError> {
+    let e = state.get(&id)?;
+    if e.status() == Status::Interrupted {
+        let s = Arc::clone(&state);
+        let e2 = Arc::clone(&e);
+        tokio::task::spawn_blocking(move || s.resume_interrupted(&e2)).await.map_err(ApiError::internal)??;
+        let p = e.progress();
+        return Ok(Json(Landed { round: p.rounds, step: p.step, status: p.status }));
+    }
+    e.act(Action::Resume).await.map(Json)
+}
+
+/// Ends the run now; its folder is finished (regions.json, summary.json).
+#[utoipa::path(post, path = "/api/experiments/{id}/stop", params(("id" = String, Path)),
+    responses((status = 200, body = Landed), (status = 404, body = ErrorBody), (status = 409, body = ErrorBody)))]
+pub async fn stop(AxState(state): AxState<AppState>, Path(id): Path<String>) -> Result<Json<Landed>, ApiError> {
+    act(&state, &id, Action::Stop).await
+}
+
+#[derive(Debug, Default, Deserialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct StepRequest {
+    /// Rounds to run before pausing again (default 1): one round is one goal
+    /// with its sub-goals, or one motor command.
+    pub rounds: Option<u64>,
+}
+
+/// Runs N rounds, then pauses. The body may be empty.
+#[utoipa::path(post, path = "/api/experiments/{id}/step", params(("id" = String, Path)), request_body = StepRequest,
+    responses((status = 200, body = Landed), (status = 422, body = ErrorBody)))]
+pub async fn step(
+    AxState(state): AxState<AppState>,
+    Path(id): Path<String>,
+    body: axum::body::Bytes,
+) -> Result<Json<Landed>, ApiError> {
+    let req: StepRequest = if body.iter().all(u8::is_ascii_whitespace) { StepRequest::default() } else { super::error::parse(&body)? };
+    let rounds = req.rounds.unwrap_or(1);
+    if rounds == 0 || rounds > 1_000_000 {
+        return Err(ApiError::invalid("rounds", format!("{rounds} must be between 1 and 1000000")));
+    }
+    act(&state, &id, Action::Step { rounds }).await
+}
+
+#[derive(Debug, Deserialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct SpeedRequest {
+    /// Steps per second; null for as fast as possible.
+    pub steps_per_s: Option<f64>,
+}
+
+/// Caps the pace (steps per second) or lifts the cap.
+#[utoipa::path(post, path = "/api/experiments/{id}/speed", params(("id" = String, Path)), request_body = SpeedRequest,
+    responses((status = 200, body = Landed), (status = 422, body = ErrorBody)))]
+pub async fn speed(
+    AxState(state): AxState<AppState>,
+    Path(id): Path<String>,
+    Body(req): Body<SpeedRequest>,
+) -> Result<Json<Landed>, ApiError> {
+    check_speed(req.steps_per_s, "steps_per_s")?;
+    act(&state, &id, Action::Speed { steps_per_s: req.steps_per_s }).await
+}
+
+/// Live parameters; any subset. p1, p2 and p3 come together and sum to 1.
+#[derive(Debug, Deserialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct ParamsPatch {
+    pub p1: Option<f64>,
+    pub p2: Option<f64>,
+    pub p3: Option<f64>,
+    /// Samples a leaf holds before it splits.
+    pub g_max: Option<usize>,
+    /// ζ, the window of the interest (eq. 2).
+    pub zeta: Option<usize>,
+    /// Candidate cuts per dimension at a split (0: every midpoint).
+    pub candidate_cuts: Option<usize>,
+}
+
+#[derive(Serialize, ToSchema)]
+pub struct ParamsChanged {
+    /// Where each change landed, in order.
+    pub landed: Vec<Landed>,
+    #[schema(value_type = Option<Object>)]
+    pub modes: Option<ModeProbabilities>,
+    #[schema(value_type = Option<Object>)]
+    pub regions: Option<RegionParams>,
+}
+
+/// Changes p1/p2/p3 and the region tree's parameters from the next round on.
+#[utoipa::path(patch, path = "/api/experiments/{id}/params", params(("id" = String, Path)), request_body = ParamsPatch,
+    responses((status = 200, body = ParamsChanged), (status = 404, body = ErrorBody), (status = 409, body = ErrorBody), (status = 422, body = ErrorBody)))]
+pub async fn params(
+    AxState(state): AxState<AppState>,
+    Path(id): Path<String>,
+    Body(req): Body<ParamsPatch>,
+) -> Result<Json<ParamsChanged>, ApiError> {
+    let e = state.get(&id)?;
+    let now = e.progress();
+    let mut check = e.config.clone();
+    let mut actions = Vec::new();
+    match (req.p1, req.p2, req.p3) {
+        (None, None, None) => {}
+        (Some(p1), Some(p2), Some(p3)) => {
+            if now.modes.is_none() {
+                return Err(ApiError::invalid("p1", format!("{} has no p1/p2/p3", e.config.strategy.as_str())));
+            }
+            check.modes = ModeProbabilities { p1, p2, p3 };
+            actions.push(Action::Modes { modes: check.modes });
+        }
+        (p1, p2, _) => {
+            let missing = if p1.is_none() { "p1" } else if p2.is_none() { "p2" } else { "p3" };
+            return Err(ApiError::invalid(missing, "p1, p2 and p3 are set together (they sum to 1)"));
+        }
+    }
+    if req.g_max.is_some() || req.zeta.is_some() || req.candidate_cuts.is_some() {
+        let Some(mut r) = now.regions else {
+            let field = if req.g_max.is_some() { "g_max" } else if req.zeta.is_some() { "zeta" } else { "candidate_cuts" };
+            return Err(ApiError::invalid(field, format!("{} has no region tree", e.config.strategy.as_str())));
+        };
+        r.g_max = req.g_max.unwrap_or(r.g_max);
+        r.zeta = req.zeta.unwrap_or(r.zeta);
+        r.candidate_cuts = req.candidate_cuts.unwrap_or(r.candidate_cuts);
+        if r.candidate_cuts > 1000 {
+            return Err(ApiError::invalid("candidate_cuts", format!("{} must be at most 1000", r.candidate_cuts)));
+        }
+        check.regions = r;
+        actions.push(Action::Regions { params: r });
+    }
+    if actions.is_empty() {
+        return Err(ApiError::invalid("body", "nothing to change: give p1/p2/p3, g_max, zeta or candidate_cuts"));
+    }
+    check.validate().map_err(|err| {
+        let field = match err.field.as_str() {
+            "modes" => "p1+p2+p3".to_owned(),
+            f => f.trim_start_matches("modes.").trim_start_matches("regions.").to_owned(),
+        };
+        ApiError::invalid(field, err.message)
+    })?;
+    let mut landed = Vec::new();
+    for a in actions {
+        landed.push(e.act(a).await?);
+    }
+    let p = e.progress();
+    Ok(Json(ParamsChanged { landed, modes: p.modes, regions: p.regions }))
+}
+
+#[derive(Debug, Deserialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct GoalsRequest {
+    /// Goals in S', attempted next in this order, ahead of the learner's own.
+    pub goals: Vec<Vec<f64>>,
+}
+
+#[derive(Serialize, ToSchema)]
+pub struct GoalsAccepted {
+    pub accepted: usize,
+    #[serde(flatten)]
+    pub landed: Landed,
+}
+
+/// Social guidance: goals for the learner to attempt next.
+#[utoipa::path(post, path = "/api/experiments/{id}/goals", params(("id" = String, Path)), request_body = GoalsRequest,
+    responses((status = 200, body = GoalsAccepted), (status = 404, body = ErrorBody), (status = 409, body = ErrorBody), (status = 422, body = ErrorBody)))]
+pub async fn goals(
+    AxState(state): AxState<AppState>,
+    Path(id): Path<String>,
+    Body(req): Body<GoalsRequest>,
+) -> Result<Json<GoalsAccepted>, ApiError> {
+    let e = state.get(&id)?;
+    if req.goals.is_empty() || req.goals.len() > MAX_GOALS {
+        return Err(ApiError::invalid("goals", format!("{} goals; give 1 to {MAX_GOALS}", req.goals.len())));
+    }
+    for (i, g) in req.goals.iter().enumerate() {
+        check_goal(&e.goal_space, g).map_err(|err| ApiError::invalid(format!("goals[{i}]"), err.to_string()))?;
+    }
+    let accepted = req.goals.len();
+    let landed = e.act(Action::Goals { goals: req.goals }).await?;
+    Ok(Json(GoalsAccepted { accepted, landed }))
+}
+
+/// The intervention log: every pause, resume, step, speed change, retune and
+/// injected goal, with the round and step it landed at.
+#[utoipa::path(get, path = "/api/experiments/{id}/events", params(("id" = String, Path)),
+    responses((status = 200, body = [Object]), (status = 404, body = ErrorBody)))]
+pub async fn events(AxState(state): AxState<AppState>, Path(id): Path<String>) -> Result<Json<Vec<Intervention>>, ApiError> {
+    let e = state.get(&id)?;
+    let log = lock(&e.log).clone();
+    Ok(Json(log))
+}
+
+/// The run folder's files that exist now.
+#[utoipa::path(get, path = "/api/experiments/{id}/files", params(("id" = String, Path)),
+    responses((status = 200, body = [String]), (status = 404, body = ErrorBody)))]
+pub async fn files(AxState(state): AxState<AppState>, Path(id): Path<String>) -> Result<Json<Vec<String>>, ApiError> {
+    let e = state.get(&id)?;
+    Ok(Json(DOWNLOADS.iter().filter(|f| e.dir.join(f).is_file()).map(|f| f.to_string()).collect()))
+}
+
+/// Downloads one file of the run folder (CSV rows are flushed every 2 s while it runs).
+#[utoipa::path(get, path = "/api/experiments/{id}/files/{name}", params(("id" = String, Path), ("name" = String, Path)),
+    responses((status = 200, description = "the file"), (status = 404, body = ErrorBody)))]
+pub async fn file(
+    AxState(state): AxState<AppState>,
+    Path((id, name)): Path<(String, String)>,
+) -> Result<Response, ApiError> {
+    let e = state.get(&id)?;
+    let Some(name) = DOWNLOADS.iter().find(|f| **f == name) else {
+        return Err(ApiError::not_found(format!("`{name}` is not a run-folder file (known: {})", DOWNLOADS.join(", "))));
+    };
+    let bytes = tokio::fs::read(e.dir.join(name))
+        .await
+        .map_err(|_| ApiError::not_found(format!("{id} has no {name} (yet)")))?;
+    let kind = match name.rsplit('.').next() {
+        Some("csv") => "text/csv; charset=utf-8",
+        Some("json") => "application/json",
+        Some("jsonl") => "application/x-ndjson",
+        Some("toml") => "application/toml",
+        _ => "application/octet-stream",
+    };
+    Ok((
+        [(header::CONTENT_TYPE, kind.to_owned()), (header::CONTENT_DISPOSITION, format!("attachment; filename=\"{id}-{name}\""))],
+        HttpBody::from(bytes),
+    )
+        .into_response())
+}

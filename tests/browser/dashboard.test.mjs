@@ -1,0 +1,126 @@
+// The dashboard in real headless Chromium: start `babble serve` on a free
+// loopback port, open the page, and check what a person would: the goal space
+// fills in, the p1 slider retunes the server, a click in the goal space gives
+// the learner a goal that shows in the event log. Saves a screenshot.
+//
+//   BABBLE_BIN=target/release/babble node tests/browser/dashboard.test.mjs
+//
+// Needs Debian's chromium (/usr/bin/chromium, or $CHROMIUM) and playwright-core.
+
+import { spawn } from "node:child_process";
+import { mkdtempSync, mkdirSync, rmSync } from "node:fs";
+import { tmpdir } from "node:os";
+import { dirname, join, resolve } from "node:path";
+import { fileURLToPath } from "node:url";
+import assert from "node:assert/strict";
+import { chromium } from "playwright-core";
+
+const here = dirname(fileURLToPath(import.meta.url));
+const root = resolve(here, "../..");
+const bin = resolve(root, process.env.BABBLE_BIN || "target/release/babble");
+const artifacts = resolve(root, process.env.ARTIFACTS || "target/artifacts");
+mkdirSync(artifacts, { recursive: true });
+
+const work = mkdtempSync(join(tmpdir(), "babble-browser-"));
+const server = spawn(bin, ["serve", "--port", "0", "--runs", join(work, "runs"), "--speed", "4000", "--assets", join(root, "assets")], {
+  stdio: ["ignore", "pipe", "inherit"],
+});
+const url = await new Promise((ok, fail) => {
+  let out = "";
+  const timer = setTimeout(() => fail(new Error(`no URL from babble serve; it said: ${out}`)), 30000);
+  server.stdout.on("data", (d) => {
+    out += d;
+    const m = out.match(/dashboard at (http:\/\/\S+)/);
+    if (m) { clearTimeout(timer); ok(m[1]); }
+  });
+  server.on("exit", (code) => fail(new Error(`babble serve exited with ${code}: ${out}`)));
+});
+console.log(`server at ${url}`);
+
+const browser = await chromium.launch({
+  executablePath: process.env.CHROMIUM || "/usr/bin/chromium",
+  args: ["--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run", "--disable-background-networking",
+    "--disable-component-update", "--disable-sync", "--host-resolver-rules=MAP * ~NOTFOUND , EXCLUDE 127.0.0.1"],
+});
+
+let failed = false;
+const checks = [];
+async function check(name, body) {
+  const t0 = Date.now();
+  try {
+    await body();
+    checks.push(`ok   ${name} (${Date.now() - t0} ms)`);
+  } catch (e) {
+    failed = true;
+    checks.push(`FAIL ${name}: ${e.message}`);
+  }
+}
+
+async function until(what, probe, ms = 20000) {
+  const t0 = Date.now();
+  for (;;) {
+    const v = await probe();
+    if (v) return v;
+    if (Date.now() - t0 > ms) throw new Error(`timed out waiting for ${what}`);
+    await new Promise((r) => setTimeout(r, 100));
+  }
+}
+
+const getJson = async (path) => (await fetch(new URL(path, url))).json();
+
+try {
+  const page = await browser.newPage({ viewport: { width: 1500, height: 1000 } });
+  const errors = [];
+  page.on("pageerror", (e) => errors.push(e.message));
+  await page.goto(url);
+  const [exp] = await getJson("/api/experiments");
+  assert.ok(exp, "the default experiment is listed");
+
+  await check("the goal-space canvas changes as goals arrive", async () => {
+    const canvas = page.locator("#goal-space");
+    await until("goals drawn", async () => Number(await canvas.getAttribute("data-goals")) > 0);
+    const a = await canvas.evaluate((c) => c.toDataURL());
+    const n = Number(await canvas.getAttribute("data-goals"));
+    await until("more goals", async () => Number(await canvas.getAttribute("data-goals")) > n);
+    await until("the picture to change", async () => (await canvas.evaluate((c) => c.toDataURL())) !== a);
+  });
+
+  await check("moving the p1 slider changes the server's p1/p2/p3", async () => {
+    await page.locator("#p1").fill("0.4");
+    const e = await until("p1 = 0.4 on the server", async () => {
+      const x = await getJson(`/api/experiments/${exp.id}`);
+      return Math.abs(x.modes.p1 - 0.4) < 1e-9 ? x : null;
+    });
+    assert.ok(Math.abs(e.modes.p1 + e.modes.p2 + e.modes.p3 - 1) < 1e-6, `sum is 1: ${JSON.stringify(e.modes)}`);
+    await until("the page to say so", async () => (await page.locator("#message").textContent()).includes("p1/p2/p3 = 0.40"));
+  });
+
+  await check("a click in the goal space gives a goal that shows in the event log", async () => {
+    const canvas = page.locator("#goal-space");
+    const box = await canvas.boundingBox();
+    // S' = [0,150]×[−150,150] is drawn with equal scales s and a 10 px margin
+    // (web/app.js, frame()): aim at the goal (25, 0), inside the reachable half disc.
+    const s = (box.width - 20) / 300;
+    await canvas.click({ position: { x: (box.width - 150 * s) / 2 + 25 * s, y: box.height / 2 } });
+    const log = await until("a goals entry in the server's log", async () => {
+      const l = await getJson(`/api/experiments/${exp.id}/events`);
+      return l.find((x) => x.action === "goals") ? l : null;
+    });
+    const given = log.find((x) => x.action === "goals").goals[0];
+    assert.ok(given[0] > 0 && given[0] < 50 && Math.abs(given[1]) < 20, `goal where clicked: ${given}`);
+    await until("the page's log to show it", async () => (await page.locator("#log").textContent()).includes("goals"));
+    await until("the learner's attempt at it to be drawn", async () => page.evaluate(() => window.babble.social.some((s) => s.reached)));
+  });
+
+  await check("no script errors", async () => assert.deepEqual(errors, []));
+  await page.screenshot({ path: join(artifacts, "dashboard.png"), fullPage: true });
+  console.log(`screenshot: ${join(artifacts, "dashboard.png")}`);
+} finally {
+  await browser.close();
+  server.kill("SIGTERM");
+  await new Promise((r) => server.on("exit", r));
+  rmSync(work, { recursive: true, force: true });
+}
+
+console.log(checks.join("\n"));
+process.exit(failed ? 1 : 0);

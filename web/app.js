@@ -1,0 +1,575 @@
+// babble's dashboard: one experiment's live view over its WebSocket stream,
+// and its controls over the JSON API (/api/openapi.json). Everything drawn
+// here comes from the engine's events; nothing is computed but views of them
+// (histogram counts, rolling means for the curves).
+"use strict";
+
+const token = new URLSearchParams(location.search).get("token");
+const $ = (id) => document.getElementById(id);
+
+const view = {
+  id: null,
+  info: null,
+  goals: [],        // {step, goal, reached, competence, mode}
+  evals: [],        // {step, mean, median}
+  leaves: [],       // {id, bounds, interest, samples}
+  pose: [],
+  log: [],          // interventions as logged
+  social: [],       // {goal, reached|null}
+  interest: new Map(), // leaf id -> [[step, interest]]
+  psi: [],          // [step, psi] where the strategy has a clock
+  stages: [],       // [[from, to]] evolution stages, where reported
+  draws: 0,
+};
+window.babble = view; // for the browser test and for poking from the console
+
+// ---- the API ---------------------------------------------------------------
+
+async function api(method, path, body) {
+  const headers = { "content-type": "application/json" };
+  if (token) headers.authorization = `Bearer ${token}`;
+  const res = await fetch(`/api${path}`, { method, headers, body: body === undefined ? undefined : JSON.stringify(body) });
+  const text = await res.text();
+  const data = text ? JSON.parse(text) : null;
+  if (!res.ok) throw new Error(data && data.error ? (data.field ? `${data.field}: ${data.error}` : data.error) : res.statusText);
+  return data;
+}
+
+function say(text, ok = false) {
+  const m = $("message");
+  m.textContent = text;
+  m.className = ok ? "message ok" : "message";
+}
+
+const act = (path, body) => api("POST", `/experiments/${view.id}${path}`, body).then(
+  (r) => say(`${path.slice(1)} landed at round ${r.round}, step ${r.step}`, true),
+  (e) => say(e.message));
+
+// ---- experiments and presets -----------------------------------------------
+
+let experiments = [];
+
+async function refreshList() {
+  try {
+    experiments = await api("GET", "/experiments");
+  } catch (e) {
+    return say(`server unreachable: ${e.message}`);
+  }
+  const sel = $("experiment");
+  const keep = view.id;
+  sel.replaceChildren(...experiments.map((x) => {
+    const o = document.createElement("option");
+    o.value = x.id;
+    o.textContent = `${x.id} — ${x.status}${x.status === "running" ? `, ${fmt(x.steps_per_s)} steps/s` : ""}`;
+    return o;
+  }));
+  if (keep) sel.value = keep;
+  if (!view.id && experiments.length) {
+    const first = experiments.find((x) => x.status === "running") || experiments[0];
+    select(first.id);
+  }
+  renderOverlayChoices();
+}
+
+async function loadPresets() {
+  const presets = await api("GET", "/presets");
+  $("preset").replaceChildren(...presets.map((p) => {
+    const o = document.createElement("option");
+    o.value = p.name;
+    o.textContent = `${p.name} (${p.steps.toLocaleString()} steps)`;
+    return o;
+  }));
+  $("preset").value = presets.some((p) => p.name === "arm15-sagg-riac") ? "arm15-sagg-riac" : presets[0]?.name;
+}
+
+$("create").addEventListener("submit", async (ev) => {
+  ev.preventDefault();
+  try {
+    const r = await api("POST", "/experiments", { preset: $("preset").value, seed: Number($("seed").value) || 0 });
+    await refreshList();
+    select(r.id);
+    say(`created ${r.id}`, true);
+  } catch (e) {
+    say(e.message);
+  }
+});
+
+$("experiment").addEventListener("change", (ev) => select(ev.target.value));
+
+// ---- the stream ------------------------------------------------------------
+
+let socket = null;
+
+function select(id) {
+  if (view.id === id && socket) return;
+  view.id = id;
+  $("experiment").value = id;
+  if (socket) { socket.onclose = null; socket.close(); }
+  reset();
+  connect();
+  api("GET", `/experiments/${id}/events`).then((log) => { view.log = log; renderLog(); }, () => {});
+  renderFiles();
+}
+
+function reset() {
+  Object.assign(view, { info: null, goals: [], evals: [], leaves: [], pose: [], log: [], social: [], psi: [], stages: [] });
+  view.interest = new Map();
+}
+
+function connect() {
+  const id = view.id;
+  const proto = location.protocol === "https:" ? "wss" : "ws";
+  socket = new WebSocket(`${proto}://${location.host}/api/experiments/${encodeURIComponent(id)}/stream`);
+  socket.onmessage = (m) => apply(JSON.parse(m.data));
+  socket.onclose = () => { if (view.id === id) setTimeout(() => view.id === id && connect(), 1000); };
+}
+
+function apply(msg) {
+  if (msg.type === "snapshot") {
+    const keepLog = view.log;
+    reset();
+    view.log = keepLog;
+    view.info = msg.experiment;
+    setupProjection();
+  } else if (view.info) {
+    Object.assign(view.info, msg.progress);
+  }
+  for (const e of msg.events) take(e);
+  if (msg.leaves) {
+    view.leaves = msg.leaves;
+    const step = view.info ? view.info.step : 0;
+    for (const l of msg.leaves) {
+      let s = view.interest.get(l.id);
+      if (!s) view.interest.set(l.id, (s = []));
+      if (!s.length || s[s.length - 1][0] !== step) s.push([step, l.interest]);
+      if (s.length > 1000) s.splice(0, s.length - 1000);
+    }
+  }
+  if (msg.pose) view.pose = msg.pose;
+  renderProgress();
+  schedule();
+}
+
+function take(e) {
+  switch (e.type) {
+    case "attempt-finished":
+      if (e.mode === "social") {
+        const pending = view.social.find((s) => s.reached === null && same(s.goal, e.goal));
+        if (pending) pending.reached = e.reached; else view.social.push({ goal: e.goal, reached: e.reached });
+      } else {
+        view.goals.push({ step: e.step, goal: e.goal, reached: e.reached, competence: e.competence, mode: e.mode });
+      }
+      break;
+    case "goal-chosen":
+      if (e.mode === "social" && !view.social.some((s) => s.reached === null && same(s.goal, e.goal))) {
+        view.social.push({ goal: e.goal, reached: null });
+      }
+      break;
+    case "evaluation":
+      view.evals.push(e);
+      break;
+    case "intervention":
+      if (!view.log.some((x) => x.round === e.round && x.action === e.action && JSON.stringify(x) === JSON.stringify(strip(e)))) {
+        view.log.push(strip(e));
+        renderLog();
+      }
+      if (e.action === "goals") for (const g of e.goals) view.social.push({ goal: g, reached: null });
+      break;
+    case "status":
+      if (view.info) Object.assign(view.info, strip(e));
+      renderFiles();
+      break;
+    default:
+      // Events with a clock value (McSAGG-RIAC): ψ over steps, and stage boundaries.
+      if (typeof e.psi === "number") view.psi.push([e.step, e.psi]);
+      if (e.type && e.type.includes("stage") && typeof e.from === "number") view.stages.push([e.from, e.to ?? e.step]);
+  }
+}
+
+const strip = (e) => { const c = { ...e }; delete c.type; return c; };
+const same = (a, b) => a.length === b.length && a.every((v, i) => Math.abs(v - b[i]) < 1e-9);
+
+// ---- controls --------------------------------------------------------------
+
+$("pause").onclick = () => act("/pause");
+$("resume").onclick = () => act("/resume");
+$("step").onclick = () => act("/step", { rounds: 1 });
+$("stop").onclick = () => act("/stop");
+$("speed").addEventListener("change", (ev) => {
+  const v = Number(ev.target.value);
+  act("/speed", { steps_per_s: v > 0 ? v : null });
+});
+
+const P = ["p1", "p2", "p3"];
+let dragging = false;
+for (const p of P) {
+  const el = $(p);
+  el.addEventListener("input", () => { dragging = true; rebalance(p); });
+  el.addEventListener("change", async () => {
+    dragging = false;
+    const v = P.map((q) => Number($(q).value));
+    v[2] = Math.max(0, 1 - v[0] - v[1]);
+    try {
+      const r = await api("PATCH", `/experiments/${view.id}/params`, { p1: v[0], p2: v[1], p3: v[2] });
+      say(`p1/p2/p3 = ${fmt2(r.modes.p1)}/${fmt2(r.modes.p2)}/${fmt2(r.modes.p3)} from round ${r.landed[0].round}`, true);
+    } catch (e) {
+      say(e.message);
+    }
+  });
+}
+
+// Moving one probability shares the difference among the other two in
+// proportion to their values, so the three always sum to 1.
+function rebalance(moved) {
+  const others = P.filter((q) => q !== moved);
+  const v = Number($(moved).value);
+  const a = Number($(others[0]).value), b = Number($(others[1]).value);
+  const rest = 1 - v;
+  const sum = a + b;
+  const na = sum > 0 ? rest * a / sum : rest / 2;
+  $(others[0]).value = round2(na);
+  $(others[1]).value = round2(rest - round2(na));
+  for (const q of P) $(`${q}-out`).value = fmt2(Number($(q).value));
+}
+
+for (const k of ["g_max", "zeta"]) {
+  $(k).addEventListener("change", async (ev) => {
+    try {
+      const r = await api("PATCH", `/experiments/${view.id}/params`, { [k]: Number(ev.target.value) });
+      say(`g_max ${r.regions.g_max}, ζ ${r.regions.zeta} from round ${r.landed[0].round}`, true);
+    } catch (e) {
+      say(e.message);
+    }
+  });
+}
+
+function renderProgress() {
+  const x = view.info;
+  if (!x) return;
+  const st = $("status");
+  st.textContent = x.status;
+  st.className = `status ${x.status}`;
+  $("progress").textContent = `step ${x.step.toLocaleString()} / ${x.budget.toLocaleString()} · ${x.rounds.toLocaleString()} rounds · ${fmt(x.steps_per_s)} steps/s${x.speed ? ` (cap ${fmt(x.speed)})` : ""} · ${x.strategy}, ${x.dofs} DOF`;
+  $("modes").hidden = !x.modes;
+  if (x.modes && !dragging) {
+    for (const p of P) { $(p).value = x.modes[p]; $(`${p}-out`).value = fmt2(x.modes[p]); }
+  }
+  $("tree-params").hidden = !x.regions;
+  if (x.regions) {
+    for (const k of ["g_max", "zeta"]) if (document.activeElement !== $(k)) $(k).value = x.regions[k];
+  }
+  if (document.activeElement !== $("speed")) $("speed").value = x.speed || 0;
+  const live = ["running", "paused", "resuming"].includes(x.status);
+  $("pause").disabled = x.status !== "running";
+  $("resume").disabled = !(x.status === "paused" || x.status === "interrupted");
+  $("step").disabled = !live;
+  $("stop").disabled = !live;
+}
+
+function renderLog() {
+  $("log").replaceChildren(...view.log.map((x) => {
+    const li = document.createElement("li");
+    const { round, step, action, ...rest } = x;
+    const detail = action === "modes" ? `p1 ${fmt2(rest.modes.p1)}, p2 ${fmt2(rest.modes.p2)}, p3 ${fmt2(rest.modes.p3)}`
+      : action === "goals" ? rest.goals.map((g) => `(${g.map((v) => v.toFixed(1)).join(", ")})`).join(" ")
+      : action === "regions" ? `g_max ${rest.params.g_max}, ζ ${rest.params.zeta}`
+      : action === "speed" ? (rest.steps_per_s ? `${rest.steps_per_s} steps/s` : "no cap")
+      : action === "step" ? `${rest.rounds} round(s)` : "";
+    li.textContent = `round ${round} · step ${step.toLocaleString()} · ${action} ${detail}`;
+    return li;
+  }));
+  $("log").scrollTop = $("log").scrollHeight;
+}
+
+async function renderFiles() {
+  if (!view.id) return;
+  try {
+    const files = await api("GET", `/experiments/${view.id}/files`);
+    $("files").replaceChildren(...files.map((f) => {
+      const a = document.createElement("a");
+      a.href = `/api/experiments/${encodeURIComponent(view.id)}/files/${f}`;
+      a.textContent = f;
+      return a;
+    }));
+  } catch (_) { /* the list refreshes again soon */ }
+}
+
+// ---- drawing ---------------------------------------------------------------
+
+let pending = false;
+function schedule() {
+  if (pending) return;
+  pending = true;
+  requestAnimationFrame(() => { pending = false; draw(); });
+}
+
+function draw() {
+  view.draws++;
+  drawSpace();
+  drawPose();
+  drawErrorCurve();
+  drawCompetence();
+  drawInterest();
+  drawPsi();
+}
+
+function fit(canvas) {
+  const dpr = window.devicePixelRatio || 1;
+  const w = canvas.clientWidth || canvas.width, h = Math.round(w * canvas.height / canvas.width) || canvas.height;
+  if (canvas._w !== w) { canvas._w = w; canvas._h = h; canvas.width = w * dpr; canvas.height = h * dpr; }
+  const g = canvas.getContext("2d");
+  g.setTransform(dpr, 0, 0, dpr, 0, 0);
+  g.clearRect(0, 0, w, h);
+  return [g, canvas._w, canvas._h];
+}
+
+let dims = [0, 1];
+function setupProjection() {
+  const n = view.info.goal_space.length;
+  $("projection-label").hidden = n <= 2;
+  if (n > 2) {
+    const pairs = [];
+    for (let i = 0; i < n; i++) for (let j = i + 1; j < n; j++) pairs.push([i, j]);
+    $("projection").replaceChildren(...pairs.map(([i, j]) => {
+      const o = document.createElement("option");
+      o.value = `${i},${j}`;
+      o.textContent = `dims ${i} × ${j}`;
+      return o;
+    }));
+  }
+  dims = [0, 1];
+}
+$("projection").addEventListener("change", (ev) => { dims = ev.target.value.split(",").map(Number); schedule(); });
+for (const id of ["window", "show-hist", "show-regions", "show-goals"]) $(id).addEventListener("change", schedule);
+
+// The mapping between goal coordinates and canvas pixels, equal scales on both axes.
+function frame(w, h) {
+  const sp = view.info.goal_space;
+  const [x0, x1] = sp[dims[0]], [y0, y1] = sp[dims[1]];
+  const s = Math.min((w - 20) / (x1 - x0), (h - 20) / (y1 - y0));
+  const ox = (w - s * (x1 - x0)) / 2, oy = (h - s * (y1 - y0)) / 2;
+  return {
+    x0, x1, y0, y1, s,
+    px: (x) => ox + (x - x0) * s,
+    py: (y) => h - oy - (y - y0) * s,
+    gx: (px) => x0 + (px - ox) / s,
+    gy: (py) => y0 + (h - oy - py) / s,
+  };
+}
+
+const competenceColour = (c, a = 1) => `hsla(${Math.round(120 * Math.max(0, Math.min(1, 1 + c)))}, 75%, 40%, ${a})`;
+
+function drawSpace() {
+  const canvas = $("goal-space");
+  const [g, w, h] = fit(canvas);
+  if (!view.info) return;
+  const f = frame(w, h);
+  const [a, b] = dims;
+  g.strokeStyle = "#999";
+  g.strokeRect(f.px(f.x0), f.py(f.y1), (f.x1 - f.x0) * f.s, (f.y1 - f.y0) * f.s);
+  const n = Number($("window").value);
+  const goals = n > 0 ? view.goals.slice(-n) : view.goals;
+  if ($("show-hist").checked && goals.length) {
+    const bins = 40, cx = (f.x1 - f.x0) / bins, cy = (f.y1 - f.y0) / bins;
+    const count = new Uint32Array(bins * bins);
+    let max = 1;
+    for (const q of goals) {
+      const i = Math.min(bins - 1, Math.floor((q.goal[a] - f.x0) / cx)), j = Math.min(bins - 1, Math.floor((q.goal[b] - f.y0) / cy));
+      if (i >= 0 && j >= 0) max = Math.max(max, ++count[j * bins + i]);
+    }
+    for (let j = 0; j < bins; j++) for (let i = 0; i < bins; i++) {
+      const c = count[j * bins + i];
+      if (!c) continue;
+      g.fillStyle = `rgba(35, 100, 170, ${0.12 + 0.6 * Math.log1p(c) / Math.log1p(max)})`;
+      g.fillRect(f.px(f.x0 + i * cx), f.py(f.y0 + (j + 1) * cy), cx * f.s + 0.5, cy * f.s + 0.5);
+    }
+  }
+  if (view.info.reach && view.info.goal_space.length === 2) {
+    const r = view.info.reach;
+    g.strokeStyle = "#2e7d32";
+    g.lineWidth = 1.5;
+    g.beginPath();
+    g.arc(f.px(0), f.py(0), r * f.s, -Math.PI / 2, Math.PI / 2);
+    g.closePath();
+    g.stroke();
+    g.lineWidth = 1;
+  }
+  if ($("show-regions").checked && view.leaves.length) {
+    const top = Math.max(...view.leaves.map((l) => l.interest), 1e-9);
+    for (const l of view.leaves) {
+      const [lx, hx] = l.bounds[a], [ly, hy] = l.bounds[b];
+      g.fillStyle = `rgba(255, 152, 0, ${0.35 * l.interest / top})`;
+      g.fillRect(f.px(lx), f.py(hy), (hx - lx) * f.s, (hy - ly) * f.s);
+      g.strokeStyle = "rgba(80, 80, 80, .55)";
+      g.strokeRect(f.px(lx), f.py(hy), (hx - lx) * f.s, (hy - ly) * f.s);
+    }
+  }
+  if ($("show-goals").checked) {
+    for (const q of goals) {
+      g.fillStyle = competenceColour(q.competence, 0.8);
+      g.fillRect(f.px(q.goal[a]) - 1.5, f.py(q.goal[b]) - 1.5, 3, 3);
+    }
+  }
+  for (const s of view.social) {
+    const x = f.px(s.goal[a]), y = f.py(s.goal[b]);
+    if (s.reached) {
+      g.strokeStyle = "rgba(194, 24, 91, .8)";
+      g.beginPath(); g.moveTo(x, y); g.lineTo(f.px(s.reached[a]), f.py(s.reached[b])); g.stroke();
+      g.fillStyle = "#c2185b";
+      g.beginPath(); g.arc(f.px(s.reached[a]), f.py(s.reached[b]), 2.5, 0, 2 * Math.PI); g.fill();
+    }
+    g.fillStyle = s.reached ? "#c2185b" : "#ff4081";
+    g.beginPath(); g.moveTo(x, y - 6); g.lineTo(x + 5, y); g.lineTo(x, y + 6); g.lineTo(x - 5, y); g.closePath(); g.fill();
+  }
+  canvas.dataset.goals = goals.length;
+  canvas.dataset.leaves = view.leaves.length;
+  canvas.dataset.social = view.social.length;
+}
+
+$("goal-space").addEventListener("click", async (ev) => {
+  if (!view.info) return;
+  const canvas = ev.currentTarget;
+  const r = canvas.getBoundingClientRect();
+  const f = frame(canvas._w, canvas._h);
+  const px = (ev.clientX - r.left) * canvas._w / r.width, py = (ev.clientY - r.top) * canvas._h / r.height;
+  const goal = view.info.goal_space.map(([lo, hi]) => (lo + hi) / 2);
+  goal[dims[0]] = round2(f.gx(px));
+  goal[dims[1]] = round2(f.gy(py));
+  try {
+    const res = await api("POST", `/experiments/${view.id}/goals`, { goals: [goal] });
+    say(`goal (${goal.map((v) => v.toFixed(1)).join(", ")}) given at round ${res.round}`, true);
+  } catch (e) {
+    say(e.message);
+  }
+});
+
+function drawPose() {
+  const [g, w, h] = fit($("pose"));
+  const pts = view.pose;
+  if (!pts.length) return;
+  const reach = view.info?.reach || Math.max(...pts.map(([x, y]) => Math.hypot(x, y)), 1);
+  const s = Math.min((w - 20) / reach, (h - 20) / (2 * reach));
+  const px = (x) => 10 + x * s, py = (y) => h / 2 - y * s;
+  g.strokeStyle = "#ccc";
+  g.beginPath(); g.moveTo(px(0), 4); g.lineTo(px(0), h - 4); g.stroke();
+  g.strokeStyle = "#2364aa";
+  g.lineWidth = 2;
+  g.beginPath();
+  pts.forEach(([x, y], i) => (i ? g.lineTo(px(x), py(y)) : g.moveTo(px(x), py(y))));
+  g.stroke();
+  g.lineWidth = 1;
+  g.fillStyle = "#1d232a";
+  for (const [x, y] of pts) { g.beginPath(); g.arc(px(x), py(y), 2, 0, 2 * Math.PI); g.fill(); }
+}
+
+// A plain line chart: series of [x, y] points, optional shaded x-intervals.
+function chart(canvas, series, { ymin, ymax, shade = [] } = {}) {
+  const [g, w, h] = fit(canvas);
+  const all = series.flatMap((s) => s.points);
+  if (!all.length) {
+    g.fillStyle = "#999";
+    g.fillText("no data yet", 12, 20);
+    return;
+  }
+  const L = 44, R = 8, T = 8, B = 22;
+  const xs = all.map((p) => p[0]), ys = all.map((p) => p[1]);
+  const x0 = Math.min(...xs), x1 = Math.max(...xs, x0 + 1);
+  const y0 = ymin ?? Math.min(...ys), y1 = ymax ?? Math.max(...ys, y0 + 1e-9);
+  const px = (x) => L + (x - x0) / (x1 - x0) * (w - L - R), py = (y) => h - B - (y - y0) / (y1 - y0 || 1) * (h - T - B);
+  g.fillStyle = "rgba(35, 100, 170, .1)";
+  for (const [a, b] of shade) g.fillRect(px(a), T, px(b) - px(a), h - T - B);
+  g.strokeStyle = "#ccc";
+  g.strokeRect(L, T, w - L - R, h - T - B);
+  g.fillStyle = "#66707a";
+  g.font = "11px system-ui";
+  g.fillText(fmtShort(y1), 2, T + 9);
+  g.fillText(fmtShort(y0), 2, h - B);
+  g.fillText(fmtShort(x0), L, h - 6);
+  const last = fmtShort(x1);
+  g.fillText(last, w - R - g.measureText(last).width, h - 6);
+  for (const s of series) {
+    g.strokeStyle = s.colour;
+    g.lineWidth = s.width || 1.5;
+    g.beginPath();
+    s.points.forEach(([x, y], i) => (i ? g.lineTo(px(x), py(y)) : g.moveTo(px(x), py(y))));
+    g.stroke();
+  }
+  g.lineWidth = 1;
+}
+
+const palette = ["#2364aa", "#c62828", "#2e7d32", "#ef6c00", "#6a1b9a", "#00838f", "#5d4037"];
+
+function drawErrorCurve() {
+  const series = [{ points: view.evals.map((e) => [e.step, e.mean]), colour: palette[0], width: 2 }];
+  let i = 1;
+  for (const [id, evals] of overlays) series.push({ points: evals, colour: palette[i++ % palette.length], label: id });
+  chart($("error-curve"), series, { ymin: 0 });
+}
+
+function drawCompetence() {
+  const pts = [];
+  let sum = 0;
+  const k = 20;
+  view.goals.forEach((q, i) => {
+    sum += q.competence;
+    if (i >= k) sum -= view.goals[i - k].competence;
+    pts.push([q.step, sum / Math.min(i + 1, k)]);
+  });
+  chart($("competence-curve"), [{ points: pts, colour: palette[2] }], { ymax: 0 });
+}
+
+function drawInterest() {
+  const current = view.leaves.slice().sort((a, b) => b.interest - a.interest).slice(0, 5);
+  chart($("interest-curve"), current.map((l, i) => ({ points: view.interest.get(l.id) || [], colour: palette[i] })), { ymin: 0 });
+}
+
+function drawPsi() {
+  $("psi-panel").hidden = !view.psi.length;
+  if (view.psi.length) chart($("psi-curve"), [{ points: view.psi, colour: palette[4] }], { ymin: 0, shade: view.stages });
+}
+
+// ---- comparing experiments: other runs' error curves over this one --------
+
+const overlays = new Map(); // id -> [[step, mean]]
+const chosen = new Set();
+
+function renderOverlayChoices() {
+  const box = $("overlay");
+  const others = experiments.filter((x) => x.id !== view.id);
+  box.replaceChildren(...others.map((x) => {
+    const l = document.createElement("label");
+    const c = document.createElement("input");
+    c.type = "checkbox";
+    c.checked = chosen.has(x.id);
+    c.onchange = () => { if (c.checked) chosen.add(x.id); else { chosen.delete(x.id); overlays.delete(x.id); } refreshOverlays(); };
+    l.append(c, ` ${x.id}`);
+    return l;
+  }));
+}
+
+async function refreshOverlays() {
+  for (const id of chosen) {
+    try {
+      const res = await fetch(`/api/experiments/${encodeURIComponent(id)}/files/evaluation.csv`);
+      if (!res.ok) continue;
+      const rows = (await res.text()).trim().split("\n").slice(1).map((r) => r.split(",").map(Number));
+      overlays.set(id, rows.map(([step, mean]) => [step, mean]));
+    } catch (_) { /* try again on the next refresh */ }
+  }
+  schedule();
+}
+
+// ---- formatting ------------------------------------------------------------
+
+const round2 = (v) => Math.round(v * 100) / 100;
+const fmt2 = (v) => v.toFixed(2);
+const fmt = (v) => Math.round(v).toLocaleString();
+const fmtShort = (v) => (Math.abs(v) >= 1000 ? `${(v / 1000).toFixed(Math.abs(v) >= 1e4 ? 0 : 1)}k` : Math.abs(v) >= 10 ? v.toFixed(0) : v.toFixed(2));
+
+// ---- start -----------------------------------------------------------------
+
+loadPresets().catch((e) => say(e.message));
+refreshList();
+setInterval(refreshList, 2000);
+setInterval(refreshOverlays, 5000);
+window.addEventListener("resize", schedule);
