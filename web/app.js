@@ -17,8 +17,10 @@ const view = {
   log: [],          // interventions as logged
   social: [],       // {goal, reached|null}
   interest: new Map(), // leaf id -> [[step, interest]]
-  psi: [],          // [step, psi] where the strategy has a clock
-  stages: [],       // [[from, to]] evolution stages, where reported
+  psi: [],          // [step, psi] where the strategy has a clock (McSAGG-RIAC)
+  stages: [],       // {from, kind} as the clock's stage detection reports them
+  seeds: [],        // goal-space seeds {point, social}
+  radius: null,     // R_goal of the first seed's sphere now
   draws: 0,
 };
 window.babble = view; // for the browser test and for poking from the console
@@ -112,7 +114,7 @@ function select(id) {
 }
 
 function reset() {
-  Object.assign(view, { info: null, goals: [], evals: [], leaves: [], pose: [], log: [], social: [], psi: [], stages: [] });
+  Object.assign(view, { info: null, goals: [], evals: [], leaves: [], pose: [], log: [], social: [], psi: [], stages: [], seeds: [], radius: null });
   view.interest = new Map();
 }
 
@@ -179,10 +181,19 @@ function take(e) {
       if (view.info) Object.assign(view.info, strip(e));
       renderFiles();
       break;
+    case "maturation":
+      // One per attempt; keep the curve at one point per step.
+      if (!view.psi.length || view.psi[view.psi.length - 1][0] !== e.step) view.psi.push([e.step, e.psi]);
+      if (typeof e.radius === "number") view.radius = e.radius;
+      break;
+    case "stage":
+      view.stages.push({ from: e.from, kind: e.kind });
+      break;
+    case "seed-added":
+      view.seeds.push({ point: e.point, social: e.social });
+      break;
     default:
-      // Events with a clock value (McSAGG-RIAC): ψ over steps, and stage boundaries.
-      if (typeof e.psi === "number") view.psi.push([e.step, e.psi]);
-      if (e.type && e.type.includes("stage") && typeof e.from === "number") view.stages.push([e.from, e.to ?? e.step]);
+      break; // events this page does not draw
   }
 }
 
@@ -410,6 +421,17 @@ function drawSpace() {
       g.fillRect(f.px(q.goal[a]) - 1.5, f.py(q.goal[b]) - 1.5, 3, 3);
     }
   }
+  // McSAGG-RIAC's goal space: seeds, and the first seed's sphere (eq. 8).
+  for (const [i, sd] of view.seeds.entries()) {
+    const x = f.px(sd.point[a]), y = f.py(sd.point[b]);
+    g.strokeStyle = sd.social ? "#c2185b" : "#6a1b9a";
+    g.beginPath(); g.moveTo(x - 5, y); g.lineTo(x + 5, y); g.moveTo(x, y - 5); g.lineTo(x, y + 5); g.stroke();
+    if (i === 0 && view.radius) {
+      g.setLineDash([4, 3]);
+      g.beginPath(); g.arc(x, y, view.radius * f.s, 0, 2 * Math.PI); g.stroke();
+      g.setLineDash([]);
+    }
+  }
   for (const s of view.social) {
     const x = f.px(s.goal[a]), y = f.py(s.goal[b]);
     if (s.reached) {
@@ -523,9 +545,15 @@ function drawInterest() {
   chart($("interest-curve"), current.map((l, i) => ({ points: view.interest.get(l.id) || [], colour: palette[i] })), { ymin: 0 });
 }
 
+// ψ(t) with its evolution stages shaded: each stage lasts until the next begins.
 function drawPsi() {
   $("psi-panel").hidden = !view.psi.length;
-  if (view.psi.length) chart($("psi-curve"), [{ points: view.psi, colour: palette[4] }], { ymin: 0, shade: view.stages });
+  if (!view.psi.length) return;
+  const end = view.info ? view.info.step : view.psi[view.psi.length - 1][0];
+  const shade = view.stages
+    .map((st, i) => (st.kind === "evolution" ? [st.from, i + 1 < view.stages.length ? view.stages[i + 1].from : end] : null))
+    .filter(Boolean);
+  chart($("psi-curve"), [{ points: view.psi, colour: palette[4] }], { ymin: 0, shade });
 }
 
 // ---- comparing experiments: other runs' error curves over this one --------
@@ -569,6 +597,9 @@ const fmtShort = (v) => (Math.abs(v) >= 1000 ? `${(v / 1000).toFixed(Math.abs(v)
 // ---- start -----------------------------------------------------------------
 
 loadPresets().catch((e) => say(e.message));
+api("GET", "/health").then((h) => {
+  if (h.rerun_viewer) { $("rerun-link").href = h.rerun_viewer; $("rerun-link").hidden = false; }
+}, () => {});
 refreshList();
 setInterval(refreshList, 2000);
 setInterval(refreshOverlays, 5000);

@@ -154,13 +154,15 @@ pub enum End {
 
 /// Runs `run` round by round, landing each logged intervention where the log
 /// says (and writing it again through `log_out`), until the budget is spent,
-/// a logged stop, or `until_round` rounds. `on_event` sees every event, in order.
+/// a logged stop, or `until_round` rounds. `on_round` sees each round's events
+/// with the run as the round left it; `on_intervention` each landed entry.
 pub fn drive(
     run: &mut Run,
     log: &[Intervention],
     until_round: Option<u64>,
     log_out: &mut LogWriter,
-    mut on_event: impl FnMut(&Event) -> Result<()>,
+    mut on_round: impl FnMut(&Run, &[Event]) -> Result<()>,
+    mut on_intervention: impl FnMut(&Intervention) -> Result<()>,
 ) -> Result<End> {
     let mut next = 0;
     let mut events = Vec::new();
@@ -171,6 +173,7 @@ pub fn drive(
             }
             apply(run, &x.action).with_context(|| format!("replaying {} at round {}", x.action.name(), x.round))?;
             log_out.append(x)?;
+            on_intervention(x)?;
             next += 1;
             if x.action == Action::Stop {
                 return Ok(End::Stopped);
@@ -183,8 +186,6 @@ pub fn drive(
         if !run.round(&mut events) {
             return Ok(End::Finished);
         }
-        for e in &events {
-            on_event(e)?;
-        }
+        on_round(run, &events)?;
     }
 }

@@ -9,6 +9,7 @@
 pub mod assets;
 pub mod cli;
 pub mod intervention;
+pub mod recording;
 pub mod report;
 pub mod run_folder;
 pub mod serve;

@@ -358,6 +358,16 @@ fn after_a_crash_the_server_lists_earlier_runs_resumes_one_and_replay_reproduces
     assert_eq!(status(&done), Some(json!("finished")));
     assert_eq!(status(&id), Some(json!("interrupted")));
     assert_eq!(read(&runs.join(&done).join("summary.json")), summary, "a finished run is untouched");
+    // …and the dashboard draws it from its files: its goals, splits and curve.
+    let snapshot = read_stream(&s.url, &done, |m| m["type"] == "snapshot").pop().unwrap();
+    let events = snapshot["events"].as_array().unwrap();
+    let count = |t: &str| events.iter().filter(|e| e["type"] == t).count();
+    assert_eq!(count("attempt-finished"), goals_after(&runs.join(&done), 0).len());
+    assert_eq!(count("evaluation"), read_csv(&runs.join(&done).join("evaluation.csv")).1.len());
+    let regions = read_json(&runs.join(&done).join("regions.json"));
+    let splits = regions["regions"].as_array().unwrap().iter().filter(|r| !r["split_at"].is_null()).count();
+    assert_eq!(count("region-split"), splits);
+    assert_eq!(snapshot["leaves"].as_array().unwrap().len(), splits + 1, "a binary tree has one more leaf than splits");
     let r = s.send("POST", &format!("/api/experiments/{id}/resume"), json!(null));
     assert_eq!(r["status"], "resuming");
     let e = s.wait_for(&id, "the resumed run to finish", |e| e["status"] == "finished");
@@ -376,4 +386,118 @@ fn after_a_crash_the_server_lists_earlier_runs_resumes_one_and_replay_reproduces
     }
     let rows = goals_after(&replay, 0);
     assert_eq!(rows[15].0, "social", "the injected goal is the 16th");
+}
+
+/// Rows per entity path in a recording, read back with Rerun's own decoder.
+fn recording_rows(path: &Path) -> std::collections::BTreeMap<String, usize> {
+    let file = std::fs::File::open(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    let mut rows = std::collections::BTreeMap::new();
+    for msg in re_log_encoding::DecoderApp::decode_lazy(std::io::BufReader::new(file)) {
+        if let rerun::log::LogMsg::ArrowMsg(_, arrow) = msg.expect("a well-formed recording") {
+            let chunk = rerun::log::Chunk::from_arrow_msg(&arrow).expect("a chunk");
+            *rows.entry(chunk.entity_path().to_string()).or_default() += chunk.num_rows();
+        }
+    }
+    rows
+}
+
+#[test]
+fn each_experiment_records_what_it_did_to_a_rerun_file() {
+    let tmp = TempDir::new("server-rerun");
+    let s = Server::start(&tmp.join("runs"), &["--no-default"]);
+    let id = s.create("arm7-sagg-riac", 4, json!({"steps": 8000, "evaluation.every": 2000}), None, true);
+    s.send("POST", &format!("/api/experiments/{id}/step"), json!({"rounds": 5}));
+    s.wait_for(&id, "5 rounds", |e| e["status"] == "paused" && e["rounds"] == 5);
+    s.send("POST", &format!("/api/experiments/{id}/goals"), json!({"goals": [[25, 5]]}));
+    s.send("POST", &format!("/api/experiments/{id}/resume"), json!(null));
+    let e = s.wait_for(&id, "the run to finish", |e| e["status"] == "finished");
+    let dir = s.folder(&id);
+    let rows = recording_rows(&dir.join("recording.rrd"));
+
+    let regions = read_json(&dir.join("regions.json"));
+    let splits = regions["regions"].as_array().unwrap().iter().filter(|r| !r["split_at"].is_null()).count();
+    assert!(splits >= 2, "a run that splits: {splits}");
+    let goals = goals_after(&dir, 0);
+    let own = goals.iter().filter(|g| g.0 != "social").count();
+    let (_, evals) = read_csv(&dir.join("evaluation.csv"));
+    let log = s.get(&format!("/api/experiments/{id}/events"));
+    let expect = [
+        ("/goal_space/regions", 1 + splits),
+        ("/goal_space/goals", own),
+        ("/goal_space/social", 1),
+        ("/arm/pose", e["rounds"].as_u64().unwrap() as usize),
+        ("/curves/test_error", evals.len()),
+        ("/curves/competence", goals.len()),
+        ("/interventions", log.as_array().unwrap().len()),
+    ];
+    for (entity, n) in expect {
+        assert_eq!(rows.get(entity).copied(), Some(n), "{entity} in {rows:?}");
+    }
+    for entity in ["/goal_space/bounds", "/goal_space/reachable", "/curves/interest", "/description"] {
+        assert!(rows.contains_key(entity), "{entity} in {rows:?}");
+    }
+}
+
+#[test]
+fn the_openapi_document_lists_every_route_and_the_dashboard_is_served() {
+    let tmp = TempDir::new("server-openapi");
+    let s = Server::start(&tmp.join("runs"), &["--no-default"]);
+    let doc = s.get("/api/openapi.json");
+    assert!(doc["openapi"].as_str().unwrap().starts_with("3."), "{}", doc["openapi"]);
+    let paths = doc["paths"].as_object().unwrap();
+    for (path, method) in [
+        ("/api/health", "get"),
+        ("/api/presets", "get"),
+        ("/api/experiments", "get"),
+        ("/api/experiments", "post"),
+        ("/api/experiments/{id}", "get"),
+        ("/api/experiments/{id}", "delete"),
+        ("/api/experiments/{id}/pause", "post"),
+        ("/api/experiments/{id}/resume", "post"),
+        ("/api/experiments/{id}/stop", "post"),
+        ("/api/experiments/{id}/step", "post"),
+        ("/api/experiments/{id}/speed", "post"),
+        ("/api/experiments/{id}/params", "patch"),
+        ("/api/experiments/{id}/goals", "post"),
+        ("/api/experiments/{id}/events", "get"),
+        ("/api/experiments/{id}/stream", "get"),
+        ("/api/experiments/{id}/files/{name}", "get"),
+    ] {
+        assert!(paths.get(path).and_then(|p| p.get(method)).is_some(), "{method} {path} is not documented");
+    }
+    let schemas = doc["components"]["schemas"].as_object().unwrap();
+    assert!(schemas.contains_key("CreateRequest") && schemas.contains_key("ErrorBody"));
+    let page = ureq::get(&format!("{}/", s.url)).call().unwrap().into_string().unwrap();
+    assert!(page.contains("<canvas id=\"goal-space\""));
+    let js = ureq::get(&format!("{}/app.js", s.url)).call().unwrap();
+    assert_eq!(js.content_type(), "text/javascript");
+    let (status, v) = s.call("GET", "/api/nope", None, None);
+    assert_eq!(status, 404, "{v}");
+    assert!(v["error"].is_string());
+}
+
+fn free_port() -> u16 {
+    std::net::TcpListener::bind("127.0.0.1:0").unwrap().local_addr().unwrap().port()
+}
+
+#[test]
+fn rerun_web_serves_the_viewer_and_the_grpc_stream_on_loopback() {
+    let tmp = TempDir::new("server-rerun-web");
+    let (grpc, web) = (free_port(), free_port());
+    let s = Server::start(
+        &tmp.join("runs"),
+        &["--no-default", "--rerun-web", "--rerun-port", &grpc.to_string(), "--rerun-web-port", &web.to_string()],
+    );
+    let health = s.get("/api/health");
+    assert_eq!(health["rerun_proxy"], format!("rerun+http://127.0.0.1:{grpc}/proxy"));
+    let viewer = health["rerun_viewer"].as_str().expect("a viewer URL").to_owned();
+    assert!(viewer.starts_with(&format!("http://127.0.0.1:{web}")), "{viewer}");
+    assert!(viewer.contains(&format!("url=rerun%2Bhttp%3A%2F%2F127%2E0%2E0%2E1%3A{grpc}%2Fproxy")), "{viewer}");
+    let page = ureq::get(&viewer).call().expect("the web viewer answers").into_string().unwrap();
+    assert!(page.to_lowercase().contains("<html") && page.contains(".wasm") || page.contains("rerun"), "{page:.300}");
+    std::net::TcpStream::connect(("127.0.0.1", grpc)).expect("the gRPC proxy listens");
+    // An experiment streams to it (and still writes its file).
+    let id = s.create("arm7-sagg-riac", 1, json!({"steps": 2000, "evaluation.every": 1000}), None, false);
+    s.wait_for(&id, "the run to finish", |e| e["status"] == "finished");
+    assert!(recording_rows(&s.folder(&id).join("recording.rrd")).contains_key("/goal_space/goals"));
 }

@@ -44,13 +44,20 @@ pub fn main(args: ReplayArgs) -> Result<()> {
     let mut log_out = LogWriter::create(&out.join(intervention::FILE))?;
     let mut run = Run::new(config, goals)?;
     let mut n = 0u64;
-    let end = intervention::drive(&mut run, &log, None, &mut log_out, |e| {
-        n += 1;
-        if n.is_multiple_of(4096) {
-            bar.set_position(e.step());
-        }
-        writer.record(e)
-    })?;
+    let end = intervention::drive(
+        &mut run,
+        &log,
+        None,
+        &mut log_out,
+        |run, events| {
+            n += 1;
+            if n.is_multiple_of(64) {
+                bar.set_position(run.steps());
+            }
+            events.iter().try_for_each(|e| writer.record(e))
+        },
+        |_| Ok(()),
+    )?;
     bar.finish_and_clear();
     let summary = writer.finish(&run)?;
     let how = match end {

@@ -42,12 +42,22 @@ pub struct Health {
     pub status: &'static str,
     pub version: &'static str,
     pub experiments: usize,
+    /// Where recordings stream live (`rerun --connect URL`), if they do.
+    pub rerun_proxy: Option<String>,
+    /// Rerun's web viewer, connected to the recordings, if served (`--rerun-web`).
+    pub rerun_viewer: Option<String>,
 }
 
 /// Liveness, version and the number of experiments.
 #[utoipa::path(get, path = "/api/health", responses((status = 200, body = Health)))]
 pub async fn health(AxState(state): AxState<AppState>) -> Json<Health> {
-    Json(Health { status: "ok", version: env!("CARGO_PKG_VERSION"), experiments: state.list().len() })
+    Json(Health {
+        status: "ok",
+        version: env!("CARGO_PKG_VERSION"),
+        experiments: state.list().len(),
+        rerun_proxy: state.settings.rerun.connect.clone(),
+        rerun_viewer: state.settings.rerun_viewer.clone(),
+    })
 }
 
 #[derive(Serialize, ToSchema)]

@@ -23,6 +23,7 @@ use utoipa::ToSchema;
 use super::error::ApiError;
 use super::live::{Leaf, Live, Progress, Status};
 use crate::intervention::{self, Action, End, Intervention, LogWriter};
+use crate::recording::Recorder;
 use crate::run_folder::{RunWriter, Summary};
 
 /// How often the thread writes `checkpoint.json` (and flushes its CSVs) while running.
@@ -87,6 +88,7 @@ pub struct Start {
     pub run: Run,
     pub writer: RunWriter,
     pub log: LogWriter,
+    pub recorder: Recorder,
     /// For a resumed run: the old log and the checkpoint to fast-forward to.
     pub replay: Option<(Vec<Intervention>, Checkpoint)>,
     pub paused: bool,
@@ -185,6 +187,7 @@ struct Worker {
     run: Run,
     writer: Option<RunWriter>,
     log: LogWriter,
+    recorder: Option<Recorder>,
     rx: Receiver<Request>,
     replay: Option<(Vec<Intervention>, Checkpoint)>,
     paused: bool,
@@ -211,6 +214,7 @@ impl Worker {
             run: s.run,
             writer: Some(s.writer),
             log: s.log,
+            recorder: Some(s.recorder),
             rx,
             replay: s.replay,
             paused: s.paused,
@@ -234,6 +238,9 @@ impl Worker {
         });
         let exp = Arc::clone(&self.exp);
         let outcome = end.and_then(|status| {
+            if let Some(r) = self.recorder.take() {
+                r.finish()?;
+            }
             if status.is_over() {
                 let summary = self.writer.take().expect("finished once").finish(&self.run)?;
                 let _ = std::fs::remove_file(exp.dir.join(CHECKPOINT));
@@ -264,12 +271,25 @@ impl Worker {
     fn fast_forward(&mut self) -> Result<Option<Status>> {
         let Some((log, at)) = self.replay.take() else { return Ok(None) };
         let writer = self.writer.as_mut().expect("writer until finished");
+        // Both callbacks record; they never run at the same time.
+        let recorder = std::cell::RefCell::new(self.recorder.as_mut().expect("recorder until finished"));
         let live = Arc::clone(&self.exp.live);
-        let end = intervention::drive(&mut self.run, &log, Some(at.round), &mut self.log, |e| {
-            writer.record(e)?;
-            lock(&live).push_event(e);
-            Ok(())
-        })?;
+        let end = intervention::drive(
+            &mut self.run,
+            &log,
+            Some(at.round),
+            &mut self.log,
+            |run, events| {
+                let mut l = lock(&live);
+                for e in events {
+                    writer.record(e)?;
+                    l.push_event(e);
+                }
+                drop(l);
+                recorder.borrow_mut().round(run, events)
+            },
+            |x| recorder.borrow().intervention(x),
+        )?;
         let applied: Vec<Intervention> = log.into_iter().take_while(|x| x.round <= self.run.rounds()).collect();
         *lock(&self.exp.log) = applied;
         self.paused = at.paused;
@@ -308,6 +328,9 @@ impl Worker {
             let writer = self.writer.as_mut().expect("writer until finished");
             for e in &self.events {
                 writer.record(e)?;
+            }
+            if let Some(r) = self.recorder.as_mut() {
+                r.round(&self.run, &self.events)?;
             }
             let shared = Arc::clone(&self.exp.live);
             let mut live = lock(&shared);
@@ -411,6 +434,9 @@ impl Worker {
         }
         let x = Intervention { round: self.run.rounds(), step: self.run.steps(), action };
         self.log.append(&x)?;
+        if let Some(r) = self.recorder.as_ref() {
+            r.intervention(&x)?;
+        }
         let status = if self.stop {
             Status::Stopped
         } else if self.paused {

@@ -147,6 +147,14 @@ impl Live {
         self.version += 1;
     }
 
+    /// Empties the journal; every viewer's next message is a snapshot (the
+    /// sequence skips a number so that no cursor can match the new journal).
+    pub fn reset(&mut self) {
+        self.base = self.head() + 1;
+        self.journal.clear();
+        self.version += 1;
+    }
+
     pub fn set_leaves(&mut self, json: String) {
         self.leaves = Arc::from(json);
         self.leaves_version += 1;
@@ -157,7 +165,7 @@ impl Live {
     pub fn update(&self, seen: Option<u64>) -> Update {
         let head = self.head();
         match seen {
-            Some(s) if s >= self.base && head - s <= MAX_DELTA as u64 => {
+            Some(s) if s >= self.base && s <= head && head - s <= MAX_DELTA as u64 => {
                 if s == head {
                     return Update::Nothing;
                 }
@@ -207,6 +215,12 @@ mod tests {
         }
         assert!(matches!(l.update(Some(7)), Update::Snapshot { .. }), "too far behind");
         assert!(matches!(l.update(Some(10)), Update::Delta { .. }), "exactly MAX_DELTA behind");
+        let head = l.head();
+        l.reset();
+        assert!(matches!(l.update(Some(head)), Update::Snapshot { .. }), "a reset sends everyone a snapshot");
+        l.push_json("x".into());
+        assert!(matches!(l.update(Some(head)), Update::Snapshot { .. }));
+        assert!(matches!(l.update(Some(l.head())), Update::Nothing));
     }
 
     #[test]

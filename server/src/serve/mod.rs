@@ -8,11 +8,13 @@
 //! - [`experiment`]: one experiment's thread and how requests reach it;
 //! - [`live`]: what an experiment shares with its viewers;
 //! - [`api`], [`stream`]: the HTTP handlers and the WebSocket;
+//! - [`history`]: what the dashboard draws of runs found on disk;
 //! - [`web`]: the dashboard's files, built into the binary.
 
 pub mod api;
 pub mod error;
 pub mod experiment;
+pub mod history;
 pub mod live;
 pub mod openapi;
 pub mod state;
@@ -73,6 +75,23 @@ pub struct ServeArgs {
     /// Experiments that may run or be paused at once.
     #[arg(long, default_value_t = 8)]
     pub max_experiments: usize,
+    /// Stream every experiment's recording to this Rerun viewer (or gRPC
+    /// proxy) as well as to its file, e.g. rerun+http://127.0.0.1:9876/proxy
+    /// (start the viewer first: `rerun`).
+    #[arg(long, value_name = "URL", conflicts_with_all = ["rerun_serve", "rerun_web"])]
+    pub rerun_connect: Option<String>,
+    /// Serve the recordings live over gRPC on 127.0.0.1:--rerun-port, for
+    /// `rerun --connect rerun+http://127.0.0.1:PORT/proxy`.
+    #[arg(long)]
+    pub rerun_serve: bool,
+    #[arg(long, default_value_t = 9876)]
+    pub rerun_port: u16,
+    /// Also serve Rerun's web viewer on 127.0.0.1:--rerun-web-port, connected
+    /// to the recordings and linked from the dashboard (implies --rerun-serve).
+    #[arg(long)]
+    pub rerun_web: bool,
+    #[arg(long, default_value_t = 9090)]
+    pub rerun_web_port: u16,
     #[command(flatten)]
     pub common: CommonArgs,
 }
@@ -138,11 +157,14 @@ pub fn main(args: ServeArgs) -> Result<()> {
         (None, false) => Some(random_token()),
     };
     std::fs::create_dir_all(&args.runs).with_context(|| format!("creating {}", args.runs.display()))?;
+    let rerun = Rerun::start(&args)?;
     let state = Arc::new(State::new(Settings {
         assets,
         runs: args.runs.clone(),
         token: token.clone(),
         max_live: args.max_experiments.max(1),
+        rerun: crate::recording::Sinks { connect: rerun.proxy.clone() },
+        rerun_viewer: rerun.viewer_url.clone(),
     }));
     let earlier = state.restore()?;
     let runtime = tokio::runtime::Builder::new_multi_thread().enable_all().build()?;
@@ -174,14 +196,66 @@ pub fn main(args: ServeArgs) -> Result<()> {
             Some(t) => println!("babble: dashboard at {url}?token={t}"),
             None => println!("babble: dashboard at {url}"),
         }
+        if let Some(p) = rerun.proxy.as_ref().filter(|_| args.rerun_connect.is_none()) {
+            eprintln!("babble: recordings served live at {p} (rerun --connect {p})");
+        }
+        if let Some(v) = &rerun.viewer_url {
+            eprintln!("babble: Rerun web viewer at {v}");
+        }
         let app = router(Arc::clone(&state));
         axum::serve(listener, app).with_graceful_shutdown(shutdown_signal(Arc::clone(&state))).await?;
         anyhow::Ok(())
     })?;
     eprintln!("babble: checkpointing experiments…");
     state.shut_down();
+    drop(rerun);
     runtime.shutdown_timeout(std::time::Duration::from_secs(1));
     Ok(())
+}
+
+/// The Rerun side of the server: a gRPC proxy the experiments' recordings
+/// stream into (kept alive by `hub`) and the web viewer connected to it.
+struct Rerun {
+    proxy: Option<String>,
+    viewer_url: Option<String>,
+    _hub: Option<rerun::RecordingStream>,
+    _viewer: Option<Box<dyn std::any::Any>>,
+}
+
+impl Rerun {
+    fn start(args: &ServeArgs) -> Result<Self> {
+        if !(args.rerun_serve || args.rerun_web) {
+            return Ok(Self { proxy: args.rerun_connect.clone(), viewer_url: None, _hub: None, _viewer: None });
+        }
+        // Loopback only: the gRPC proxy and the viewer have no access token.
+        let options = rerun::ServerOptions { memory_limit: rerun::MemoryLimit::from_bytes(512 << 20), ..Default::default() };
+        let hub = rerun::RecordingStreamBuilder::new("babble")
+            .recording_name("babble serve")
+            .serve_grpc_opts("127.0.0.1", args.rerun_port, options)
+            .with_context(|| format!("serving Rerun gRPC on 127.0.0.1:{}", args.rerun_port))?;
+        let proxy = format!("rerun+http://127.0.0.1:{}/proxy", args.rerun_port);
+        let (viewer_url, viewer) = if args.rerun_web {
+            let server = rerun::serve_web_viewer(rerun::web_viewer::WebViewerConfig {
+                bind_ip: "127.0.0.1".to_owned(),
+                web_port: args.rerun_web_port.into(),
+                connect_to: vec![proxy.clone()],
+                open_browser: false,
+                ..Default::default()
+            })
+            .with_context(|| format!("serving Rerun's web viewer on 127.0.0.1:{}", args.rerun_web_port))?;
+            let url = format!("{}?url={}", server.server_url(), percent_encode(&proxy));
+            (Some(url), Some(Box::new(server) as Box<dyn std::any::Any>))
+        } else {
+            (None, None)
+        };
+        Ok(Self { proxy: Some(proxy), viewer_url, _hub: Some(hub), _viewer: viewer })
+    }
+}
+
+fn percent_encode(s: &str) -> String {
+    s.bytes()
+        .map(|b| if b.is_ascii_alphanumeric() { (b as char).to_string() } else { format!("%{b:02X}") })
+        .collect()
 }
 
 /// Waits for Ctrl-C or SIGTERM, then tells open streams to close (graceful

@@ -16,6 +16,7 @@ use super::experiment::{CHECKPOINT, Checkpoint, Experiment, Start, lock};
 use super::live::{Progress, Status};
 use crate::assets;
 use crate::intervention::{self, Action, LogWriter};
+use crate::recording::Recorder;
 use crate::run_folder::{self, RunWriter, Summary};
 
 pub struct Settings {
@@ -26,6 +27,10 @@ pub struct Settings {
     pub token: Option<String>,
     /// Experiments that may run (or be paused) at once.
     pub max_live: usize,
+    /// Where recordings stream besides their files.
+    pub rerun: crate::recording::Sinks,
+    /// The Rerun web viewer's URL, connected to the recordings, if served.
+    pub rerun_viewer: Option<String>,
 }
 
 pub struct State {
@@ -126,8 +131,9 @@ impl State {
         let run = Run::new(config.clone(), goals).map_err(|e| ApiError::invalid(e.field, e.message))?;
         let writer = RunWriter::create(&dir, &config)?;
         let log = LogWriter::create(&dir.join(intervention::FILE))?;
+        let recorder = Recorder::create(&dir, &id, &run, &self.settings.rerun)?;
         let exp = Arc::new(Experiment::new(id.clone(), dir, req.preset, config, fresh_progress(Status::Paused)));
-        exp.spawn(Start { run, writer, log, replay: None, paused: req.paused, speed: req.speed })?;
+        exp.spawn(Start { run, writer, log, recorder, replay: None, paused: req.paused, speed: req.speed })?;
         self.experiments.write().unwrap_or_else(|p| p.into_inner()).insert(id, Arc::clone(&exp));
         Ok(exp)
     }
@@ -189,8 +195,11 @@ impl State {
             .map_err(|e| ApiError::conflict(format!("cannot resume: {e:#}")))?;
         let run = Run::new(exp.config.clone(), goals).map_err(|e| ApiError::invalid(e.field, e.message))?;
         run_folder::prepare(dir, true).map_err(ApiError::internal)?;
+        // The journal rebuilt from the files gives way to the replay's own events.
+        lock(&exp.live).reset();
         let writer = RunWriter::create(dir, &exp.config)?;
         let log_writer = LogWriter::create(&dir.join(intervention::FILE))?;
+        let recorder = Recorder::create(dir, &exp.id, &run, &self.settings.rerun)?;
         let speed = log.iter().rev().find_map(|x| match x.action {
             Action::Speed { steps_per_s } => Some(steps_per_s),
             _ => None,
@@ -199,6 +208,7 @@ impl State {
             run,
             writer,
             log: log_writer,
+            recorder,
             replay: Some((log, checkpoint)),
             paused: checkpoint.paused,
             speed: speed.flatten(),
@@ -272,7 +282,12 @@ fn load_folder(id: &str, dir: &Path) -> Result<Experiment> {
     }
     progress.modes = Some(config.modes).filter(|_| config.strategy.is_goal_babbling());
     let preset = config.name.clone();
+    let goal_tree = config.strategy.is_goal_babbling();
     let exp = Experiment::new(id.to_owned(), dir.to_path_buf(), preset, config, progress);
+    // What the dashboard draws; a folder it cannot read is still listed.
+    if let Err(e) = super::history::load(dir, &log, goal_tree, &mut lock(&exp.live)) {
+        eprintln!("babble: {}: drawing only part of it: {e:#}", dir.display());
+    }
     *lock(&exp.log) = log;
     *lock(&exp.summary) = summary;
     Ok(exp)

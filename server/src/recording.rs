@@ -1,0 +1,179 @@
+//! Rerun recordings of hosted experiments (`runs/NAME/recording.rrd`), from
+//! the same events the dashboard draws.
+//!
+//! Entities, on the timelines `step` (the learner's steps) and `attempt`
+//! (rounds: goals, or motor commands):
+//! - `goal_space/regions`: `Boxes2D` of the region tree's leaves, labelled by
+//!   interest, once at the start and once after each split (so the number of
+//!   rows is 1 + the number of splits);
+//! - `goal_space/goals`: `Points2D`, one row per goal the learner chose,
+//!   coloured by competence (set the view's visible time range to see a window
+//!   of goals, as the chapter's Fig. 6 does); `goal_space/social` for goals
+//!   given by people;
+//! - `arm/pose`: `LineStrips2D`, the body's posture after each round;
+//! - `curves/test_error`, `curves/competence`, `curves/interest`: `Scalars`
+//!   (test error at each evaluation, competence of each goal, the largest
+//!   interest among the leaves);
+//! - `interventions`: `TextLog`, one line per intervention.
+
+use std::path::Path;
+
+use anyhow::{Context, Result};
+use babble_engine::goal_selection::Mode;
+use babble_engine::{Event, Run};
+use rerun::{RecordingStream, RecordingStreamBuilder};
+
+use crate::intervention::Intervention;
+
+/// Where recordings go besides their file.
+#[derive(Clone, Debug, Default)]
+pub struct Sinks {
+    /// A Rerun viewer or gRPC proxy to stream to as well
+    /// (`rerun+http://127.0.0.1:9876/proxy`).
+    pub connect: Option<String>,
+}
+
+pub struct Recorder {
+    rec: RecordingStream,
+    goal_dims: usize,
+    tree_in_goal_space: bool,
+    split_seen: bool,
+}
+
+/// Colour of a competence in [−1, 0]: red (poor) to green (reached).
+fn competence_colour(c: f64) -> rerun::Color {
+    let t = (1.0 + c).clamp(0.0, 1.0) as f32;
+    let lerp = |a: f32, b: f32| (a + (b - a) * t).round() as u8;
+    rerun::Color::from_rgb(lerp(200.0, 40.0), lerp(40.0, 160.0), lerp(40.0, 60.0))
+}
+
+impl Recorder {
+    /// Starts `dir/recording.rrd` for `run` (and streams to `sinks.connect` if set).
+    pub fn create(dir: &Path, id: &str, run: &Run, sinks: &Sinks) -> Result<Self> {
+        let builder = RecordingStreamBuilder::new("babble").recording_name(id.to_owned());
+        let file = rerun::sink::FileSink::new(dir.join("recording.rrd")).context("creating recording.rrd")?;
+        let rec = match &sinks.connect {
+            Some(url) => {
+                let uri = url.parse().with_context(|| format!("`{url}` is not a Rerun proxy URL"))?;
+                builder.set_sinks((file, rerun::sink::GrpcSink::new(uri)))?
+            }
+            None => builder.set_sinks((file,))?,
+        };
+        let config = run.config();
+        let mut me = Self {
+            rec,
+            goal_dims: run.learner().goal_space().dims(),
+            tree_in_goal_space: config.strategy.is_goal_babbling(),
+            split_seen: true,
+        };
+        me.rec.log_static(
+            "description",
+            &rerun::TextDocument::new(format!(
+                "{id}: {} on the {}-DOF {}, seed {}, {} steps",
+                config.strategy.as_str(),
+                config.arm.dofs,
+                serde_json::to_value(config.body)?.as_str().unwrap_or_default(),
+                config.seed,
+                config.steps
+            )),
+        )?;
+        if me.goal_dims == 2 {
+            let [x, y] = [0, 1].map(|d| run.learner().goal_space().intervals()[d]);
+            me.rec.log_static(
+                "goal_space/bounds",
+                &rerun::Boxes2D::from_mins_and_sizes([(x[0] as f32, y[0] as f32)], [((x[1] - x[0]) as f32, (y[1] - y[0]) as f32)])
+                    .with_colors([rerun::Color::from_rgb(120, 120, 120)]),
+            )?;
+            if config.arm.wall {
+                // The reachable half disc x ≥ 0 of radius L, for reference only.
+                let r = config.arm.length;
+                let arc: Vec<[f32; 2]> = (0..=64)
+                    .map(|i| {
+                        let a = -std::f64::consts::FRAC_PI_2 + std::f64::consts::PI * i as f64 / 64.0;
+                        [(r * a.cos()) as f32, (r * a.sin()) as f32]
+                    })
+                    .collect();
+                me.rec.log_static(
+                    "goal_space/reachable",
+                    &rerun::LineStrips2D::new([arc]).with_colors([rerun::Color::from_rgb(46, 125, 50)]),
+                )?;
+            }
+        }
+        me.time(run);
+        me.leaves(run)?;
+        Ok(me)
+    }
+
+    fn time(&self, run: &Run) {
+        self.rec.set_time_sequence("step", run.steps() as i64);
+        self.rec.set_time_sequence("attempt", run.rounds() as i64);
+    }
+
+    /// Records one round's events and the state after it.
+    pub fn round(&mut self, run: &Run, events: &[Event]) -> Result<()> {
+        for e in events {
+            self.rec.set_time_sequence("step", e.step() as i64);
+            self.rec.set_time_sequence("attempt", run.rounds() as i64);
+            match e {
+                Event::AttemptFinished { goal, competence, subgoal: None, mode, .. } if self.goal_dims >= 2 => {
+                    let p = [(goal[0] as f32, goal[1] as f32)];
+                    if *mode == Mode::Social {
+                        self.rec.log(
+                            "goal_space/social",
+                            &rerun::Points2D::new(p).with_colors([rerun::Color::from_rgb(194, 24, 91)]).with_radii([1.5]),
+                        )?;
+                    } else {
+                        self.rec.log(
+                            "goal_space/goals",
+                            &rerun::Points2D::new(p).with_colors([competence_colour(*competence)]).with_radii([0.8]),
+                        )?;
+                    }
+                    self.rec.log("curves/competence", &rerun::Scalars::new([*competence]))?;
+                }
+                Event::RegionSplit { .. } => self.split_seen = true,
+                Event::Evaluation(p) => {
+                    self.rec.log("curves/test_error", &rerun::Scalars::new([p.mean]))?;
+                }
+                _ => {}
+            }
+        }
+        self.time(run);
+        let pose: Vec<[f32; 2]> = run.learner().posture().iter().map(|&[x, y]| [x as f32, y as f32]).collect();
+        self.rec.log("arm/pose", &rerun::LineStrips2D::new([pose]))?;
+        if let Some(tree) = run.strategy().regions() {
+            let top = tree.leaves().iter().map(|&l| tree.region(l).interest()).fold(0.0, f64::max);
+            self.rec.log("curves/interest", &rerun::Scalars::new([top]))?;
+        }
+        self.leaves(run)
+    }
+
+    /// The leaves as boxes labelled by interest, if they changed.
+    fn leaves(&mut self, run: &Run) -> Result<()> {
+        if !std::mem::take(&mut self.split_seen) || !self.tree_in_goal_space || self.goal_dims < 2 {
+            return Ok(());
+        }
+        let Some(tree) = run.strategy().regions() else { return Ok(()) };
+        let (mut mins, mut sizes, mut labels) = (Vec::new(), Vec::new(), Vec::new());
+        for &l in tree.leaves() {
+            let r = tree.region(l);
+            let [x, y] = [0, 1].map(|d| r.bounds.intervals()[d]);
+            mins.push((x[0] as f32, y[0] as f32));
+            sizes.push(((x[1] - x[0]) as f32, (y[1] - y[0]) as f32));
+            labels.push(format!("{:.3}", r.interest()));
+        }
+        self.rec.log("goal_space/regions", &rerun::Boxes2D::from_mins_and_sizes(mins, sizes).with_labels(labels))?;
+        Ok(())
+    }
+
+    pub fn intervention(&self, x: &Intervention) -> Result<()> {
+        let text = serde_json::to_string(&x.action)?;
+        self.rec.log("interventions", &rerun::TextLog::new(format!("round {} step {}: {text}", x.round, x.step)))?;
+        Ok(())
+    }
+
+    /// Flushes everything to the file (and the viewer).
+    pub fn finish(self) -> Result<()> {
+        self.rec.flush_blocking().context("flushing the recording")?;
+        Ok(())
+    }
+}

@@ -1,0 +1,93 @@
+//! The journal of a run found on disk after a restart, rebuilt from its files,
+//! so that the dashboard draws an earlier run as it drew it live: goals from
+//! `goals.csv`, splits and leaves from `regions.json`, the curve from
+//! `evaluation.csv`, the interventions from the log.
+
+use std::path::Path;
+
+use anyhow::{Context, Result};
+use babble_engine::Event;
+use babble_engine::evaluation::EvaluationPoint;
+use babble_engine::event::TreeSpace;
+use babble_engine::goal_selection::Mode;
+
+use super::live::{Leaf, Live};
+use crate::intervention::Intervention;
+use crate::run_folder::RegionsFile;
+
+/// Fills `live` with what the folder `dir` recorded.
+pub fn load(dir: &Path, log: &[Intervention], goal_tree: bool, live: &mut Live) -> Result<()> {
+    // (step, order within a step, JSON): goals before the splits they caused.
+    let mut entries: Vec<(u64, u8, String)> = Vec::new();
+    let goals = dir.join("goals.csv");
+    if goals.is_file() {
+        let mut reader = csv::Reader::from_path(&goals).with_context(|| format!("reading {}", goals.display()))?;
+        let header: Vec<String> = reader.headers()?.iter().map(str::to_owned).collect();
+        let col = |name: &str| header.iter().position(|h| h == name);
+        let cols = |what: &str| (0..).map_while(|d| col(&format!("{what}_{d}"))).collect::<Vec<_>>();
+        let (goal, start, reached) = (cols("goal"), cols("start"), cols("reached"));
+        let need = |name: &str| col(name).with_context(|| format!("goals.csv has no `{name}` column"));
+        let (step, subgoal, mode, region, competence) =
+            (need("step")?, need("subgoal")?, need("mode")?, need("region")?, need("competence")?);
+        for row in reader.records() {
+            let row = row?;
+            if !row[subgoal].is_empty() {
+                continue;
+            }
+            let num = |i: usize| row[i].parse::<f64>().unwrap_or(f64::NAN);
+            let e = Event::AttemptFinished {
+                step: row[step].parse()?,
+                goal: goal.iter().map(|&i| num(i)).collect(),
+                start: start.iter().map(|&i| num(i)).collect(),
+                reached: reached.iter().map(|&i| num(i)).collect(),
+                competence: num(competence),
+                subgoal: None,
+                mode: serde_json::from_value::<Mode>(serde_json::Value::String(row[mode].to_owned()))?,
+                region: row[region].parse().ok(),
+            };
+            entries.push((e.step(), 0, serde_json::to_string(&e)?));
+        }
+    }
+    let regions = dir.join("regions.json");
+    let mut leaves = Vec::new();
+    if regions.is_file() {
+        let file: RegionsFile = serde_json::from_slice(&std::fs::read(&regions)?).context("reading regions.json")?;
+        for r in &file.regions {
+            match (r.split_at, r.split_dim, r.split_cut, r.children) {
+                (Some(step), Some(dim), Some(cut), Some(children)) => {
+                    let space = if goal_tree { TreeSpace::Goal } else { TreeSpace::Motor };
+                    let e = Event::RegionSplit { step, space, parent: r.id, dim, cut, children };
+                    entries.push((step, 1, serde_json::to_string(&e)?));
+                }
+                _ if goal_tree => leaves.push(Leaf {
+                    id: r.id,
+                    bounds: r.bounds.clone(),
+                    interest: r.interest,
+                    samples: r.samples,
+                    created_at: r.created_at,
+                }),
+                _ => {}
+            }
+        }
+    }
+    let evaluation = dir.join("evaluation.csv");
+    if evaluation.is_file() {
+        let mut reader = csv::Reader::from_path(&evaluation)?;
+        for row in reader.deserialize::<(u64, f64, f64)>() {
+            let (step, mean, median) = row?;
+            let e = Event::Evaluation(EvaluationPoint { step, mean, median });
+            entries.push((step, 2, serde_json::to_string(&e)?));
+        }
+    }
+    for x in log {
+        let mut v = serde_json::to_value(x)?;
+        v["type"] = "intervention".into();
+        entries.push((x.step, 3, v.to_string()));
+    }
+    entries.sort_by_key(|(step, order, _)| (*step, *order));
+    for (_, _, json) in entries {
+        live.push_json(json);
+    }
+    live.set_leaves(serde_json::to_string(&leaves)?);
+    Ok(())
+}
