@@ -1,8 +1,9 @@
 //! Speed of the arm learner: `cargo bench -p babble-engine --bench arm -- [SECTION…]`
 //! with sections `index` (nearest-neighbour indexes on a real run's memory),
 //! `scaling` (cost per micro-action from 20 000 to 2 000 000 steps), `eval`
-//! (cost of evaluations), `episodic` (goals/s of the episodic arm). No section
-//! runs them all. Results print as Markdown tables (docs/benchmarks.md keeps them).
+//! (cost of evaluations), `episodic` (goals/s of the episodic arm),
+//! `maturation` (McSAGG-RIAC's clock and constraints against SAGG-RIAC). No
+//! section runs them all. Results print as Markdown tables (docs/benchmarks.md keeps them).
 
 use std::time::Instant;
 
@@ -10,7 +11,7 @@ use babble_engine::learner::arm::{ArmLearner, ReachingParams};
 use babble_engine::learner::Learner;
 use babble_engine::memory::index::{self, IndexKind, Neighbour};
 use babble_engine::memory::{Memory, NeighbourCursor};
-use babble_engine::strategy::{self, StrategyKind};
+use babble_engine::strategy;
 use babble_engine::{Config, Rng, Run};
 use rand::{Rng as _, SeedableRng};
 
@@ -54,7 +55,7 @@ fn learned_arm(dofs: usize, steps: u64) -> ArmLearner {
         vec![],
         &c.evaluation,
     );
-    let mut strategy = strategy::build(StrategyKind::SaggRiac, &learner, c.modes, c.regions);
+    let mut strategy = strategy::build(&c, &learner);
     let mut rng = Rng::seed_from_u64(1);
     let mut events = Vec::new();
     while !learner.exhausted() {
@@ -173,6 +174,45 @@ fn episodic_section() {
     }
 }
 
+/// McSAGG-RIAC against SAGG-RIAC, 15 DOF, learning only. With every constraint
+/// off McSAGG-RIAC makes exactly SAGG-RIAC's moves (a test checks it), so the
+/// difference is the clock's own cost: ψ, stage detection and one event per
+/// attempt. With constraints on, the runs differ in what they do, not only in
+/// what it costs. Timings are medians of `BABBLE_BENCH_REPEAT` (default 5) runs.
+fn maturation_section() {
+    let steps: u64 = std::env::var("BABBLE_BENCH_STEPS").ok().and_then(|v| v.parse().ok()).unwrap_or(30_000);
+    let repeat: usize = std::env::var("BABBLE_BENCH_REPEAT").ok().and_then(|v| v.parse().ok()).unwrap_or(5);
+    println!("\n## Maturation: 15-DOF arm, {steps} micro-actions, no evaluations, median of {repeat} runs\n");
+    println!("| strategy | constraints | median seconds | micro-actions/s | min–max seconds |");
+    println!("|---|---|---|---|---|");
+    let off = "[maturation.period]\nenabled = false\n[maturation.tolerance]\nenabled = false\n[maturation.ranges]\nenabled = false\n[maturation.goal_space]\nenabled = false\n";
+    let goal_only = "[maturation.period]\nenabled = false\n[maturation.tolerance]\nenabled = false\n[maturation.ranges]\nenabled = false\n";
+    let cases = [
+        ("sagg-riac", "—", ""),
+        ("mcsagg-riac", "none (clock only)", off),
+        ("mcsagg-riac", "goal space", goal_only),
+        ("mcsagg-riac", "all four", ""),
+    ];
+    for (strategy, label, extra) in cases {
+        let mut times: Vec<f64> = (0..repeat)
+            .map(|_| {
+                let base = format!(
+                    "strategy = \"{strategy}\"\nsteps = {steps}\nseed = 1\n[arm]\ndofs = 15\n[evaluation]\nevery = 0\n{extra}"
+                );
+                time_run(toml::from_str(&base).expect("bench config")).0
+            })
+            .collect();
+        times.sort_by(f64::total_cmp);
+        let median = times[times.len() / 2];
+        println!(
+            "| {strategy} | {label} | {median:.2} | {:.0} | {:.2}–{:.2} |",
+            steps as f64 / median,
+            times[0],
+            times[times.len() - 1]
+        );
+    }
+}
+
 fn main() {
     let args: Vec<String> = std::env::args().skip(1).filter(|a| !a.starts_with('-')).collect();
     let want = |s: &str| args.is_empty() || args.iter().any(|a| a == s);
@@ -188,5 +228,8 @@ fn main() {
     }
     if want("episodic") {
         episodic_section();
+    }
+    if want("maturation") {
+        maturation_section();
     }
 }

@@ -10,6 +10,7 @@ use crate::evaluation::EvaluationConfig;
 use crate::goal_selection::{ModeError, ModeProbabilities};
 use crate::learner::arm::ReachingParams;
 use crate::learner::episodic_arm::EpisodicParams;
+use crate::maturation::MaturationConfig;
 use crate::memory::IndexKind;
 use crate::region_tree::RegionParams;
 use crate::strategy::StrategyKind;
@@ -60,6 +61,9 @@ pub struct Config {
     pub evaluation: EvaluationConfig,
     #[serde(default)]
     pub memory: MemoryConfig,
+    /// McSAGG-RIAC's clock and constraints (other strategies ignore it).
+    #[serde(default)]
+    pub maturation: MaturationConfig,
 }
 
 /// A config value that cannot be run, with the dotted path of its field.
@@ -148,6 +152,15 @@ impl Config {
             ModeError::OutOfRange { field, .. } => err(&format!("modes.{field}"), e.to_string()),
             ModeError::Sum { .. } => err("modes", e.to_string()),
         })?;
+        let m = &self.maturation;
+        m.validate().map_err(|(field, message)| err(&format!("maturation.{field}"), message))?;
+        if self.strategy == StrategyKind::McsaggRiac && self.body != BodyKind::Arm && m.constrains_control() {
+            let which = if m.period.enabled { "period" } else if m.tolerance.enabled { "tolerance" } else { "ranges" };
+            return Err(err(
+                &format!("maturation.{which}.enabled"),
+                "control-space constraints need the micro-action arm (body = \"arm\"); switch them off",
+            ));
+        }
         Ok(())
     }
 }
@@ -191,5 +204,18 @@ mod tests {
         assert!(unknown.unwrap_err().to_string().contains("stepz"));
         let negative = toml::from_str::<Config>("strategy = \"sagg-riac\"\nsteps = -5\n");
         assert!(negative.is_err());
+        let mut c = base();
+        c.maturation.clock.max_cp = -1.0;
+        assert_eq!(c.validate().unwrap_err().field, "maturation.clock.max_cp");
+        let mut c = base();
+        c.strategy = StrategyKind::McsaggRiac;
+        c.body = BodyKind::EpisodicArm;
+        assert_eq!(c.validate().unwrap_err().field, "maturation.period.enabled");
+        c.maturation.period.enabled = false;
+        c.maturation.tolerance.enabled = false;
+        c.maturation.ranges.enabled = false;
+        assert!(c.validate().is_ok(), "the goal-space constraint alone suits any body");
+        let unknown = toml::from_str::<Config>("strategy = \"mcsagg-riac\"\nsteps = 1\n[maturation.clock]\nzeta = 3\n");
+        assert!(unknown.unwrap_err().to_string().contains("zeta"));
     }
 }

@@ -6,6 +6,7 @@ use serde::Serialize;
 use crate::evaluation::EvaluationPoint;
 use crate::goal_selection::Mode;
 use crate::learner::Attempt;
+use crate::maturation::{StageChange, StageKind};
 use crate::region_tree::{RegionId, Split};
 
 /// Which space a region tree partitions.
@@ -39,6 +40,28 @@ pub enum Event {
     RegionSplit { step: u64, space: TreeSpace, parent: RegionId, dim: usize, cut: f64, children: [RegionId; 2] },
     /// A point of the test-error curve.
     Evaluation(EvaluationPoint),
+    /// The maturational clock after a reaching attempt (McSAGG-RIAC), with
+    /// each constraint's value; a constraint that is off is absent.
+    Maturation {
+        step: u64,
+        psi: f64,
+        /// f⁻¹: time steps between control impulses (eq. 5).
+        #[serde(skip_serializing_if = "Option::is_none")]
+        period: Option<f64>,
+        /// ε_D (eq. 6).
+        #[serde(skip_serializing_if = "Option::is_none")]
+        tolerance: Option<f64>,
+        /// R_goal of the first seed's sphere (eq. 8).
+        #[serde(skip_serializing_if = "Option::is_none")]
+        radius: Option<f64>,
+        /// r_i per joint (eq. 7).
+        #[serde(skip_serializing_if = "Option::is_none")]
+        ranges: Option<Vec<f64>>,
+    },
+    /// A maturational stage began at step `from` (estimated; detected at `step`).
+    Stage { step: u64, from: u64, index: u32, kind: StageKind, psi: f64 },
+    /// A goal-space seed was planted: a new sphere of goals grows from `point`.
+    SeedAdded { step: u64, point: Vec<f64>, radius: f64, social: bool },
 }
 
 impl Event {
@@ -59,10 +82,19 @@ impl Event {
         Event::RegionSplit { step: s.step, space, parent, dim: s.dim, cut: s.cut, children: s.children }
     }
 
+    pub fn stage(step: u64, s: StageChange) -> Self {
+        Event::Stage { step, from: s.from, index: s.index, kind: s.kind, psi: s.psi }
+    }
+
     /// The step the event happened at.
     pub fn step(&self) -> u64 {
         match self {
-            Event::GoalChosen { step, .. } | Event::AttemptFinished { step, .. } | Event::RegionSplit { step, .. } => *step,
+            Event::GoalChosen { step, .. }
+            | Event::AttemptFinished { step, .. }
+            | Event::RegionSplit { step, .. }
+            | Event::Maturation { step, .. }
+            | Event::Stage { step, .. }
+            | Event::SeedAdded { step, .. } => *step,
             Event::Evaluation(e) => e.step,
         }
     }

@@ -5,6 +5,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::Rng;
 use crate::region_tree::{RegionId, RegionTree};
+use crate::space::Bounds;
 
 /// How a goal was chosen.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
@@ -131,6 +132,7 @@ pub struct GoalSelector {
     pub modes: ModeProbabilities,
     interests: Vec<f64>,
     probabilities: Vec<f64>,
+    candidates: Vec<RegionId>,
 }
 
 impl GoalSelector {
@@ -140,8 +142,24 @@ impl GoalSelector {
 
     /// Chooses the next goal into `goal`.
     pub fn choose(&mut self, tree: &RegionTree, rng: &mut Rng, goal: &mut Vec<f64>) -> GoalChoice {
-        let leaves = tree.leaves();
-        let mode = if leaves.len() < 2 { Mode::Uniform } else { self.modes.pick(rng.random()) };
+        self.choose_within(tree, &WholeSpace, rng, goal)
+    }
+
+    /// Chooses the next goal inside `domain` (McSAGG-RIAC's goal-space
+    /// constraint): the modes only consider leaves that meet the domain, and
+    /// the goal is drawn uniformly in leaf ∩ domain. With [`WholeSpace`] this is
+    /// SAGG-RIAC's choice, random draws included.
+    pub fn choose_within(
+        &mut self,
+        tree: &RegionTree,
+        domain: &impl GoalDomain,
+        rng: &mut Rng,
+        goal: &mut Vec<f64>,
+    ) -> GoalChoice {
+        self.candidates.clear();
+        self.candidates.extend(tree.leaves().iter().copied().filter(|&l| domain.meets(&tree.region(l).bounds)));
+        let leaves = &self.candidates;
+        let mode = if tree.leaves().len() < 2 || leaves.is_empty() { Mode::Uniform } else { self.modes.pick(rng.random()) };
         let region = match mode {
             Mode::Interest => {
                 self.interests.clear();
@@ -149,29 +167,56 @@ impl GoalSelector {
                 region_probabilities(&self.interests, &mut self.probabilities);
                 leaves[draw_index(&self.probabilities, rng.random())]
             }
-            Mode::LowestCompetence => lowest_mean(tree),
+            Mode::LowestCompetence => lowest_mean_of(tree, leaves),
             _ => {
-                tree.space().sample_into(rng, goal);
+                domain.sample_in(tree.space(), rng, goal);
                 return GoalChoice { mode, region: tree.leaf_of(goal) };
             }
         };
-        tree.region(region).bounds.sample_into(rng, goal);
+        domain.sample_in(&tree.region(region).bounds, rng, goal);
         GoalChoice { mode, region }
+    }
+}
+
+/// Where goals may be drawn: the whole of S' for SAGG-RIAC, a union of
+/// growing spheres for McSAGG-RIAC (eq. 8).
+pub trait GoalDomain {
+    /// Whether the box holds any point of the domain.
+    fn meets(&self, b: &Bounds) -> bool;
+    /// Writes a point uniform in `b` ∩ domain into `out`; `b` must meet the domain.
+    fn sample_in(&self, b: &Bounds, rng: &mut Rng, out: &mut Vec<f64>);
+}
+
+/// No constraint: goals anywhere in the box.
+pub struct WholeSpace;
+
+impl GoalDomain for WholeSpace {
+    fn meets(&self, _b: &Bounds) -> bool {
+        true
+    }
+
+    fn sample_in(&self, b: &Bounds, rng: &mut Rng, out: &mut Vec<f64>) {
+        b.sample_into(rng, out);
     }
 }
 
 /// The leaf of lowest mean value among those that have samples (first on ties);
 /// the first leaf when none has any.
 pub fn lowest_mean(tree: &RegionTree) -> RegionId {
+    lowest_mean_of(tree, tree.leaves())
+}
+
+/// [`lowest_mean`] among `leaves` (non-empty).
+fn lowest_mean_of(tree: &RegionTree, leaves: &[RegionId]) -> RegionId {
     let mut best: Option<(RegionId, f64)> = None;
-    for &l in tree.leaves() {
+    for &l in leaves {
         if let Some(m) = tree.region(l).mean()
             && best.is_none_or(|(_, b)| m < b)
         {
             best = Some((l, m));
         }
     }
-    best.map_or(tree.leaves()[0], |(l, _)| l)
+    best.map_or(leaves[0], |(l, _)| l)
 }
 
 #[cfg(test)]

@@ -12,7 +12,8 @@
 //! - [`memory`]: the learner's samples and their nearest-neighbour index;
 //! - [`jacobian`]: the local least-squares Jacobian and its pseudo-inverse;
 //! - [`learner`]: a body with its lower level of active learning (§2.3.3);
-//! - [`strategy`]: SAGG-RIAC, SAGG-Random, ACTUATOR-Random, ACTUATOR-RIAC;
+//! - [`maturation`]: McSAGG-RIAC's clock ψ(t) and its constraints (§3.1);
+//! - [`strategy`]: SAGG-RIAC, SAGG-Random, ACTUATOR-Random, ACTUATOR-RIAC, McSAGG-RIAC;
 //! - [`evaluation`]: reaching fixed test goals with the learned model;
 //! - [`run`]: config + seed → an iterator of [`event::Event`]s.
 //!
@@ -27,6 +28,7 @@ pub mod event;
 pub mod goal_selection;
 pub mod jacobian;
 pub mod learner;
+pub mod maturation;
 pub mod memory;
 pub mod region_tree;
 pub mod run;

@@ -63,7 +63,7 @@ impl Run {
                 &config.evaluation,
             )),
         };
-        let strategy = strategy::build(config.strategy, learner.as_ref(), config.modes, config.regions);
+        let strategy = strategy::build(&config, learner.as_ref());
         let rng = Rng::seed_from_u64(config.seed);
         Ok(Self {
             config,
@@ -235,6 +235,66 @@ mod tests {
             let evals: Vec<u64> = a.iter().filter(|e| matches!(e, Event::Evaluation(_))).map(|e| e.step()).collect();
             assert_eq!(evals, vec![0, 1000, 2000, 3000], "{s}");
         }
+    }
+
+    /// With every constraint off, McSAGG-RIAC is SAGG-RIAC plus a clock: the
+    /// same goals, attempts and splits, and one clock event per attempt.
+    #[test]
+    fn mcsagg_without_constraints_is_sagg_riac() {
+        let mut c = config("mcsagg-riac", 4000, 5);
+        c.maturation.period.enabled = false;
+        c.maturation.tolerance.enabled = false;
+        c.maturation.ranges.enabled = false;
+        c.maturation.goal_space.enabled = false;
+        let mc: Vec<Event> = Run::new(c, goals()).unwrap().collect();
+        let sagg: Vec<Event> = Run::new(config("sagg-riac", 4000, 5), goals()).unwrap().collect();
+        let clockless: Vec<&Event> =
+            mc.iter().filter(|e| !matches!(e, Event::Maturation { .. } | Event::Stage { .. })).collect();
+        assert_eq!(clockless, sagg.iter().collect::<Vec<_>>());
+        let attempts = sagg.iter().filter(|e| matches!(e, Event::AttemptFinished { .. })).count();
+        let ticks = mc.iter().filter(|e| matches!(e, Event::Maturation { .. })).count();
+        assert_eq!(ticks, attempts);
+    }
+
+    /// Under the goal-space constraint every self-chosen goal lies in a sphere;
+    /// a social goal plants a seed, after which goals are drawn around it too.
+    #[test]
+    fn mcsagg_goals_stay_in_the_spheres_and_a_social_goal_seeds_an_island() {
+        let mut c = config("mcsagg-riac", 8000, 2);
+        c.maturation.goal_space.initial_radius = 8.0;
+        c.maturation.goal_space.g_const = 2.0;
+        let mut run = Run::new(c, goals()).unwrap();
+        let mut events = Vec::new();
+        for _ in 0..40 {
+            run.round(&mut events);
+        }
+        let psi_max_radius = 8.0 + 2.0 * 10.0;
+        let island = [100.0, 100.0];
+        let near_island = |g: &[f64]| crate::space::distance(g, &island) <= psi_max_radius;
+        let mut own_before = 0;
+        for e in &events {
+            if let Event::GoalChosen { goal, mode, .. } = e {
+                assert_ne!(*mode, Mode::Social);
+                assert!(crate::space::distance(goal, &[50.0, 0.0]) <= psi_max_radius, "{goal:?}");
+                own_before += 1;
+            }
+        }
+        assert_eq!(own_before, 40);
+        run.inject_goal(island.to_vec()).unwrap();
+        events.clear();
+        while run.round(&mut events) {}
+        let seeds: Vec<&Event> = events.iter().filter(|e| matches!(e, Event::SeedAdded { .. })).collect();
+        assert!(matches!(seeds[..], [Event::SeedAdded { social: true, radius: 8.0, .. }]), "{seeds:?}");
+        let own: Vec<&Vec<f64>> = events
+            .iter()
+            .filter_map(|e| match e {
+                Event::GoalChosen { goal, mode, .. } if *mode != Mode::Social => Some(goal),
+                _ => None,
+            })
+            .collect();
+        let around = own.iter().filter(|g| near_island(g)).count();
+        assert!(around > 0, "no goal near the new seed among {}", own.len());
+        assert!(own.iter().all(|g| near_island(g) || crate::space::distance(g, &[50.0, 0.0]) <= psi_max_radius));
     }
 
     #[test]

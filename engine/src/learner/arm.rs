@@ -6,7 +6,7 @@ use rand::Rng as _;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
-use super::{Attempt, Learner, MotorSpace};
+use super::{Attempt, Learner, MotorConstraints, MotorSpace};
 use crate::Rng;
 use crate::body::{ArmConfig, PlanarArm};
 use crate::competence::{CompetenceParams, competence};
@@ -89,6 +89,12 @@ pub struct ArmLearner {
     schedule: Schedule,
     eval_timeout: u32,
     evaluations: Vec<EvaluationPoint>,
+    /// Maturational constraints (see [`MotorConstraints`]): time steps a
+    /// command is held, the perception tolerance, and r_i when `ranged`.
+    period: u32,
+    perceived: Option<f64>,
+    ranged: bool,
+    ranges: Vec<f64>,
     // Scratch buffers of the hot path, so that a micro-action does not allocate.
     command: Vec<f64>,
     moved: Vec<f64>,
@@ -127,6 +133,10 @@ impl ArmLearner {
             schedule: Schedule::new(evaluation.every, budget),
             eval_timeout: evaluation.timeout,
             evaluations: Vec::new(),
+            period: 1,
+            perceived: None,
+            ranged: false,
+            ranges: vec![0.0; n],
             command: vec![0.0; n],
             moved: vec![0.0; n],
             key: vec![0.0; n],
@@ -177,6 +187,12 @@ impl ArmLearner {
         }
         let before = self.hand;
         self.key.copy_from_slice(&self.theta);
+        if self.ranged {
+            // The learner's own limit on what it commands (eq. 7), applied like a stop.
+            for ((c, t), r) in self.command.iter_mut().zip(&self.theta).zip(&self.ranges) {
+                *c = (t + *c).clamp(-r, *r) - t;
+            }
+        }
         self.body.actuate(&mut self.theta, &self.command);
         let mut moved = false;
         // The key is the midpoint of the move: the Jacobian a move measures is
@@ -200,14 +216,17 @@ impl ArmLearner {
     }
 
     /// The exploration phase: up to q random micro-actions around θ, stored;
-    /// `used` counts them against the attempt's timeout.
+    /// `used` counts them against the attempt's timeout. Under a control
+    /// period p a random command is drawn every p steps and held in between.
     fn explore(&mut self, rng: &mut Rng, used: &mut u32) {
         let a = self.params.explore_amplitude;
-        for _ in 0..self.params.explore_actions {
+        for k in 0..self.params.explore_actions {
             if *used >= self.params.timeout {
                 return;
             }
-            self.command.iter_mut().for_each(|c| *c = rng.random_range(-a..=a));
+            if k % self.period == 0 {
+                self.command.iter_mut().for_each(|c| *c = rng.random_range(-a..=a));
+            }
             if self.micro_action().is_none() {
                 return;
             }
@@ -219,10 +238,13 @@ impl ArmLearner {
     /// the local model fails, until reached, timeout or the end of the budget.
     fn reach_point(&mut self, target: [f64; 2], rng: &mut Rng) {
         let min_samples = self.params.explore_actions.max(1) as usize;
+        let tolerance = self.perceived.unwrap_or(self.params.tolerance);
         let mut used = 0;
         while used < self.params.timeout && !self.exhausted() {
             let planned = plan(
                 &self.params,
+                tolerance,
+                self.period,
                 &self.memory,
                 &mut self.jacobian,
                 &self.theta,
@@ -235,9 +257,17 @@ impl ArmLearner {
                 Plan::Reached => return,
                 Plan::NoModel => self.explore(rng, &mut used),
                 Plan::Move(wanted) => {
-                    let Some(dx) = self.micro_action() else { return };
-                    used += 1;
-                    let error = distance(&dx, &wanted);
+                    // One control impulse: the command is held for the period,
+                    // without feedback; each time step is a stored micro-action.
+                    let (mut moved, mut held) = ([0.0; 2], 0u32);
+                    while held < self.period && used < self.params.timeout {
+                        let Some(dx) = self.micro_action() else { return };
+                        used += 1;
+                        held += 1;
+                        moved = [moved[0] + dx[0], moved[1] + dx[1]];
+                    }
+                    let h = f64::from(held);
+                    let error = distance(&[moved[0] / h, moved[1] / h], &wanted);
                     if error > self.params.error_threshold {
                         self.explore(rng, &mut used);
                     }
@@ -269,7 +299,7 @@ impl ArmLearner {
                         for k in 1..=params.subgoals {
                             let target = along(start, *goal, k, params.subgoals);
                             for _ in 0..timeout {
-                                match plan(params, memory, &mut jacobian, &theta, hand, target, 1, &mut command) {
+                                match plan(params, params.tolerance, 1, memory, &mut jacobian, &theta, hand, target, 1, &mut command) {
                                     Plan::Move(_) => {
                                         body.actuate(&mut theta, &command);
                                         hand = body.hand(&theta);
@@ -298,10 +328,14 @@ enum Plan {
 
 /// The reaching phase's next command: Δx_next = v·(x_g − x_c)/‖x_g − x_c‖ (the
 /// speed bounded by the remaining distance, so that the last step does not
-/// overshoot), Δθ = J⁺ Δx_next, scaled down to the joint speed limit.
+/// overshoot — over the `horizon` steps the command will be held), Δθ = J⁺
+/// Δx_next, scaled down to the joint speed limit. Within `tolerance` the target
+/// counts as reached.
 #[allow(clippy::too_many_arguments)]
 fn plan(
     params: &ReachingParams,
+    tolerance: f64,
+    horizon: u32,
     memory: &Memory,
     jacobian: &mut LocalJacobian,
     theta: &[f64],
@@ -312,13 +346,13 @@ fn plan(
 ) -> Plan {
     let gap = [target[0] - hand[0], target[1] - hand[1]];
     let d = gap[0].hypot(gap[1]);
-    if d <= params.tolerance {
+    if d <= tolerance {
         return Plan::Reached;
     }
     if !jacobian.estimate(memory, theta, params.neighbours, min_samples) {
         return Plan::NoModel;
     }
-    let speed = params.velocity.min(d) / d;
+    let speed = params.velocity.min(d / f64::from(horizon)) / d;
     let wanted = [gap[0] * speed, gap[1] * speed];
     jacobian.command(&wanted, command);
     let largest = command.iter().fold(0.0f64, |m, c| m.max(c.abs()));
@@ -368,11 +402,13 @@ impl Learner for ArmLearner {
             let target = along(start, goal, k, l);
             let from = self.hand;
             self.reach_point(target, rng);
+            // Under the perception constraint a miss within ε_D is not perceived: reached.
+            let perceived = self.perceived.is_some_and(|e| distance(&target, &self.hand) <= e);
             attempts.push(Attempt {
                 goal: target.to_vec(),
                 start: from.to_vec(),
                 reached: self.hand.to_vec(),
-                competence: competence(&target, &self.hand, &from, &self.competence),
+                competence: if perceived { 0.0 } else { competence(&target, &self.hand, &from, &self.competence) },
                 subgoal: (k < l).then_some(k),
                 step: self.steps,
             });
@@ -417,6 +453,16 @@ impl Learner for ArmLearner {
 
     fn memory_len(&self) -> usize {
         self.memory.len()
+    }
+
+    fn set_motor_constraints(&mut self, c: &MotorConstraints) -> bool {
+        self.period = c.period.max(1);
+        self.perceived = c.tolerance;
+        self.ranged = c.ranges.is_some();
+        if let Some(r) = c.ranges {
+            self.ranges.copy_from_slice(r);
+        }
+        true
     }
 }
 
@@ -490,5 +536,80 @@ mod tests {
         // Back to rest before the 201st, then one move.
         assert!((l.theta()[0] - 0.001).abs() < 1e-12);
         assert_eq!(l.steps(), 201);
+    }
+
+    /// Under r_i the arm never leaves [−r_i, r_i], whatever the goals ask.
+    #[test]
+    fn joint_ranges_bound_every_posture() {
+        let mut l = learner(3, 3_000);
+        let r = [0.3, 0.2, 0.1];
+        assert!(l.set_motor_constraints(&MotorConstraints { period: 1, tolerance: None, ranges: Some(&r) }));
+        let mut rng = Rng::seed_from_u64(5);
+        let mut attempts = Vec::new();
+        for goal in [[0.0, 50.0], [20.0, -40.0], [10.0, 10.0]].iter().cycle().take(30) {
+            l.reach(goal, &mut rng, &mut attempts);
+            for (t, r) in l.theta().iter().zip(r) {
+                assert!(t.abs() <= r + 1e-12, "{:?}", l.theta());
+            }
+        }
+        // Memory keys are midpoints of moves between allowed postures.
+        for i in 0..l.memory_len() {
+            assert!(l.memory().key(i).iter().zip(r).all(|(k, r)| k.abs() <= r + 1e-12));
+        }
+    }
+
+    /// Under a period of 3 each command is held for 3 micro-actions: the stored
+    /// Δθ come in runs of three equal ones (no stop is near on this arm).
+    #[test]
+    fn a_control_period_holds_each_command() {
+        let mut l = learner(7, 600);
+        assert!(l.set_motor_constraints(&MotorConstraints { period: 3, ..MotorConstraints::default() }));
+        let mut rng = Rng::seed_from_u64(6);
+        let mut attempts = Vec::new();
+        l.reach(&[40.0, 10.0], &mut rng, &mut attempts);
+        let n = l.memory_len();
+        assert!(n >= 60, "{n}");
+        let m = l.memory();
+        // The first impulses are exploration (no model yet): q = 20 steps, a new
+        // random command at steps 0, 3, 6, …, 18.
+        // (Stored Δθ are measured moves, (θ + Δθ) − θ, equal up to rounding.)
+        let same = |a: usize, b: usize| m.command(a).iter().zip(m.command(b)).all(|(x, y)| (x - y).abs() < 1e-12);
+        for k in 0..20 {
+            assert!(same(k, k - k % 3), "step {k}");
+            if k % 3 == 0 && k > 0 {
+                assert!(!same(k, k - 1), "a new command at step {k}");
+            }
+        }
+    }
+
+    /// Under ε_D a sub-goal perceived as reached ends its attempt with γ = 0,
+    /// and the hand stops within ε_D of it.
+    #[test]
+    fn perception_tolerance_decides_reached() {
+        let mut l = learner(7, 20_000);
+        assert!(l.set_motor_constraints(&MotorConstraints { tolerance: Some(4.0), ..MotorConstraints::default() }));
+        let mut rng = Rng::seed_from_u64(2);
+        let mut attempts = Vec::new();
+        // Three goals: the third starts from rest, so the next one does not.
+        for _ in 0..3 {
+            l.reach(&[40.0, 15.0], &mut rng, &mut attempts);
+        }
+        let mut perceived = 0;
+        for a in &attempts {
+            let miss = distance(&a.goal, &a.reached);
+            if miss <= 4.0 {
+                assert_eq!(a.competence, 0.0, "{a:?}");
+                perceived += 1;
+            } else {
+                assert_eq!(a.competence, competence(&a.goal, &a.reached, &a.start, &CompetenceParams::default()));
+            }
+        }
+        assert!(perceived > 10, "{perceived} of {}", attempts.len());
+        // A sub-goal 2 units away from where the hand is: perceived reached
+        // at once, no micro-action spent.
+        let before = l.steps();
+        let hand = l.outcome();
+        l.reach(&[hand[0] - 2.0, hand[1]], &mut rng, &mut attempts);
+        assert_eq!(l.steps(), before);
     }
 }

@@ -37,6 +37,26 @@ pub struct MotorSpace {
     pub context_dims: usize,
 }
 
+/// Maturational constraints on the lower level (McSAGG-RIAC, §3.1.2), set by
+/// the strategy between goals. The default is no constraint.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct MotorConstraints<'a> {
+    /// Time steps between control impulses (eq. 5): a command is held this long
+    /// before feedback updates it.
+    pub period: u32,
+    /// ε_D (eq. 6): a (sub-)goal within this distance of the hand is perceived
+    /// as reached — the attempt ends and its competence is 0.
+    pub tolerance: Option<f64>,
+    /// r_i (eq. 7): joint i may only be commanded within [−r_i, r_i].
+    pub ranges: Option<&'a [f64]>,
+}
+
+impl Default for MotorConstraints<'_> {
+    fn default() -> Self {
+        Self { period: 1, tolerance: None, ranges: None }
+    }
+}
+
 /// What a strategy can ask of a body and its lower level.
 pub trait Learner: Send {
     /// The goal space S'.
@@ -66,4 +86,10 @@ pub trait Learner: Send {
     fn posture(&self) -> Vec<[f64; 2]>;
     /// Samples in memory.
     fn memory_len(&self) -> usize;
+    /// Applies maturational constraints to learning from now on (evaluations
+    /// stay unconstrained: the yardstick does not mature). Returns false, and
+    /// changes nothing, for a body without a control space to constrain.
+    fn set_motor_constraints(&mut self, _constraints: &MotorConstraints) -> bool {
+        false
+    }
 }

@@ -7,20 +7,24 @@
 
 mod actuator_random;
 mod actuator_riac;
+mod mcsagg_riac;
 mod sagg_random;
 mod sagg_riac;
 
 pub use actuator_random::ActuatorRandom;
 pub use actuator_riac::ActuatorRiac;
+pub use mcsagg_riac::McSaggRiac;
 pub use sagg_random::SaggRandom;
 pub use sagg_riac::SaggRiac;
 
 use serde::{Deserialize, Serialize};
 
 use crate::Rng;
+use crate::config::Config;
 use crate::event::Event;
 use crate::goal_selection::{Mode, ModeProbabilities};
 use crate::learner::{Attempt, Learner};
+use crate::maturation::Maturation;
 use crate::region_tree::{RegionParams, RegionTree};
 
 /// The strategies a preset can name.
@@ -31,11 +35,18 @@ pub enum StrategyKind {
     SaggRandom,
     ActuatorRandom,
     ActuatorRiac,
+    /// SAGG-RIAC with the maturational clock and the constraints of `[maturation]`.
+    McsaggRiac,
 }
 
 impl StrategyKind {
-    pub const ALL: [StrategyKind; 4] =
-        [StrategyKind::SaggRiac, StrategyKind::SaggRandom, StrategyKind::ActuatorRandom, StrategyKind::ActuatorRiac];
+    pub const ALL: [StrategyKind; 5] = [
+        StrategyKind::SaggRiac,
+        StrategyKind::SaggRandom,
+        StrategyKind::ActuatorRandom,
+        StrategyKind::ActuatorRiac,
+        StrategyKind::McsaggRiac,
+    ];
 
     pub fn as_str(self) -> &'static str {
         match self {
@@ -43,6 +54,7 @@ impl StrategyKind {
             StrategyKind::SaggRandom => "sagg-random",
             StrategyKind::ActuatorRandom => "actuator-random",
             StrategyKind::ActuatorRiac => "actuator-riac",
+            StrategyKind::McsaggRiac => "mcsagg-riac",
         }
     }
 
@@ -53,7 +65,7 @@ impl StrategyKind {
     /// Whether the strategy explores the goal space (and so can take social goals
     /// into its own bookkeeping).
     pub fn is_goal_babbling(self) -> bool {
-        matches!(self, StrategyKind::SaggRiac | StrategyKind::SaggRandom)
+        matches!(self, StrategyKind::SaggRiac | StrategyKind::SaggRandom | StrategyKind::McsaggRiac)
     }
 }
 
@@ -78,6 +90,11 @@ pub trait Strategy: Send {
 
     /// The region tree, for strategies that keep one.
     fn regions(&self) -> Option<&RegionTree> {
+        None
+    }
+
+    /// The maturational clock and its constraints, for McSAGG-RIAC.
+    fn maturation(&self) -> Option<&Maturation> {
         None
     }
 
@@ -118,17 +135,23 @@ pub(crate) fn attempt_goal(
     }
 }
 
-/// Builds the strategy a config names, sized for `learner`.
-pub fn build(
-    kind: StrategyKind,
-    learner: &dyn Learner,
-    modes: ModeProbabilities,
-    regions: RegionParams,
-) -> Box<dyn Strategy> {
-    match kind {
+/// Builds the strategy `config` names, sized for `learner` (which must be
+/// fresh: McSAGG-RIAC takes its current outcome as the rest position's).
+pub fn build(config: &Config, learner: &dyn Learner) -> Box<dyn Strategy> {
+    let (modes, regions) = (config.modes, config.regions);
+    match config.strategy {
         StrategyKind::SaggRiac => Box::new(SaggRiac::new(learner.goal_space().clone(), modes, regions)),
         StrategyKind::SaggRandom => Box::new(SaggRandom::new(learner.goal_space().clone())),
         StrategyKind::ActuatorRandom => Box::new(ActuatorRandom::new(learner.motor_space().clone())),
         StrategyKind::ActuatorRiac => Box::new(ActuatorRiac::new(learner.motor_space().clone(), modes, regions)),
+        StrategyKind::McsaggRiac => Box::new(McSaggRiac::new(
+            learner.goal_space().clone(),
+            modes,
+            regions,
+            config.maturation.clone(),
+            config.arm.dofs,
+            learner.outcome(),
+            learner.budget(),
+        )),
     }
 }
