@@ -4,7 +4,11 @@
 //! - `goals.csv`: one row per reaching attempt (sub-goals included);
 //! - `evaluation.csv`: the test-error curve;
 //! - `regions.json`: the region tree, every region with its creation step;
-//! - `summary.json`: final figures.
+//! - `summary.json`: final figures;
+//! - `maturation.csv` (McSAGG-RIAC only): ψ and each constraint after every
+//!   reaching attempt; the stages and seeds go into `summary.json`, and the
+//!   figures `fig10a-constraints` and `fig10b-clock` (PNG and SVG) are drawn
+//!   from them when the run ends.
 //!
 //! Nothing in the folder depends on the clock or the machine: the same config
 //! gives byte-identical folders.
@@ -17,12 +21,18 @@ use anyhow::{Context, Result, bail};
 use babble_engine::config::BodyKind;
 use babble_engine::evaluation::EvaluationPoint;
 use babble_engine::goal_selection::Mode;
+use babble_engine::maturation::StageKind;
 use babble_engine::region_tree::RegionTree;
+use babble_engine::strategy::StrategyKind;
 use babble_engine::{Config, Event, Run};
 use serde::{Deserialize, Serialize};
 
 /// The files a run folder holds, in the order they are described above.
 pub const FILES: [&str; 5] = ["config.toml", "goals.csv", "evaluation.csv", "regions.json", "summary.json"];
+
+/// The extra files of a run with a maturational clock.
+pub const MATURATION_FILES: [&str; 5] =
+    ["maturation.csv", "fig10a-constraints.png", "fig10a-constraints.svg", "fig10b-clock.png", "fig10b-clock.svg"];
 
 /// Final figures of a run (`summary.json`).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -43,6 +53,53 @@ pub struct Summary {
     pub regions: usize,
     pub leaves: usize,
     pub memory_samples: usize,
+    /// The clock's outcome, for strategies that have one.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub maturation: Option<MaturationSummary>,
+}
+
+/// What the maturational clock did over a run.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct MaturationSummary {
+    pub final_psi: f64,
+    pub psi_max: f64,
+    /// Step at which ψ first reached ψ_max, if it did.
+    pub psi_max_at: Option<u64>,
+    pub stages: Vec<StageRecord>,
+    pub seeds: Vec<SeedRecord>,
+}
+
+/// One maturational stage, `[from, to)` in steps.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct StageRecord {
+    pub index: u32,
+    pub kind: StageKind,
+    pub from: u64,
+    pub to: u64,
+    pub psi_from: f64,
+    pub psi_to: f64,
+    /// When the detector saw it begin (it looks back half its window).
+    pub detected_at: u64,
+}
+
+/// A goal-space seed.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct SeedRecord {
+    pub step: u64,
+    pub point: Vec<f64>,
+    pub social: bool,
+}
+
+/// The clock's side of a run being written.
+struct MaturationWriter {
+    csv: csv::Writer<BufWriter<File>>,
+    /// Range columns r_0 … r_{dofs−1}, empty when the constraint is off.
+    dofs: usize,
+    psi: f64,
+    psi_max: f64,
+    psi_max_at: Option<u64>,
+    stages: Vec<StageRecord>,
+    seeds: Vec<SeedRecord>,
 }
 
 /// Writes a run folder as events arrive.
@@ -57,6 +114,7 @@ pub struct RunWriter {
     social_goals: u64,
     attempts: u64,
     last_evaluation: Option<EvaluationPoint>,
+    maturation: Option<MaturationWriter>,
     row: Vec<String>,
 }
 
@@ -68,7 +126,7 @@ pub fn prepare(dir: &Path, overwrite: bool) -> Result<()> {
         if used && !overwrite {
             bail!("{} already holds a run; pass --force to overwrite it", dir.display());
         }
-        for f in FILES {
+        for f in FILES.iter().chain(&MATURATION_FILES) {
             let p = dir.join(f);
             if p.exists() {
                 std::fs::remove_file(&p).with_context(|| format!("removing {}", p.display()))?;
@@ -100,6 +158,23 @@ impl RunWriter {
         // The arm's reachable area, for reporting only (the learner never sees it).
         let reach = (matches!(config.body, BodyKind::Arm | BodyKind::EpisodicArm) && config.arm.wall)
             .then_some(config.arm.length);
+        let maturation = if config.strategy == StrategyKind::McsaggRiac {
+            let mut csv = open("maturation.csv")?;
+            let mut header: Vec<String> = ["step", "psi", "period", "tolerance", "radius"].map(String::from).to_vec();
+            header.extend((0..config.arm.dofs).map(|i| format!("r_{i}")));
+            csv.write_record(&header)?;
+            Some(MaturationWriter {
+                csv,
+                dofs: config.arm.dofs,
+                psi: 0.0,
+                psi_max: config.maturation.clock.psi_max,
+                psi_max_at: None,
+                stages: Vec::new(),
+                seeds: Vec::new(),
+            })
+        } else {
+            None
+        };
         Ok(Self {
             dir: dir.to_path_buf(),
             goals,
@@ -111,6 +186,7 @@ impl RunWriter {
             social_goals: 0,
             attempts: 0,
             last_evaluation: None,
+            maturation,
             row: Vec::new(),
         })
     }
@@ -153,6 +229,34 @@ impl RunWriter {
                 self.last_evaluation = Some(*e);
             }
             Event::RegionSplit { .. } => {}
+            Event::Maturation { step, psi, period, tolerance, radius, ranges } => {
+                let Some(m) = &mut self.maturation else { return Ok(()) };
+                let cell = |v: &Option<f64>| v.map(|v| v.to_string()).unwrap_or_default();
+                self.row.clear();
+                self.row.extend([step.to_string(), psi.to_string(), cell(period), cell(tolerance), cell(radius)]);
+                match ranges {
+                    Some(r) => self.row.extend(r.iter().map(f64::to_string)),
+                    None => self.row.extend((0..m.dofs).map(|_| String::new())),
+                }
+                m.csv.write_record(&self.row)?;
+                m.psi = *psi;
+                if m.psi_max_at.is_none() && *psi >= m.psi_max {
+                    m.psi_max_at = Some(*step);
+                }
+            }
+            Event::Stage { step, from, index, kind, psi } => {
+                let Some(m) = &mut self.maturation else { return Ok(()) };
+                if let Some(last) = m.stages.last_mut() {
+                    last.to = *from;
+                    last.psi_to = *psi;
+                }
+                m.stages.push(StageRecord { index: *index, kind: *kind, from: *from, to: *from, psi_from: *psi, psi_to: *psi, detected_at: *step });
+            }
+            Event::SeedAdded { step, point, social, .. } => {
+                if let Some(m) = &mut self.maturation {
+                    m.seeds.push(SeedRecord { step: *step, point: point.clone(), social: *social });
+                }
+            }
         }
         Ok(())
     }
@@ -161,6 +265,17 @@ impl RunWriter {
     pub fn finish(mut self, run: &Run) -> Result<Summary> {
         self.goals.flush()?;
         self.evaluation.flush()?;
+        let maturation = match self.maturation.take() {
+            Some(mut m) => {
+                m.csv.flush()?;
+                if let Some(last) = m.stages.last_mut() {
+                    last.to = run.steps();
+                    last.psi_to = m.psi;
+                }
+                Some(MaturationSummary { final_psi: m.psi, psi_max: m.psi_max, psi_max_at: m.psi_max_at, stages: m.stages, seeds: m.seeds })
+            }
+            None => None,
+        };
         let tree = run.strategy().regions();
         write_json(&self.dir.join("regions.json"), &regions_json(tree))?;
         let config = run.config();
@@ -180,6 +295,7 @@ impl RunWriter {
             regions: tree.map_or(0, |t| t.regions().len()),
             leaves: tree.map_or(0, |t| t.leaves().len()),
             memory_samples: run.learner().memory_len(),
+            maturation,
         };
         write_json(&self.dir.join("summary.json"), &summary)?;
         Ok(summary)

@@ -557,6 +557,97 @@ fn compare_refuses_unknown_strategy_and_missing_presets() {
 }
 
 // ---------------------------------------------------------------------------
+// McSAGG-RIAC
+// ---------------------------------------------------------------------------
+
+fn mcsagg_run(tmp: &TempDir, out: &Path, seed: &str) {
+    let out = out.to_str().unwrap();
+    ok(&tmp.0, &["run", "--preset", "arm3-mcsagg", "--steps", "4000", "--seed", seed, "--out", out, "--quiet"]);
+}
+
+#[test]
+fn mcsagg_run_writes_the_clock_and_its_figures_deterministically() {
+    let tmp = TempDir::new("mcsagg");
+    let (a, b) = (tmp.join("a"), tmp.join("b"));
+    mcsagg_run(&tmp, &a, "3");
+    mcsagg_run(&tmp, &b, "3");
+    let mut expect: BTreeSet<String> = RUN_FILES.iter().map(|s| s.to_string()).collect();
+    for f in ["maturation.csv", "fig10a-constraints.png", "fig10a-constraints.svg", "fig10b-clock.png", "fig10b-clock.svg"] {
+        expect.insert(f.to_owned());
+    }
+    assert_eq!(files_in(&a), expect);
+    assert_same_run_files(&a, &b, "differs between two McSAGG-RIAC runs with the same seed");
+    for f in ["maturation.csv", "fig10a-constraints.svg", "fig10b-clock.svg"] {
+        assert!(read(&a.join(f)) == read(&b.join(f)), "{f} differs between two runs with the same seed");
+    }
+    assert!(read(&a.join("fig10b-clock.png")).starts_with(b"\x89PNG"));
+
+    // maturation.csv: one row per reaching attempt, ψ never falling, within
+    // [0, ψ_max], each constraint the preset's formula of ψ.
+    let (header, rows) = read_csv(&a.join("maturation.csv"));
+    assert_eq!(header, ["step", "psi", "period", "tolerance", "radius", "r_0", "r_1", "r_2"]);
+    let attempts = read_csv(&a.join("goals.csv")).1.len();
+    assert_eq!(rows.len(), attempts);
+    let num = |s: &str| s.parse::<f64>().unwrap_or_else(|_| panic!("`{s}` is not a number"));
+    let mut last = 0.0;
+    for r in &rows {
+        let psi = num(&r[1]);
+        assert!(psi >= last && psi <= 10.0, "ψ {psi} after {last}");
+        last = psi;
+        let period = if psi < 5.0 { 3.0 } else if psi < 10.0 { 2.0 } else { 1.0 };
+        assert_eq!(num(&r[2]), period, "{r:?}");
+        assert!((num(&r[3]) - (5.0 - 0.4 * psi)).abs() < 1e-9, "{r:?}");
+        assert!((num(&r[4]) - (10.0 + 10.0 * psi)).abs() < 1e-9, "{r:?}");
+        let ranges: Vec<f64> = r[5..].iter().map(|v| num(v)).collect();
+        for (i, k) in [0.6, 0.45, 0.3].iter().enumerate() {
+            assert!((ranges[i] - (0.2 + k * psi).min(std::f64::consts::PI)).abs() < 1e-9, "{r:?}");
+        }
+    }
+    assert!(last > 0.0, "ψ never moved in 4000 steps");
+    // ψ cannot move before the clock's window of ζ = 40 attempts is full.
+    assert!(rows[..39].iter().all(|r| num(&r[1]) == 0.0));
+
+    // summary.json: stages tile the run, the rest hand is the first seed.
+    let s = read_json(&a.join("summary.json"));
+    let m = &s["maturation"];
+    // (serde_json's default float parser may be one ulp off the CSV's value.)
+    assert!((m["final_psi"].as_f64().unwrap() - last).abs() < 1e-12);
+    let stages = m["stages"].as_array().expect("stages");
+    assert_eq!(stages[0]["from"], 0);
+    assert_eq!(stages[0]["kind"], "stationary");
+    for w in stages.windows(2) {
+        assert_eq!(w[0]["to"], w[1]["from"]);
+        assert_ne!(w[0]["kind"], w[1]["kind"], "stages alternate");
+    }
+    assert_eq!(stages.last().unwrap()["to"], 4000);
+    let seeds = m["seeds"].as_array().expect("seeds");
+    assert_eq!(seeds.len(), 1);
+    assert!((seeds[0]["point"][0].as_f64().unwrap() - 50.0).abs() < 1e-9 && seeds[0]["social"] == false);
+    // Goals are drawn only around the seed: within R(ψ_final) of the rest hand.
+    let (_, goals) = read_csv(&a.join("goals.csv"));
+    for g in goals.iter().filter(|g| g[1].is_empty()) {
+        let (x, y) = (num(&g[4]), num(&g[5]));
+        assert!((x - 50.0).hypot(y) <= 10.0 + 10.0 * last + 1e-9, "goal ({x}, {y}) outside the sphere");
+    }
+}
+
+#[test]
+fn other_strategies_write_no_maturation_file() {
+    let tmp = TempDir::new("no-maturation");
+    let dir = tmp.join("run");
+    small_run(&tmp, &dir, "1", &[]);
+    assert!(!dir.join("maturation.csv").exists());
+    assert!(read_json(&dir.join("summary.json")).get("maturation").is_none());
+}
+
+#[test]
+fn bad_maturation_fields_are_named() {
+    let err = refused(&["--set", "maturation.clock.window=7"], "maturation.clock.window");
+    assert!(err.contains("even"), "{err}");
+    refused(&["--set", "maturation.ranges.k_first=0.01", "--set", "maturation.ranges.k_last=0.2"], "maturation.ranges.k_first");
+}
+
+// ---------------------------------------------------------------------------
 // test-goals
 // ---------------------------------------------------------------------------
 

@@ -23,14 +23,14 @@ pub struct ClockParams {
     /// γ are mostly 0 (reached) or near −1 (timed out), so CP over fewer
     /// values is dominated by which of the two a handful of attempts gave.
     pub window: usize,
-    /// λ > 0: a step of ψ is λ / CP. Default 0.005: at CP = max_CP a step is
-    /// 0.05, half of max_evol, so slowing progress speeds the clock up.
+    /// λ > 0: a step of ψ is λ / CP. Default 0.01: at CP = max_CP a step is
+    /// 0.1, half of max_evol, so slowing progress speeds the clock up.
     pub lambda: f64,
-    /// max_evol: the largest step of ψ per attempt. Default 0.1. On the 3-DOF
-    /// arm of §3.1.3 (about 1 200 attempts in 15 000 steps) the three
+    /// max_evol: the largest step of ψ per attempt. Default 0.2. On the 3-DOF
+    /// arm of §3.1.3 (about 1 000 attempts in 15 000 steps) the three
     /// conditions held after 5–10 % of the attempts (measured on its
-    /// goals.csv), so ψ can cover 0 → 10 in the chapter's budget only if
-    /// the steps taken average ≈ 0.1.
+    /// goals.csv); with 0.2 ψ reached ψ_max within the 15 000 steps on 5 seeds
+    /// of 5 (at 0.1 it ended between 4.9 and 7.3).
     pub max_evol: f64,
     /// max_CP: a progress below this counts as "stabilising". Default 0.1, a
     /// tenth of the competence range [−1, 0]; 0.05 held half as often.
@@ -39,7 +39,7 @@ pub struct ClockParams {
 
 impl Default for ClockParams {
     fn default() -> Self {
-        Self { psi_max: 10.0, window: 40, lambda: 0.005, max_evol: 0.1, max_cp: 0.1 }
+        Self { psi_max: 10.0, window: 40, lambda: 0.01, max_evol: 0.2, max_cp: 0.1 }
     }
 }
 

@@ -16,9 +16,9 @@ use serde::{Deserialize, Serialize};
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct StageParams {
-    /// The slope window, as a fraction of the step budget. Default 0.02 (300
-    /// steps of a 15 000-step run): short enough to resolve the chapter's ten
-    /// stages, long enough to span tens of clock updates.
+    /// The slope window, as a fraction of the step budget. Default 0.04 (600
+    /// steps of a 15 000-step run): on the 3-DOF preset it finds 11–14 stages
+    /// (the chapter marks 11, A–K); 0.02 cut the same curves into 14–23.
     pub window: f64,
     /// An evolution stage starts when the slope reaches this (default 1: as
     /// fast as the mean pace to ψ_max).
@@ -29,7 +29,7 @@ pub struct StageParams {
 
 impl Default for StageParams {
     fn default() -> Self {
-        Self { window: 0.02, enter: 1.0, leave: 0.4 }
+        Self { window: 0.04, enter: 1.0, leave: 0.4 }
     }
 }
 

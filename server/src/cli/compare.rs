@@ -21,7 +21,9 @@ use crate::run_folder::{self, RegionsFile, Summary};
 
 #[derive(Debug, Clone, Args)]
 pub struct CompareArgs {
-    /// Strategies to compare, comma-separated.
+    /// Strategies to compare, comma-separated: each fills {strategy} of
+    /// --template, so any preset suffix works (mcsagg-riac, mcsagg-goal,
+    /// mcsagg-control name McSAGG-RIAC and its variants).
     #[arg(long, value_delimiter = ',', default_value = "sagg-riac,sagg-random,actuator-random,actuator-riac")]
     pub strategies: Vec<String>,
     /// Arm sizes, comma-separated.
@@ -74,9 +76,13 @@ struct Outcome {
 
 pub fn main(args: CompareArgs) -> Result<()> {
     let assets = assets::locate(args.common.assets.as_deref())?;
+    let presets = assets::preset_names(&assets)?;
     for s in &args.strategies {
-        if StrategyKind::parse(s).is_none() {
-            bail!("unknown strategy `{s}` (known: sagg-riac, sagg-random, actuator-random, actuator-riac)");
+        let fits = |d: &usize| presets.contains(&args.template.replace("{dofs}", &d.to_string()).replace("{strategy}", s));
+        // A named strategy goes on to the per-preset check, which names the missing preset.
+        if StrategyKind::parse(s).is_none() && !args.dofs.iter().any(fits) {
+            let known: Vec<&str> = StrategyKind::ALL.iter().map(|k| k.as_str()).chain(["mcsagg-goal", "mcsagg-control"]).collect();
+            bail!("unknown strategy `{s}`: no preset matches --template {} (e.g. {})", args.template, known.join(", "));
         }
     }
     if args.seeds == 0 {
@@ -307,11 +313,17 @@ fn plot_curves(out: &Path, report: &Report) -> Result<()> {
     plots::error_curves(&out.join("fig7-error-curves"), "Reaching error on 100 test goals (mean ± sd over seeds)", &panels)
 }
 
-/// Fig. 6: for the first seed of SAGG-RIAC at each DOF, the goal histogram in
-/// four windows of the goal sequence, with the leaves at the end of each window.
+/// Fig. 6: for the first seed of SAGG-RIAC (and of McSAGG-RIAC and its
+/// variants) at each DOF, the goal histogram in four windows of the goal
+/// sequence, with the leaves at the end of each window.
 fn plot_histograms(out: &Path, cells: &[Cell]) -> Result<()> {
-    for c in cells.iter().filter(|c| c.strategy == "sagg-riac" && c.seed == 1) {
-        goal_histogram(&c.dir, &out.join(format!("fig6-goals-{}dof", c.dofs)), &format!("SAGG-RIAC goals, {} DOF", c.dofs))?;
+    for c in cells.iter().filter(|c| c.seed == 1) {
+        let stem = match c.strategy.as_str() {
+            "sagg-riac" => format!("fig6-goals-{}dof", c.dofs),
+            s if s.starts_with("mcsagg") => format!("fig6-goals-{s}-{}dof", c.dofs),
+            _ => continue,
+        };
+        goal_histogram(&c.dir, &out.join(stem), &format!("{} goals, {} DOF", c.strategy.to_uppercase(), c.dofs))?;
     }
     Ok(())
 }

@@ -86,7 +86,14 @@ pub fn execute(config: Config, goals: Vec<[f64; 2]>, out: &Path, mut progress: i
         }
     }
     progress(run.steps());
-    writer.finish(&run)
+    let summary = writer.finish(&run)?;
+    if let Some(m) = &summary.maturation {
+        // The data files are complete; a missing font only costs the figures.
+        if let Err(e) = crate::report::maturation::figures(out, m, &summary.name) {
+            eprintln!("warning: maturation figures of {} not drawn: {e:#}", out.display());
+        }
+    }
+    Ok(summary)
 }
 
 pub(crate) fn progress_bar(len: u64) -> ProgressBar {

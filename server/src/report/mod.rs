@@ -1,1 +1,3 @@
-pub mod plots; pub mod stats;
+pub mod maturation;
+pub mod plots;
+pub mod stats;

@@ -165,6 +165,22 @@ pub fn line_plot(
     )
 }
 
+/// One maturational stage of [`maturation_clock`]: `[from, to)` in steps.
+#[derive(Debug, Clone, PartialEq)]
+pub struct StageSpan {
+    pub from: f64,
+    pub to: f64,
+    /// Evolution stages are shaded; stationary ones are left white.
+    pub evolution: bool,
+}
+
+/// Figure 10b style: ψ(t) over time steps, evolution stages shaded and every
+/// stage lettered A, B, … along the top.
+pub fn maturation_clock(stem: &Path, title: &str, psi: &[(f64, f64)], psi_max: f64, stages: &[StageSpan]) -> Result<()> {
+    ensure!(!psi.is_empty(), "maturation_clock needs at least one point");
+    write_figure(stem, &ClockPlot { title, psi, psi_max, stages })
+}
+
 // ---------------------------------------------------------------------------
 // Output: one description, two backends.
 
@@ -750,6 +766,67 @@ impl Figure for LinePlot<'_> {
     }
 }
 
+// ---------------------------------------------------------------------------
+// Maturational clock (Fig. 10b).
+
+struct ClockPlot<'a> {
+    title: &'a str,
+    psi: &'a [(f64, f64)],
+    psi_max: f64,
+    stages: &'a [StageSpan],
+}
+
+/// Stage letters: A–Z, then AA, AB, …
+fn stage_letter(i: usize) -> String {
+    let letters = |k: usize| char::from(b'A' + (k % 26) as u8);
+    if i < 26 { letters(i).to_string() } else { format!("{}{}", letters(i / 26 - 1), letters(i)) }
+}
+
+impl Figure for ClockPlot<'_> {
+    fn size(&self) -> (u32, u32) {
+        (1000, 560)
+    }
+
+    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<()>
+    where
+        DB::ErrorType: 'static,
+    {
+        let x_end = self.psi.iter().map(|p| p.0).fold(1.0, f64::max);
+        let top = self.psi_max * 1.12;
+        let mut chart = ChartBuilder::on(root)
+            .caption(self.title, text(TITLE_SIZE))
+            .margin(16)
+            .margin_right(RIGHT_MARGIN)
+            .x_label_area_size(52)
+            .y_label_area_size(64)
+            .build_cartesian_2d(0.0..x_end, 0.0..top)?;
+        let shade = RGBColor(255, 200, 120).mix(0.45);
+        chart.draw_series(
+            self.stages
+                .iter()
+                .filter(|s| s.evolution)
+                .map(|s| Rectangle::new([(s.from, 0.0), (s.to, self.psi_max * 1.04)], shade.filled())),
+        )?;
+        draw_mesh(&mut chart, "time steps", "ψ(t)")?;
+        let letter_y = self.psi_max * 1.08;
+        chart.draw_series(self.stages.iter().enumerate().map(|(i, s)| {
+            Text::new(stage_letter(i), (0.5 * (s.from + s.to), letter_y), text(TICK_SIZE).pos(plotters::style::text_anchor::Pos::new(
+                plotters::style::text_anchor::HPos::Center,
+                plotters::style::text_anchor::VPos::Center,
+            )))
+        }))?;
+        chart.draw_series(LineSeries::new(self.psi.iter().copied(), BLACK.stroke_width(2)))?
+            .label("ψ(t)")
+            .legend(|(x, y)| PathElement::new([(x, y), (x + 22, y)], BLACK.stroke_width(2)));
+        chart
+            .draw_series(std::iter::once(Rectangle::new([(0.0, 0.0), (0.0, 0.0)], shade.filled())))?
+            .label("evolution stage")
+            .legend(move |(x, y)| Rectangle::new([(x, y - 6), (x + 22, y + 6)], shade.filled()));
+        draw_legend(&mut chart, SeriesLabelPosition::LowerRight)?;
+        Ok(())
+    }
+}
+
 fn padded(range: Range<f64>, fraction: f64) -> Range<f64> {
     let pad = (range.end - range.start) * fraction;
     range.start - pad..range.end + pad
@@ -918,6 +995,21 @@ mod tests {
         )
         .unwrap();
         assert_written(&stem);
+    }
+
+    #[test]
+    fn maturation_clock_writes_png_and_svg() {
+        let dir = TempDir::new("clock");
+        let stem = dir.0.join("fig10b");
+        let psi: Vec<(f64, f64)> = (0..=300).map(|k| (f64::from(k) * 50.0, (f64::from(k) / 30.0).min(10.0))).collect();
+        let stages = [
+            StageSpan { from: 0.0, to: 2000.0, evolution: false },
+            StageSpan { from: 2000.0, to: 9000.0, evolution: true },
+            StageSpan { from: 9000.0, to: 15000.0, evolution: false },
+        ];
+        maturation_clock(&stem, "ψ(t)", &psi, 10.0, &stages).unwrap();
+        assert_written(&stem);
+        assert_eq!((stage_letter(0), stage_letter(10), stage_letter(27)), ("A".into(), "K".into(), "AB".into()));
     }
 
     #[test]
