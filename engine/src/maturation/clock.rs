@@ -29,8 +29,8 @@ pub struct ClockParams {
     /// max_evol: the largest step of ψ per attempt. Default 0.2. On the 3-DOF
     /// arm of §3.1.3 (about 1 000 attempts in 15 000 steps) the three
     /// conditions held after 5–10 % of the attempts (measured on its
-    /// goals.csv); with 0.2 ψ reached ψ_max within the 15 000 steps on 5 seeds
-    /// of 5 (at 0.1 it ended between 4.9 and 7.3).
+    /// goals.csv); with 0.2 ψ reached ψ_max within the 15 000 steps on 9 of
+    /// seeds 1–10 (at 0.1 it ended between 4.9 and 7.3 on seeds 1–5).
     pub max_evol: f64,
     /// max_CP: a progress below this counts as "stabilising". Default 0.1, a
     /// tenth of the competence range [−1, 0]; 0.05 held half as often.
