@@ -108,6 +108,7 @@ function select(id) {
   $("experiment").value = id;
   if (socket) { socket.onclose = null; socket.close(); }
   reset();
+  say("");
   connect();
   api("GET", `/experiments/${id}/events`).then((log) => { view.log = log; renderLog(); }, () => {});
   renderFiles();

@@ -184,7 +184,7 @@ mod tests {
 
     #[test]
     fn empty_memory_gives_no_estimate() {
-        let memory = Memory::new(IndexKind::Kiddo, 3, 3, 2);
+        let memory = Memory::new(IndexKind::KdTree, 3, 3, 2);
         assert!(!LocalJacobian::new(3, 2).estimate(&memory, &[0.0; 3], 20, 1));
     }
 }

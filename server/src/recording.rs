@@ -14,7 +14,10 @@
 //! - `curves/test_error`, `curves/competence`, `curves/interest`: `Scalars`
 //!   (test error at each evaluation, competence of each goal, the largest
 //!   interest among the leaves);
-//! - `interventions`: `TextLog`, one line per intervention.
+//! - `interventions`: `TextLog`, one line per intervention;
+//! - for McSAGG-RIAC: `curves/psi` (ψ after each attempt),
+//!   `maturation/stages` (`TextLog`, one line per stage) and
+//!   `goal_space/seeds` (the goal-space seeds of eq. 8).
 
 use std::path::Path;
 
@@ -133,6 +136,22 @@ impl Recorder {
                 Event::RegionSplit { .. } => self.split_seen = true,
                 Event::Evaluation(p) => {
                     self.rec.log("curves/test_error", &rerun::Scalars::new([p.mean]))?;
+                }
+                Event::Maturation { psi, .. } => {
+                    self.rec.log("curves/psi", &rerun::Scalars::new([*psi]))?;
+                }
+                Event::Stage { from, index, kind, psi, .. } => {
+                    let kind = serde_json::to_value(kind)?;
+                    let text = format!("stage {index} ({}) from step {from}, ψ = {psi:.3}", kind.as_str().unwrap_or_default());
+                    self.rec.log("maturation/stages", &rerun::TextLog::new(text))?;
+                }
+                Event::SeedAdded { point, radius, social, .. } if point.len() >= 2 => {
+                    let p = [(point[0] as f32, point[1] as f32)];
+                    let c = if *social { rerun::Color::from_rgb(194, 24, 91) } else { rerun::Color::from_rgb(106, 27, 154) };
+                    self.rec.log(
+                        "goal_space/seeds",
+                        &rerun::Points2D::new(p).with_colors([c]).with_radii([2.0]).with_labels([format!("R {radius:.1}")]),
+                    )?;
                 }
                 _ => {}
             }

@@ -112,6 +112,21 @@ try {
     await until("the learner's attempt at it to be drawn", async () => page.evaluate(() => window.babble.social.some((s) => s.reached)));
   });
 
+  await check("a McSAGG-RIAC experiment shows its clock ψ(t)", async () => {
+    const res = await fetch(new URL("/api/experiments", url), {
+      method: "POST",
+      headers: { "content-type": "application/json" },
+      body: JSON.stringify({ preset: "arm3-mcsagg", seed: 1 }),
+    });
+    assert.equal(res.status, 201);
+    const { id } = await res.json();
+    await until("the new experiment in the list", async () => (await page.locator(`#experiment option[value="${id}"]`).count()) > 0);
+    await page.locator("#experiment").selectOption(id);
+    await until("the ψ panel", async () => page.locator("#psi-panel").isVisible());
+    await until("ψ to move", async () => page.evaluate(() => window.babble.psi.some(([, psi]) => psi > 0)));
+    await page.screenshot({ path: join(artifacts, "dashboard-mcsagg.png"), fullPage: true });
+  });
+
   await check("no script errors", async () => assert.deepEqual(errors, []));
   await page.screenshot({ path: join(artifacts, "dashboard.png"), fullPage: true });
   console.log(`screenshot: ${join(artifacts, "dashboard.png")}`);

@@ -216,7 +216,7 @@ mod tests {
             &arm,
             EpisodicParams::default(),
             CompetenceParams::default(),
-            IndexKind::Kiddo,
+            IndexKind::KdTree,
             2_000,
             vec![[20.0, 20.0]],
             &EvaluationConfig { every: 1_000, ..EvaluationConfig::default() },

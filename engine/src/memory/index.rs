@@ -1,15 +1,18 @@
 //! Nearest-neighbour indexes over the memory's keys.
 //!
-//! Three are offered so that the choice stays a measurement, not a belief
+//! Two are offered so that the choice stays a measurement, not a belief
 //! (`cargo bench -p babble-engine --bench arm -- index` compares them on the
 //! keys of a real run; docs/benchmarks.md has the figures, and those of the
 //! other crates we tried):
 //! - [`IndexKind::KdTree`], the dynamic-dimension k-d tree of the `kdtree`
 //!   crate — the default: the fastest on the learner's own query stream (it
 //!   splits the axis of widest spread, where kiddo cycles through the axes);
-//! - [`IndexKind::Kiddo`], kiddo's bucketed k-d tree, the dimension fixed at
-//!   compile time;
 //! - [`IndexKind::BruteForce`], a linear scan, exact and allocation-free.
+//!
+//! kiddo was the third until rerun joined the workspace: every kiddo from
+//! 5.3.2 on pins `fixed` below 1.31, which rerun 0.36 needs, and 5.3.1 panics
+//! when more than a bucket of samples share a coordinate, as the rest posture
+//! makes them do. It was slower than `kdtree` here anyway (docs/benchmarks.md).
 //!
 //! All are exact, so a run's results do not depend on the choice.
 
@@ -28,7 +31,6 @@ pub struct Neighbour {
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum IndexKind {
-    Kiddo,
     #[default]
     KdTree,
     BruteForce,
@@ -50,22 +52,7 @@ pub fn build(kind: IndexKind, dims: usize) -> Box<dyn NeighbourIndex> {
     match kind {
         IndexKind::BruteForce => Box::new(BruteForce::new(dims)),
         IndexKind::KdTree => Box::new(DynKdTree::new(dims)),
-        IndexKind::Kiddo => kiddo_for(dims),
     }
-}
-
-/// Kiddo needs the dimension as a constant: the common ones get their own tree,
-/// others are padded with zeros up to the next one (padding keeps distances).
-fn kiddo_for(dims: usize) -> Box<dyn NeighbourIndex> {
-    macro_rules! pick {
-        ($($k:literal),*) => {
-            match dims {
-                $(d if d <= $k => Box::new(Kiddo::<$k>::new(dims)),)*
-                _ => Box::new(BruteForce::new(dims)),
-            }
-        };
-    }
-    pick!(1, 2, 3, 4, 6, 7, 8, 12, 15, 16, 24, 30, 32, 48, 64)
 }
 
 /// Keeps `out` as the k best (smallest dist2) seen so far, sorted.
@@ -117,54 +104,6 @@ impl NeighbourIndex for BruteForce {
     }
 }
 
-/// Kiddo's mutable k-d tree in K dimensions, for points of `dims ≤ K`.
-pub struct Kiddo<const K: usize> {
-    dims: usize,
-    len: usize,
-    tree: kiddo::float::kdtree::KdTree<f64, u32, K, 32, u32>,
-}
-
-impl<const K: usize> Kiddo<K> {
-    pub fn new(dims: usize) -> Self {
-        assert!(dims <= K);
-        Self { dims, len: 0, tree: kiddo::float::kdtree::KdTree::new() }
-    }
-
-    fn padded(&self, point: &[f64]) -> [f64; K] {
-        let mut p = [0.0; K];
-        p[..self.dims].copy_from_slice(point);
-        p
-    }
-}
-
-impl<const K: usize> NeighbourIndex for Kiddo<K> {
-    fn len(&self) -> usize {
-        self.len
-    }
-
-    fn insert(&mut self, point: &[f64]) {
-        let p = self.padded(point);
-        self.tree.add(&p, self.len as u32);
-        self.len += 1;
-    }
-
-    fn nearest(&self, query: &[f64], k: usize, out: &mut Vec<Neighbour>) {
-        out.clear();
-        if k == 0 || self.len == 0 {
-            return;
-        }
-        let q = self.padded(query);
-        for n in self.tree.nearest_n::<kiddo::SquaredEuclidean>(&q, k) {
-            out.push(Neighbour { id: n.item as usize, dist2: n.distance });
-        }
-    }
-
-    fn heap_bytes(&self) -> usize {
-        // Points and ids in buckets of 32 that are on average ~¾ full.
-        self.len * (8 * K + 4) * 4 / 3
-    }
-}
-
 /// The `kdtree` crate's tree; dimension chosen at run time.
 pub struct DynKdTree {
     dims: usize,
@@ -212,7 +151,7 @@ mod tests {
         let mut rng = crate::Rng::seed_from_u64(11);
         for dims in [2, 5, 15, 30] {
             let mut all: Vec<Box<dyn NeighbourIndex>> =
-                [IndexKind::BruteForce, IndexKind::Kiddo, IndexKind::KdTree].map(|k| build(k, dims)).into();
+                [IndexKind::BruteForce, IndexKind::KdTree].map(|k| build(k, dims)).into();
             for _ in 0..3000 {
                 let p: Vec<f64> = (0..dims).map(|_| rng.random_range(-1.0..1.0)).collect();
                 all.iter_mut().for_each(|i| i.insert(&p));
@@ -231,9 +170,29 @@ mod tests {
         }
     }
 
+    /// The rest posture puts thousands of samples on one point; the tree must
+    /// take them (kiddo 5.3.1 panicked past a bucket of equal coordinates).
+    #[test]
+    fn many_equal_points_are_fine() {
+        for kind in [IndexKind::BruteForce, IndexKind::KdTree] {
+            let mut i = build(kind, 15);
+            for n in 0..5000 {
+                let mut p = vec![0.0; 15];
+                if n % 10 == 0 {
+                    p[n % 15] = n as f64 * 1e-3;
+                }
+                i.insert(&p);
+            }
+            let mut out = Vec::new();
+            i.nearest(&[0.0; 15], 20, &mut out);
+            assert_eq!(out.len(), 20, "{kind:?}");
+            assert!(out.iter().all(|n| n.dist2 == 0.0), "{kind:?}");
+        }
+    }
+
     #[test]
     fn fewer_points_than_k() {
-        let mut i = build(IndexKind::Kiddo, 3);
+        let mut i = build(IndexKind::KdTree, 3);
         i.insert(&[0.0, 0.0, 1.0]);
         i.insert(&[0.0, 0.0, 0.0]);
         let mut out = Vec::new();
