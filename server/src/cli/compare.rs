@@ -23,7 +23,7 @@ use crate::run_folder::{self, RegionsFile, Summary};
 pub struct CompareArgs {
     /// Strategies to compare, comma-separated: each fills {strategy} of
     /// --template, so any preset suffix works (mcsagg-riac, mcsagg-goal,
-    /// mcsagg-control name McSAGG-RIAC and its variants).
+    /// mcsagg-control, mcsagg-all name McSAGG-RIAC and its variants).
     #[arg(long, value_delimiter = ',', default_value = "sagg-riac,sagg-random,actuator-random,actuator-riac")]
     pub strategies: Vec<String>,
     /// Arm sizes, comma-separated.
@@ -81,7 +81,7 @@ pub fn main(args: CompareArgs) -> Result<()> {
         let fits = |d: &usize| presets.contains(&args.template.replace("{dofs}", &d.to_string()).replace("{strategy}", s));
         // A named strategy goes on to the per-preset check, which names the missing preset.
         if StrategyKind::parse(s).is_none() && !args.dofs.iter().any(fits) {
-            let known: Vec<&str> = StrategyKind::ALL.iter().map(|k| k.as_str()).chain(["mcsagg-goal", "mcsagg-control"]).collect();
+            let known: Vec<&str> = StrategyKind::ALL.iter().map(|k| k.as_str()).chain(["mcsagg-goal", "mcsagg-control", "mcsagg-all"]).collect();
             bail!("unknown strategy `{s}`: no preset matches --template {} (e.g. {})", args.template, known.join(", "));
         }
     }
