@@ -74,6 +74,23 @@ pub struct Progress {
     pub error: Option<String>,
 }
 
+impl Progress {
+    /// An experiment at step 0 with nothing set yet.
+    pub fn new(status: Status) -> Self {
+        Self {
+            status,
+            step: 0,
+            rounds: 0,
+            steps_per_s: 0.0,
+            speed: None,
+            stepping: None,
+            modes: None,
+            regions: None,
+            error: None,
+        }
+    }
+}
+
 /// One leaf of the region tree now, for drawing.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct Leaf {
@@ -182,17 +199,7 @@ mod tests {
     use super::*;
 
     fn live() -> Live {
-        Live::new(Progress {
-            status: Status::Running,
-            step: 0,
-            rounds: 0,
-            steps_per_s: 0.0,
-            speed: None,
-            stepping: None,
-            modes: None,
-            regions: None,
-            error: None,
-        })
+        Live::new(Progress::new(Status::Running))
     }
 
     #[test]

@@ -132,7 +132,7 @@ impl State {
         let writer = RunWriter::create(&dir, &config)?;
         let log = LogWriter::create(&dir.join(intervention::FILE))?;
         let recorder = Recorder::create(&dir, &id, &run, &self.settings.rerun)?;
-        let exp = Arc::new(Experiment::new(id.clone(), dir, req.preset, config, fresh_progress(Status::Paused)));
+        let exp = Arc::new(Experiment::new(id.clone(), dir, req.preset, config, Progress::new(Status::Paused)));
         exp.spawn(Start { run, writer, log, recorder, replay: None, paused: req.paused, speed: req.speed })?;
         self.experiments.write().unwrap_or_else(|p| p.into_inner()).insert(id, Arc::clone(&exp));
         Ok(exp)
@@ -238,20 +238,6 @@ impl State {
     }
 }
 
-pub fn fresh_progress(status: Status) -> Progress {
-    Progress {
-        status,
-        step: 0,
-        rounds: 0,
-        steps_per_s: 0.0,
-        speed: None,
-        stepping: None,
-        modes: None,
-        regions: None,
-        error: None,
-    }
-}
-
 fn read_checkpoint(dir: &Path) -> Result<Option<Checkpoint>> {
     let path = dir.join(CHECKPOINT);
     match std::fs::read(&path) {
@@ -271,7 +257,7 @@ fn load_folder(id: &str, dir: &Path) -> Result<Experiment> {
         Err(_) => None,
     };
     let checkpoint = read_checkpoint(dir)?;
-    let mut progress = fresh_progress(Status::Interrupted);
+    let mut progress = Progress::new(Status::Interrupted);
     if let Some(s) = &summary {
         progress.status =
             if log.last().is_some_and(|x| x.action == Action::Stop) { Status::Stopped } else { Status::Finished };
