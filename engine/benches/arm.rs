@@ -22,8 +22,8 @@ fn config(strategy: &str, dofs: usize, steps: u64, index: &str, every: u64, body
     toml::from_str(&text).expect("bench config")
 }
 
-fn test_goals() -> Vec<[f64; 2]> {
-    babble_engine::evaluation::half_disc_goals(100, 50.0, &mut Rng::seed_from_u64(2012))
+fn test_goals() -> Vec<Vec<f64>> {
+    babble_engine::evaluation::half_disc_goals(100, 50.0, &mut Rng::seed_from_u64(2012)).into_iter().map(Vec::from).collect()
 }
 
 /// Peak resident memory of this process so far (Linux), in MiB.

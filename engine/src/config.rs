@@ -4,12 +4,13 @@
 use serde::{Deserialize, Serialize};
 
 use crate::body::planar_arm::MAX_DOFS;
-use crate::body::{ArmConfig, Segments};
+use crate::body::{ArmConfig, QuadrupedConfig, Segments};
 use crate::competence::CompetenceParams;
 use crate::evaluation::EvaluationConfig;
 use crate::goal_selection::{ModeError, ModeProbabilities};
 use crate::learner::arm::ReachingParams;
 use crate::learner::episodic_arm::EpisodicParams;
+use crate::learner::synergy::SynergyParams;
 use crate::maturation::MaturationConfig;
 use crate::memory::IndexKind;
 use crate::region_tree::RegionParams;
@@ -24,6 +25,8 @@ pub enum BodyKind {
     Arm,
     /// The planar arm commanded one posture per experimentation.
     EpisodicArm,
+    /// The quadruped of §3.1.4, one motor synergy per experimentation.
+    Quadruped,
 }
 
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
@@ -51,6 +54,12 @@ pub struct Config {
     pub reaching: ReachingParams,
     #[serde(default)]
     pub episodic: EpisodicParams,
+    /// The quadruped's body, motors and goal space (`assets/bodies/quadruped.toml`).
+    #[serde(default)]
+    pub quadruped: QuadrupedConfig,
+    /// The lower level of §3.1.5, for synergy-driven bodies.
+    #[serde(default)]
+    pub synergy: SynergyParams,
     #[serde(default)]
     pub competence: CompetenceParams,
     #[serde(default)]
@@ -95,6 +104,37 @@ fn interval(field: &str, [lo, hi]: [f64; 2]) -> Result<(), ConfigError> {
 }
 
 impl Config {
+    /// The goal space S' of the run's body.
+    pub fn goal_space(&self) -> &crate::space::Bounds {
+        match self.body {
+            BodyKind::Arm | BodyKind::EpisodicArm => &self.arm.goal_space,
+            BodyKind::Quadruped => &self.quadruped.goal_space,
+        }
+    }
+
+    /// The radius of the arm's reachable half disc x ≥ 0, for drawing and
+    /// reporting only (learners never see it); None for bodies whose reach is
+    /// not known beforehand (the quadruped).
+    pub fn reach(&self) -> Option<f64> {
+        (matches!(self.body, BodyKind::Arm | BodyKind::EpisodicArm) && self.arm.wall).then_some(self.arm.length)
+    }
+
+    /// Names of the goal space's axes.
+    pub fn goal_axes(&self) -> &'static [&'static str] {
+        match self.body {
+            BodyKind::Arm | BodyKind::EpisodicArm => &["x", "y"],
+            BodyKind::Quadruped => &["u", "v", "θ"],
+        }
+    }
+
+    /// Degrees of freedom of the body: the arm's joints, the quadruped's 12.
+    pub fn dofs(&self) -> usize {
+        match self.body {
+            BodyKind::Arm | BodyKind::EpisodicArm => self.arm.dofs,
+            BodyKind::Quadruped => crate::body::quadruped::JOINTS,
+        }
+    }
+
     /// Checks every field a run depends on; the error names the first bad one.
     pub fn validate(&self) -> Result<(), ConfigError> {
         at_least("steps", self.steps, 1)?;
@@ -152,14 +192,27 @@ impl Config {
             ModeError::OutOfRange { field, .. } => err(&format!("modes.{field}"), e.to_string()),
             ModeError::Sum { .. } => err("modes", e.to_string()),
         })?;
+        if self.body == BodyKind::Quadruped {
+            self.quadruped.validate().map_err(|(field, message)| err(&format!("quadruped.{field}"), message))?;
+            self.synergy.validate().map_err(|(field, message)| err(&format!("synergy.{field}"), message))?;
+        }
         let m = &self.maturation;
         m.validate().map_err(|(field, message)| err(&format!("maturation.{field}"), message))?;
-        if self.strategy == StrategyKind::McsaggRiac && self.body != BodyKind::Arm && m.constrains_control() {
+        if self.strategy == StrategyKind::McsaggRiac && self.body != BodyKind::Arm && m.constrains_micro_actions() {
             let which = if m.period.enabled { "period" } else if m.tolerance.enabled { "tolerance" } else { "ranges" };
             return Err(err(
                 &format!("maturation.{which}.enabled"),
-                "control-space constraints need the micro-action arm (body = \"arm\"); switch them off",
+                "this constraint needs the micro-action arm (body = \"arm\"); switch it off",
             ));
+        }
+        if self.strategy == StrategyKind::McsaggRiac && m.window.enabled {
+            if self.body != BodyKind::Quadruped {
+                return Err(err("maturation.window.enabled", "the control-space window is for synergy bodies (body = \"quadruped\")"));
+            }
+            let n = QuadrupedConfig::synergy_space().dims();
+            if m.window.mu.len() != n {
+                return Err(err("maturation.window.mu", format!("{} values; a synergy has {n}", m.window.mu.len())));
+            }
         }
         Ok(())
     }

@@ -87,6 +87,12 @@ pub fn half_disc_goals(n: usize, r: f64, rng: &mut Rng) -> Vec<[f64; 2]> {
         .collect()
 }
 
+/// `n` points uniform in the box `bounds`. Used once to make
+/// `assets/test-goals/quadruped-100.csv` (`babble test-goals --box …`).
+pub fn box_goals(n: usize, bounds: &crate::space::Bounds, rng: &mut Rng) -> Vec<Vec<f64>> {
+    (0..n).map(|_| bounds.sample(rng)).collect()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

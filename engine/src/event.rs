@@ -57,6 +57,9 @@ pub enum Event {
         /// r_i per joint (eq. 7).
         #[serde(skip_serializing_if = "Option::is_none")]
         ranges: Option<Vec<f64>>,
+        /// σ of the control-space window (§3.1.5).
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        sigma: Option<f64>,
     },
     /// A maturational stage began at step `from` (estimated; detected at `step`).
     Stage { step: u64, from: u64, index: u32, kind: StageKind, psi: f64 },

@@ -11,7 +11,9 @@ use crate::event::Event;
 use crate::goal_selection::ModeProbabilities;
 use crate::learner::Learner;
 use crate::learner::arm::ArmLearner;
+use crate::body::Quadruped;
 use crate::learner::episodic_arm::EpisodicArmLearner;
+use crate::learner::synergy::SynergyLearner;
 use crate::region_tree::RegionParams;
 use crate::space::Bounds;
 use crate::strategy::{self, Strategy, Unsupported};
@@ -56,9 +58,16 @@ pub struct Run {
 }
 
 impl Run {
-    /// Validates `config` and builds the run; `test_goals` are the evaluation set.
-    pub fn new(config: Config, test_goals: Vec<[f64; 2]>) -> Result<Self, ConfigError> {
+    /// Validates `config` and builds the run; `test_goals` are the evaluation
+    /// set, points of the body's goal space.
+    pub fn new(config: Config, test_goals: Vec<Vec<f64>>) -> Result<Self, ConfigError> {
         config.validate()?;
+        let space = config.goal_space();
+        if let Some((i, g)) = test_goals.iter().enumerate().find(|(_, g)| g.len() != space.dims() || g.iter().any(|v| !v.is_finite())) {
+            let message = format!("test goal {i} is {g:?}: the goal space needs {} finite coordinates", space.dims());
+            return Err(ConfigError { field: "evaluation.test_goals".into(), message });
+        }
+        let planar = || test_goals.iter().map(|g| [g[0], g[1]]).collect::<Vec<_>>();
         let learner: Box<dyn Learner> = match config.body {
             BodyKind::Arm => Box::new(ArmLearner::new(
                 &config.arm,
@@ -66,12 +75,22 @@ impl Run {
                 config.competence,
                 config.memory.index,
                 config.steps,
-                test_goals,
+                planar(),
                 &config.evaluation,
             )),
             BodyKind::EpisodicArm => Box::new(EpisodicArmLearner::new(
                 &config.arm,
                 config.episodic.clone(),
+                config.competence,
+                config.memory.index,
+                config.steps,
+                planar(),
+                &config.evaluation,
+            )),
+            BodyKind::Quadruped => Box::new(SynergyLearner::new(
+                Quadruped::new(config.quadruped.clone()),
+                config.quadruped.goal_space.clone(),
+                config.synergy.clone(),
                 config.competence,
                 config.memory.index,
                 config.steps,
@@ -212,8 +231,8 @@ mod tests {
         toml::from_str(&text).unwrap()
     }
 
-    fn goals() -> Vec<[f64; 2]> {
-        vec![[30.0, 10.0], [20.0, -30.0], [45.0, 5.0], [10.0, 40.0]]
+    fn goals() -> Vec<Vec<f64>> {
+        vec![vec![30.0, 10.0], vec![20.0, -30.0], vec![45.0, 5.0], vec![10.0, 40.0]]
     }
 
     #[test]

@@ -47,6 +47,19 @@ pub fn preset_table(assets: &Path, name: &str) -> Result<toml::Table> {
     let text = std::fs::read_to_string(&path).with_context(|| format!("reading {}", path.display()))?;
     let mut table: toml::Table = text.parse().with_context(|| format!("parsing {}", path.display()))?;
     table.entry("name").or_insert_with(|| toml::Value::String(name.to_owned()));
+    // A body description in `assets/bodies/BODY.toml` is the body's section;
+    // the preset's own keys in that section win.
+    if let Some(body) = table.get("body").and_then(toml::Value::as_str).map(str::to_owned) {
+        let file = assets.join("bodies").join(format!("{body}.toml"));
+        if file.is_file() {
+            let text = std::fs::read_to_string(&file).with_context(|| format!("reading {}", file.display()))?;
+            let mut section: toml::Table = text.parse().with_context(|| format!("parsing {}", file.display()))?;
+            if let Some(own) = table.get(&body).and_then(toml::Value::as_table) {
+                section.extend(own.clone());
+            }
+            table.insert(body, toml::Value::Table(section));
+        }
+    }
     Ok(table)
 }
 
@@ -170,14 +183,14 @@ pub fn load_config(assets: &Path, preset: &str, overrides: &[String]) -> Result<
     to_config(table).with_context(|| format!("preset `{preset}`"))
 }
 
-/// A test-goal set: a CSV of `x,y` rows with a header.
-pub fn test_goals(assets: &Path, name: &str) -> Result<Vec<[f64; 2]>> {
+/// A test-goal set: a CSV with a header and one goal per row, a column per
+/// goal-space dimension (`x,y` for the arm, `u,v,theta` for the quadruped).
+pub fn test_goals(assets: &Path, name: &str) -> Result<Vec<Vec<f64>>> {
     let path = assets.join("test-goals").join(name);
     let mut reader = csv::Reader::from_path(&path).with_context(|| format!("reading {}", path.display()))?;
     let mut goals = Vec::new();
-    for (i, row) in reader.deserialize::<(f64, f64)>().enumerate() {
-        let (x, y) = row.with_context(|| format!("{} row {}", path.display(), i + 2))?;
-        goals.push([x, y]);
+    for (i, row) in reader.deserialize::<Vec<f64>>().enumerate() {
+        goals.push(row.with_context(|| format!("{} row {}", path.display(), i + 2))?);
     }
     if goals.is_empty() {
         bail!("{} holds no test goals", path.display());

@@ -10,7 +10,13 @@
 //!   coloured by competence (set the view's visible time range to see a window
 //!   of goals, as the chapter's Fig. 6 does); `goal_space/social` for goals
 //!   given by people;
-//! - `arm/pose`: `LineStrips2D`, the body's posture after each round;
+//! - `arm/pose`: `LineStrips2D`, the body's posture after each round (for
+//!   the quadruped `body/pose`: its trunk seen from above, in goal-space units);
+//! - for 3-D goal spaces (the quadruped's (u, v, θ)) also `goal_space/goals_3d`,
+//!   `Points3D`; the 2-D entities show (u, v);
+//! - `body/parts` (quadruped): `Boxes3D` of the trunk, head and leg links with
+//!   their poses, on the timeline `sim_time` (seconds of simulated time), for
+//!   the last experimentation before each evaluation and at the end: the gait;
 //! - `curves/test_error`, `curves/competence`, `curves/interest`: `Scalars`
 //!   (test error at each evaluation, competence of each goal, the largest
 //!   interest among the leaves);
@@ -39,6 +45,8 @@ pub struct Sinks {
 pub struct Recorder {
     rec: RecordingStream,
     goal_dims: usize,
+    /// Entity of the posture: `arm/pose`, or `body/pose` for other bodies.
+    pose: &'static str,
     tree_in_goal_space: bool,
     split_seen: bool,
 }
@@ -66,6 +74,7 @@ impl Recorder {
         let mut me = Self {
             rec,
             goal_dims: run.learner().goal_space().dims(),
+            pose: if config.body == babble_engine::config::BodyKind::Quadruped { "body/pose" } else { "arm/pose" },
             tree_in_goal_space: config.strategy.is_goal_babbling(),
             split_seen: true,
         };
@@ -74,7 +83,7 @@ impl Recorder {
             &rerun::TextDocument::new(format!(
                 "{id}: {} on the {}-DOF {}, seed {}, {} steps",
                 config.strategy.as_str(),
-                config.arm.dofs,
+                config.dofs(),
                 serde_json::to_value(config.body)?.as_str().unwrap_or_default(),
                 config.seed,
                 config.steps
@@ -87,9 +96,8 @@ impl Recorder {
                 &rerun::Boxes2D::from_mins_and_sizes([(x[0] as f32, y[0] as f32)], [((x[1] - x[0]) as f32, (y[1] - y[0]) as f32)])
                     .with_colors([rerun::Color::from_rgb(120, 120, 120)]),
             )?;
-            if config.arm.wall {
+            if let Some(r) = config.reach() {
                 // The reachable half disc x ≥ 0 of radius L, for reference only.
-                let r = config.arm.length;
                 let arc: Vec<[f32; 2]> = (0..=64)
                     .map(|i| {
                         let a = -std::f64::consts::FRAC_PI_2 + std::f64::consts::PI * i as f64 / 64.0;
@@ -114,12 +122,18 @@ impl Recorder {
 
     /// Records one round's events and the state after it.
     pub fn round(&mut self, run: &Run, events: &[Event]) -> Result<()> {
+        let mut gait = false;
         for e in events {
             self.rec.set_time_sequence("step", e.step() as i64);
             self.rec.set_time_sequence("attempt", run.rounds() as i64);
             match e {
                 Event::AttemptFinished { goal, competence, subgoal: None, mode, .. } if self.goal_dims >= 2 => {
                     let p = [(goal[0] as f32, goal[1] as f32)];
+                    if self.goal_dims == 3 {
+                        let q = [(goal[0] as f32, goal[1] as f32, goal[2] as f32)];
+                        let c = if *mode == Mode::Social { rerun::Color::from_rgb(194, 24, 91) } else { competence_colour(*competence) };
+                        self.rec.log("goal_space/goals_3d", &rerun::Points3D::new(q).with_colors([c]).with_radii([0.15]))?;
+                    }
                     if *mode == Mode::Social {
                         self.rec.log(
                             "goal_space/social",
@@ -136,6 +150,7 @@ impl Recorder {
                 Event::RegionSplit { .. } => self.split_seen = true,
                 Event::Evaluation(p) => {
                     self.rec.log("curves/test_error", &rerun::Scalars::new([p.mean]))?;
+                    gait = true;
                 }
                 Event::Maturation { psi, .. } => {
                     self.rec.log("curves/psi", &rerun::Scalars::new([*psi]))?;
@@ -158,12 +173,32 @@ impl Recorder {
         }
         self.time(run);
         let pose: Vec<[f32; 2]> = run.learner().posture().iter().map(|&[x, y]| [x as f32, y as f32]).collect();
-        self.rec.log("arm/pose", &rerun::LineStrips2D::new([pose]))?;
+        self.rec.log(self.pose, &rerun::LineStrips2D::new([pose]))?;
+        if gait || run.is_finished() {
+            self.gait(run)?;
+        }
         if let Some(tree) = run.strategy().regions() {
             let top = tree.leaves().iter().map(|&l| tree.region(l).interest()).fold(0.0, f64::max);
             self.rec.log("curves/interest", &rerun::Scalars::new([top]))?;
         }
         self.leaves(run)
+    }
+
+    /// The last experimentation's motion, part by part, on `sim_time`: a
+    /// replay (the body is deterministic), so it costs one experimentation.
+    fn gait(&self, run: &Run) -> Result<()> {
+        let Some(gait) = run.learner().gait() else { return Ok(()) };
+        let labels: Vec<&str> = gait.parts.iter().map(|p| p.name.as_str()).collect();
+        let halves: Vec<[f32; 3]> = gait.parts.iter().map(|p| p.half_extents).collect();
+        for f in &gait.frames {
+            self.rec.set_duration_secs("sim_time", f.time);
+            let boxes = rerun::Boxes3D::from_centers_and_half_sizes(f.poses.iter().map(|p| p.0), halves.iter().copied())
+                .with_quaternions(f.poses.iter().map(|p| rerun::Quaternion::from_xyzw(p.1)))
+                .with_labels(labels.iter().copied());
+            self.rec.log("body/parts", &boxes)?;
+        }
+        self.rec.disable_timeline("sim_time");
+        Ok(())
     }
 
     /// The leaves as boxes labelled by interest, if they changed.

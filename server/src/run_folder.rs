@@ -145,7 +145,7 @@ impl RunWriter {
     pub fn create(dir: &Path, config: &Config) -> Result<Self> {
         let text = toml::to_string(config).context("serialising the config")?;
         std::fs::write(dir.join("config.toml"), text).context("writing config.toml")?;
-        let dims = config.arm.goal_space.dims();
+        let dims = config.goal_space().dims();
         let open = |name: &str| -> Result<csv::Writer<BufWriter<File>>> {
             let f = File::create(dir.join(name)).with_context(|| format!("creating {name}"))?;
             Ok(csv::Writer::from_writer(BufWriter::new(f)))
@@ -160,16 +160,17 @@ impl RunWriter {
         let mut evaluation = open("evaluation.csv")?;
         evaluation.write_record(["step", "mean_error", "median_error"])?;
         // The arm's reachable area, for reporting only (the learner never sees it).
-        let reach = (matches!(config.body, BodyKind::Arm | BodyKind::EpisodicArm) && config.arm.wall)
-            .then_some(config.arm.length);
+        let reach = config.reach();
         let maturation = if config.strategy == StrategyKind::McsaggRiac {
             let mut csv = open("maturation.csv")?;
-            let mut header: Vec<String> = ["step", "psi", "period", "tolerance", "radius"].map(String::from).to_vec();
-            header.extend((0..config.arm.dofs).map(|i| format!("r_{i}")));
+            let mut header: Vec<String> = ["step", "psi", "period", "tolerance", "radius", "sigma"].map(String::from).to_vec();
+            // Joint ranges are the arm's; a synergy body has none.
+            let dofs = if config.body == BodyKind::Quadruped { 0 } else { config.arm.dofs };
+            header.extend((0..dofs).map(|i| format!("r_{i}")));
             csv.write_record(&header)?;
             Some(MaturationWriter {
                 csv,
-                dofs: config.arm.dofs,
+                dofs,
                 psi: 0.0,
                 psi_max: config.maturation.clock.psi_max,
                 psi_max_at: None,
@@ -241,11 +242,11 @@ impl RunWriter {
                 self.last_evaluation = Some(*e);
             }
             Event::RegionSplit { .. } => {}
-            Event::Maturation { step, psi, period, tolerance, radius, ranges } => {
+            Event::Maturation { step, psi, period, tolerance, radius, ranges, sigma } => {
                 let Some(m) = &mut self.maturation else { return Ok(()) };
                 let cell = |v: &Option<f64>| v.map(|v| v.to_string()).unwrap_or_default();
                 self.row.clear();
-                self.row.extend([step.to_string(), psi.to_string(), cell(period), cell(tolerance), cell(radius)]);
+                self.row.extend([step.to_string(), psi.to_string(), cell(period), cell(tolerance), cell(radius), cell(sigma)]);
                 match ranges {
                     Some(r) => self.row.extend(r.iter().map(f64::to_string)),
                     None => self.row.extend((0..m.dofs).map(|_| String::new())),
@@ -295,7 +296,7 @@ impl RunWriter {
             name: config.name.clone(),
             strategy: config.strategy.as_str().to_owned(),
             body: serde_json::to_value(config.body)?.as_str().unwrap_or_default().to_owned(),
-            dofs: config.arm.dofs,
+            dofs: config.dofs(),
             seed: config.seed,
             steps: run.steps(),
             final_evaluation: self.last_evaluation,

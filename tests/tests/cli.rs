@@ -533,3 +533,101 @@ fn test_goals_refuses_a_bad_radius() {
     fails(&tmp.0, &["test-goals", "--n", "3", "--radius", "-1"]);
     fails(&tmp.0, &["test-goals", "--n", "0"]);
 }
+
+// ---------------------------------------------------------------------------
+// The quadruped (issue 5): same command line, same run folder
+// ---------------------------------------------------------------------------
+
+/// A short quadruped run: 60 experimentations, evaluated at 0, 30 and 60
+/// (each evaluation is 100 more experimentations: ~5 s in all).
+fn quadruped_run(tmp: &TempDir, preset: &str, out: &Path, extra: &[&str]) {
+    let out = out.to_str().unwrap();
+    let mut args = vec!["run", "--preset", preset, "--steps", "60", "--seed", "3", "--set", "evaluation.every=30"];
+    args.extend_from_slice(extra);
+    args.extend_from_slice(&["--out", out, "--quiet"]);
+    ok(&tmp.0, &args);
+}
+
+#[test]
+fn quadruped_runs_are_byte_identical_and_write_3d_goals() {
+    let tmp = TempDir::new("quadruped");
+    let (a, b) = (tmp.join("a"), tmp.join("b"));
+    quadruped_run(&tmp, "quadruped-sagg-riac", &a, &[]);
+    quadruped_run(&tmp, "quadruped-sagg-riac", &b, &[]);
+    assert_same_run_files(&a, &b, "differs between two quadruped runs with the same seed");
+    let (header, rows) = read_csv(&a.join("goals.csv"));
+    for col in ["goal_0", "goal_1", "goal_2", "reached_2", "competence"] {
+        assert!(header.iter().any(|h| h == col), "goals.csv lacks {col}: {header:?}");
+    }
+    // One experimentation per attempt: the attempts are the steps.
+    assert_eq!(rows.len(), 60);
+    let (_, evals) = read_csv(&a.join("evaluation.csv"));
+    assert_eq!(evals.iter().map(|r| r[0].as_str()).collect::<Vec<_>>(), ["0", "30", "60"]);
+    let summary = read_json(&a.join("summary.json"));
+    assert_eq!((summary["body"].as_str(), summary["dofs"].as_u64()), (Some("quadruped"), Some(12)));
+    let config = read_str(&a.join("config.toml"));
+    assert!(config.contains("[quadruped]") && config.contains("stiffness = 2000.0"), "the body file's values are in config.toml");
+}
+
+#[test]
+fn mcsagg_in_out_keeps_its_window_and_writes_sigma() {
+    let tmp = TempDir::new("in-out");
+    let out = tmp.join("io");
+    quadruped_run(&tmp, "quadruped-mcsagg-in-out", &out, &[]);
+    let (header, rows) = read_csv(&out.join("maturation.csv"));
+    let sigma = header.iter().position(|h| h == "sigma").expect("a sigma column");
+    let first: f64 = rows[0][sigma].parse().unwrap();
+    assert_eq!(first, 0.05, "σ starts at sigma_min");
+    assert!(!header.iter().any(|h| h.starts_with("r_")), "a quadruped has no joint-range columns: {header:?}");
+}
+
+#[test]
+fn window_seed_prints_a_mu_per_synergy_value() {
+    let tmp = TempDir::new("window-seed");
+    let text = ok(&tmp.0, &["window-seed", "--steps", "40", "--set", "evaluation.every=0"]);
+    let line = text.lines().find(|l| l.starts_with("mu = [")).unwrap_or_else(|| panic!("no mu line:\n{text}"));
+    let mu: toml::Table = line.parse().unwrap();
+    let mu = mu["mu"].as_array().unwrap();
+    assert_eq!(mu.len(), 24);
+    for (i, v) in mu.iter().enumerate() {
+        let v = v.as_float().unwrap();
+        let (lo, hi) = if i < 12 { (-std::f64::consts::TAU, std::f64::consts::TAU) } else { (0.0, 1.0) };
+        assert!((lo..=hi).contains(&v), "μ_{i} = {v} outside [{lo}, {hi}]");
+    }
+    assert!(text.contains("babble window-seed --preset quadruped-mcsagg-out"), "the snippet names its command:\n{text}");
+    let err = fails(&tmp.0, &["window-seed", "--preset", "arm7-sagg-riac", "--steps", "50"]);
+    assert!(err.contains("synergy body"), "{err}");
+}
+
+#[test]
+fn bad_quadruped_bodies_are_refused_naming_the_field() {
+    let tmp = TempDir::new("bad-quadruped");
+    for (set, field) in [
+        ("quadruped.trunk=[50.0, 0.05, 0.12]", "quadruped.trunk"),
+        ("quadruped.timestep=nan", "quadruped.timestep"),
+        ("quadruped.duration=100000.0", "quadruped.duration"),
+        ("synergy.m=1", "synergy.m"),
+        ("maturation.window.mu=[1.0]", "maturation.window.mu"),
+    ] {
+        let out = tmp.join("q");
+        let preset = if set.starts_with("maturation") { "quadruped-mcsagg-in-out" } else { "quadruped-sagg-riac" };
+        let err = fails(&tmp.0, &["run", "--preset", preset, "--steps", "10", "--set", set, "--out", out.to_str().unwrap(), "-q"]);
+        assert!(err.contains(field), "`--set {set}` is refused without naming {field}:\n{err}");
+        assert!(!out.join("summary.json").exists());
+    }
+}
+
+#[test]
+fn test_goals_in_a_box() {
+    let tmp = TempDir::new("box-goals");
+    let text = ok(&tmp.0, &["test-goals", "--n", "50", "--box=-5,5,-4,4,-1,1"]);
+    let mut lines = text.lines();
+    assert_eq!(lines.next(), Some("u,v,theta"));
+    let rows: Vec<Vec<f64>> = lines.map(|l| l.split(',').map(|v| v.parse().unwrap()).collect()).collect();
+    assert_eq!(rows.len(), 50);
+    assert!(rows.iter().all(|r| r[0].abs() <= 5.0 && r[1].abs() <= 4.0 && r[2].abs() <= 1.0));
+    let shipped = read_str(&assets().join("test-goals/quadruped-100.csv"));
+    let again = ok(&tmp.0, &["test-goals", "--n", "100", "--seed", "2012", "--box=-5,5,-4,4,-1,1"]);
+    assert_eq!(shipped, again, "assets/test-goals/quadruped-100.csv is what its command makes");
+    assert!(fails(&tmp.0, &["test-goals", "--box=1,0"]).contains("--box"));
+}

@@ -501,3 +501,39 @@ fn rerun_web_serves_the_viewer_and_the_grpc_stream_on_loopback() {
     s.wait_for(&id, "the run to finish", |e| e["status"] == "finished");
     assert!(recording_rows(&s.folder(&id).join("recording.rrd")).contains_key("/goal_space/goals"));
 }
+
+/// The quadruped through the same API: 3-D goals, its gait on request, and a
+/// recording with the 3-D goals and the gait's boxes.
+#[test]
+fn a_quadruped_experiment_shows_its_gait_and_records_it() {
+    let tmp = TempDir::new("server-quadruped");
+    let s = Server::start(&tmp.join("runs"), &["--no-default"]);
+    let id = s.create("quadruped-sagg-riac", 2, json!({"steps": 40, "evaluation.every": 20}), None, true);
+    let info = s.experiment(&id);
+    assert_eq!(info["goal_axes"], json!(["u", "v", "θ"]));
+    assert_eq!((info["body"].as_str(), info["dofs"].as_u64(), &info["reach"]), (Some("quadruped"), Some(12), &Value::Null));
+    let gait_path = format!("/api/experiments/{id}/gait");
+    assert_eq!(s.call("GET", &gait_path, None, None).0, 404, "nothing ran yet: no gait");
+    s.send("POST", &format!("/api/experiments/{id}/step"), json!({"rounds": 5}));
+    s.wait_for(&id, "5 rounds", |e| e["status"] == "paused" && e["rounds"] == 5);
+    let gait = s.get(&gait_path);
+    let parts = gait["parts"].as_array().unwrap();
+    assert_eq!(parts.len(), 14, "trunk, head and 3 links per leg");
+    let frames = gait["frames"].as_array().unwrap();
+    assert!(frames.len() > 10 && frames.iter().all(|f| f["poses"].as_array().unwrap().len() == 14), "{}", frames.len());
+    s.refused("POST", &format!("/api/experiments/{id}/goals"), r#"{"goals": [[2.0, 0.5]]}"#, 422, Some("goals[0]"));
+    s.send("POST", &format!("/api/experiments/{id}/goals"), json!({"goals": [[2.0, 0.5, 0.1]]}));
+    s.send("POST", &format!("/api/experiments/{id}/resume"), json!(null));
+    let e = s.wait_for(&id, "the run to finish", |e| e["status"] == "finished");
+    assert_eq!(s.call("GET", &gait_path, None, None).0, 409, "a finished experiment's gait is in its recording");
+    let dir = s.folder(&id);
+    let rows = recording_rows(&dir.join("recording.rrd"));
+    let goals = goals_after(&dir, 0);
+    let own = goals.iter().filter(|g| g.0 != "social").count();
+    assert_eq!(rows.get("/goal_space/goals_3d").copied(), Some(goals.len()), "{rows:?}");
+    assert_eq!(rows.get("/goal_space/goals").copied(), Some(own), "{rows:?}");
+    assert_eq!(rows.get("/body/pose").copied(), Some(e["rounds"].as_u64().unwrap() as usize), "{rows:?}");
+    let boxes = rows.get("/body/parts").copied().unwrap_or(0);
+    assert!(boxes >= frames.len() && boxes % frames.len() == 0, "whole gaits of {} frames: {boxes} rows", frames.len());
+    assert!(!rows.contains_key("/arm/pose") && !rows.contains_key("/goal_space/reachable"), "{rows:?}");
+}

@@ -85,6 +85,8 @@ pub struct QuadrupedConfig {
     pub friction: f64,
     /// Outcome units per metre: (u, v) are reported in these units.
     pub units_per_metre: f64,
+    /// The goal space S' over (u, v, θ): the chapter's, far larger than reachable.
+    pub goal_space: Bounds,
 }
 
 impl Default for QuadrupedConfig {
@@ -107,6 +109,7 @@ impl Default for QuadrupedConfig {
             max_torque: 1000.0,
             friction: 1.0,
             units_per_metre: 10.0,
+            goal_space: Bounds::new(vec![[-45.0, 45.0], [-45.0, 45.0], [-TAU, TAU]]),
         }
     }
 }
@@ -173,6 +176,11 @@ impl QuadrupedConfig {
         let size = self.trunk.iter().chain(&self.head).chain([&self.thigh.length, &self.shin.length]).fold(0.0f64, |a, b| a.max(*b));
         if size > 10.0 {
             return Err(("trunk".into(), format!("a part of {size} m: the body must fit in 10 m")));
+        }
+        if self.goal_space.dims() != 3
+            || self.goal_space.intervals().iter().any(|[lo, hi]| !(lo.is_finite() && hi.is_finite() && lo < hi))
+        {
+            return Err(("goal_space".into(), "three finite intervals [lo, hi] with lo < hi, over (u, v, θ)".into()));
         }
         if self.steps() > 100_000 || self.steps() == 0 {
             return Err(("duration".into(), format!("{} physics steps per experimentation: between 1 and 100 000", self.steps())));
@@ -492,12 +500,24 @@ mod tests {
         let mut c = QuadrupedConfig::default();
         c.trunk[0] = 50.0;
         assert_eq!(c.validate().unwrap_err().0, "trunk");
-        let mut c = QuadrupedConfig::default();
-        c.timestep = f64::NAN;
+        let c = QuadrupedConfig { timestep: f64::NAN, ..QuadrupedConfig::default() };
         assert_eq!(c.validate().unwrap_err().0, "timestep");
-        let mut c = QuadrupedConfig::default();
-        c.duration = 1e6;
+        let c = QuadrupedConfig { duration: 1e6, ..QuadrupedConfig::default() };
         assert_eq!(c.validate().unwrap_err().0, "duration");
         assert!(QuadrupedConfig::default().validate().is_ok());
+    }
+}
+
+#[cfg(test)]
+mod asset {
+    use super::*;
+
+    /// The body file in `assets/` is this type's defaults, written out with
+    /// reasons: keep them equal.
+    #[test]
+    fn the_body_file_is_the_default() {
+        let text = include_str!("../../../assets/bodies/quadruped.toml");
+        let parsed: QuadrupedConfig = toml::from_str(text).unwrap();
+        assert_eq!(parsed, QuadrupedConfig::default());
     }
 }

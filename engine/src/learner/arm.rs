@@ -543,7 +543,7 @@ mod tests {
     fn joint_ranges_bound_every_posture() {
         let mut l = learner(3, 3_000);
         let r = [0.3, 0.2, 0.1];
-        assert!(l.set_motor_constraints(&MotorConstraints { period: 1, tolerance: None, ranges: Some(&r) }));
+        assert!(l.set_motor_constraints(&MotorConstraints { ranges: Some(&r), ..MotorConstraints::default() }));
         let mut rng = Rng::seed_from_u64(5);
         let mut attempts = Vec::new();
         for goal in [[0.0, 50.0], [20.0, -40.0], [10.0, 10.0]].iter().cycle().take(30) {

@@ -5,12 +5,17 @@
 //! - [`arm::ArmLearner`]: the planar arm moved by micro-actions, with the
 //!   reaching and exploration phases of §2.3.3;
 //! - [`episodic_arm::EpisodicArmLearner`]: the same arm commanded one whole
-//!   posture at a time, as episodic goal-babbling libraries do.
+//!   posture at a time, as episodic goal-babbling libraries do;
+//! - [`synergy::SynergyLearner`]: any body driven by one motor synergy per
+//!   experimentation (the quadruped), with the lower level of §3.1.5.
 
 pub mod arm;
 pub mod episodic_arm;
+pub mod quadruped;
+pub mod synergy;
 
 use crate::Rng;
+use crate::body::quadruped::Gait;
 use crate::evaluation::EvaluationPoint;
 use crate::space::Bounds;
 
@@ -49,11 +54,14 @@ pub struct MotorConstraints<'a> {
     pub tolerance: Option<f64>,
     /// r_i (eq. 7): joint i may only be commanded within [−r_i, r_i].
     pub ranges: Option<&'a [f64]>,
+    /// The control-space window of the quadruped's McSAGG-RIAC In&Out
+    /// (§3.1.5): commands are drawn and clamped within this box.
+    pub window: Option<&'a Bounds>,
 }
 
 impl Default for MotorConstraints<'_> {
     fn default() -> Self {
-        Self { period: 1, tolerance: None, ranges: None }
+        Self { period: 1, tolerance: None, ranges: None, window: None }
     }
 }
 
@@ -91,5 +99,16 @@ pub trait Learner: Send {
     /// changes nothing, for a body without a control space to constrain.
     fn set_motor_constraints(&mut self, _constraints: &MotorConstraints) -> bool {
         false
+    }
+    /// The motion of the last experimentation, part by part, for bodies that
+    /// have one to show (the quadruped's gait); replayed, so it costs nothing
+    /// until asked for.
+    fn gait(&self) -> Option<Gait> {
+        None
+    }
+    /// Every whole motor command tried so far, for episodic bodies whose
+    /// commands are worth a histogram (the quadruped's synergies); empty otherwise.
+    fn commands(&self) -> Vec<&[f64]> {
+        Vec::new()
     }
 }

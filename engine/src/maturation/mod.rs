@@ -6,6 +6,7 @@
 //! - [`tolerance`]: the perception tolerance ε_D (eq. 6);
 //! - [`ranges`]: proximo-distal joint ranges r_i (eq. 7);
 //! - [`goal_space`]: goals within growing spheres around seeds (eq. 8);
+//! - [`window`]: the quadruped's control-space window μ ± s·σ(ψ) (§3.1.5);
 //! - [`stages`]: stationary and evolution stages of ψ (Fig. 10b).
 //!
 //! [`Maturation`] ties them together for a strategy: it feeds the clock with
@@ -19,6 +20,7 @@ pub mod period;
 pub mod ranges;
 pub mod stages;
 pub mod tolerance;
+pub mod window;
 
 use serde::{Deserialize, Serialize};
 
@@ -28,8 +30,10 @@ pub use period::PeriodParams;
 pub use ranges::RangeParams;
 pub use stages::{StageChange, StageDetector, StageKind, StageParams};
 pub use tolerance::ToleranceParams;
+pub use window::WindowParams;
 
 use crate::learner::MotorConstraints;
+use crate::space::Bounds;
 
 /// The `[maturation]` section: the clock, each constraint, stage detection.
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
@@ -40,6 +44,7 @@ pub struct MaturationConfig {
     pub tolerance: ToleranceParams,
     pub ranges: RangeParams,
     pub goal_space: GoalSpaceParams,
+    pub window: WindowParams,
     pub stages: StageParams,
 }
 
@@ -86,6 +91,20 @@ impl MaturationConfig {
         let g = &self.goal_space;
         finite_at_least("goal_space.g_const", g.g_const, 0.0)?;
         finite_at_least("goal_space.initial_radius", g.initial_radius, 0.0)?;
+        let w = &self.window;
+        if w.enabled {
+            check(!w.mu.is_empty() && w.mu.len() == w.scale.len(), "window.mu", || {
+                format!("{} seeds for {} scales: one of each per command dimension", w.mu.len(), w.scale.len())
+            })?;
+            for (i, v) in w.mu.iter().enumerate() {
+                check(v.is_finite(), &format!("window.mu[{i}]"), || format!("{v} must be finite"))?;
+            }
+            for (i, v) in w.scale.iter().enumerate() {
+                finite_at_least(&format!("window.scale[{i}]"), *v, 0.0)?;
+            }
+            finite_at_least("window.sigma_min", w.sigma_min, 0.0)?;
+            finite_at_least("window.sigma_max", w.sigma_max, w.sigma_min)?;
+        }
         let s = &self.stages;
         check(s.window.is_finite() && s.window > 0.0 && s.window <= 1.0, "stages.window", || {
             format!("{} must be a fraction of the budget in (0, 1]", s.window)
@@ -97,6 +116,11 @@ impl MaturationConfig {
 
     /// Whether any constraint acts on the control space (the learner's side).
     pub fn constrains_control(&self) -> bool {
+        self.constrains_micro_actions() || self.window.enabled
+    }
+
+    /// Whether a constraint only the micro-action arm obeys is on.
+    pub fn constrains_micro_actions(&self) -> bool {
         self.period.enabled || self.tolerance.enabled || self.ranges.enabled
     }
 }
@@ -109,6 +133,7 @@ pub struct Maturation {
     spheres: Option<GoalSpheres>,
     stages: StageDetector,
     ranges: Vec<f64>,
+    window: Option<Bounds>,
 }
 
 impl Maturation {
@@ -121,6 +146,7 @@ impl Maturation {
             stages: StageDetector::new(config.stages, budget, config.clock.psi_max),
             spheres,
             ranges: vec![0.0; dofs],
+            window: None,
             config,
         };
         m.follow();
@@ -161,6 +187,14 @@ impl Maturation {
             s.set_psi(psi);
         }
         self.config.ranges.ranges(psi, &mut self.ranges);
+        let w = &self.config.window;
+        self.window = w.enabled.then(|| w.window(psi, self.config.clock.psi_max));
+    }
+
+    /// σ(ψ) of the control-space window, when on.
+    pub fn sigma(&self) -> Option<f64> {
+        let c = &self.config;
+        c.window.enabled.then(|| c.window.sigma(self.psi(), c.clock.psi_max))
     }
 
     /// f⁻¹(ψ) of eq. 5, when the period constraint is on.
@@ -192,6 +226,7 @@ impl Maturation {
             period: if c.period.enabled { c.period.steps(self.psi(), c.clock.psi_max) } else { 1 },
             tolerance: self.tolerance(),
             ranges: self.ranges(),
+            window: self.window.as_ref(),
         }
     }
 }

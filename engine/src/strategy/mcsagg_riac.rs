@@ -80,6 +80,7 @@ impl McSaggRiac {
                 tolerance: maturation.tolerance(),
                 radius: maturation.radius(),
                 ranges: maturation.ranges().map(<[f64]>::to_vec),
+                sigma: maturation.sigma(),
             });
             if let Some(s) = stage {
                 events.push(Event::stage(a.step, s));

@@ -363,7 +363,7 @@ pub fn goal_histogram(run: &Path, stem: &Path, title: &str) -> Result<()> {
             }
         })
         .collect();
-    let space = config.arm.goal_space.intervals();
-    let reach = config.arm.wall.then_some(config.arm.length);
+    let space = config.goal_space().intervals();
+    let reach = config.reach();
     plots::goal_histogram(stem, title, [space[0], space[1]], &hist, reach, (30, 60))
 }

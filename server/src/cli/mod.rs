@@ -3,6 +3,7 @@
 mod compare;
 mod replay;
 mod run;
+mod window_seed;
 
 use std::path::PathBuf;
 
@@ -37,6 +38,9 @@ pub enum Command {
     /// Run a grid of strategies × DOFs × seeds in parallel and compare them
     /// (table with significance tests, error curves, goal histograms).
     Compare(CompareArgs),
+    /// Compute the seed μ of McSAGG-RIAC In&Out's control-space window from
+    /// the synergies an Out run tried (§3.1.5), as a `[maturation.window]` snippet.
+    WindowSeed(window_seed::WindowSeedArgs),
     /// List the presets.
     Presets(CommonArgs),
     /// Print a preset's resolved config (after --set overrides) as TOML.
@@ -58,6 +62,10 @@ pub enum Command {
         radius: f64,
         #[arg(long, default_value_t = 2012)]
         seed: u64,
+        /// Uniform in a box instead of the arm's half disc: lo,hi per dimension,
+        /// e.g. `--box=-5,5,-4,4,-1,1` (u, v, θ of the quadruped).
+        #[arg(long = "box", value_delimiter = ',', allow_negative_numbers = true)]
+        bounds: Option<Vec<f64>>,
         /// Output file (default: standard output).
         #[arg(long)]
         out: Option<PathBuf>,
@@ -78,6 +86,7 @@ pub fn main(cli: Cli) -> Result<()> {
         Command::Replay(args) => replay::main(args),
         Command::Run(args) => run::main(args),
         Command::Compare(args) => compare::main(args),
+        Command::WindowSeed(args) => window_seed::window_seed(args),
         Command::Presets(common) => {
             let assets = crate::assets::locate(common.assets.as_deref())?;
             for name in crate::assets::preset_names(&assets)? {
@@ -91,19 +100,38 @@ pub fn main(cli: Cli) -> Result<()> {
             print!("{}", toml::to_string(&config)?);
             Ok(())
         }
-        Command::TestGoals { n, radius, seed, out } => {
+        Command::TestGoals { n, radius, seed, bounds, out } => {
             use rand::SeedableRng;
             if n == 0 {
                 anyhow::bail!("--n: must be at least 1");
             }
-            if !(radius.is_finite() && radius > 0.0) {
-                anyhow::bail!("--radius: {radius} must be a finite number > 0");
-            }
-            let goals = babble_engine::evaluation::half_disc_goals(n, radius, &mut babble_engine::Rng::seed_from_u64(seed));
-            let mut text = String::from("x,y\n");
-            for [x, y] in goals {
-                text.push_str(&format!("{x},{y}\n"));
-            }
+            let mut rng = babble_engine::Rng::seed_from_u64(seed);
+            let text = match bounds {
+                Some(b) => {
+                    if b.is_empty() || b.len() % 2 != 0 || b.chunks(2).any(|c| !(c[0].is_finite() && c[1].is_finite() && c[0] < c[1])) {
+                        anyhow::bail!("--box: lo,hi pairs with lo < hi, one per dimension (got {b:?})");
+                    }
+                    let space = babble_engine::space::Bounds::new(b.chunks(2).map(|c| [c[0], c[1]]).collect());
+                    let names = ["u", "v", "theta"];
+                    let header: Vec<String> = (0..space.dims()).map(|d| names.get(d).map_or(format!("x{d}"), |s| s.to_string())).collect();
+                    let mut text = header.join(",") + "\n";
+                    for g in babble_engine::evaluation::box_goals(n, &space, &mut rng) {
+                        text.push_str(&g.iter().map(f64::to_string).collect::<Vec<_>>().join(","));
+                        text.push('\n');
+                    }
+                    text
+                }
+                None => {
+                    if !(radius.is_finite() && radius > 0.0) {
+                        anyhow::bail!("--radius: {radius} must be a finite number > 0");
+                    }
+                    let mut text = String::from("x,y\n");
+                    for [x, y] in babble_engine::evaluation::half_disc_goals(n, radius, &mut rng) {
+                        text.push_str(&format!("{x},{y}\n"));
+                    }
+                    text
+                }
+            };
             match out {
                 Some(path) => std::fs::write(&path, text).with_context(|| format!("writing {}", path.display()))?,
                 None => print!("{text}"),

@@ -74,7 +74,7 @@ pub fn main(args: RunArgs) -> Result<()> {
 
 /// Runs `config` to the end into the (prepared) folder `out`, calling
 /// `progress` with the step count now and then.
-pub fn execute(config: Config, goals: Vec<[f64; 2]>, out: &Path, mut progress: impl FnMut(u64)) -> Result<Summary> {
+pub fn execute(config: Config, goals: Vec<Vec<f64>>, out: &Path, mut progress: impl FnMut(u64)) -> Result<Summary> {
     let mut writer = RunWriter::create(out, &config)?;
     let mut run = Run::new(config, goals)?;
     let mut last = Instant::now();

@@ -38,6 +38,7 @@ pub fn figures(dir: &Path, m: &MaturationSummary, title: &str) -> Result<()> {
         "period" => "f⁻¹ (time steps)".to_owned(),
         "tolerance" => "ε_D".to_owned(),
         "radius" => "R_goal / 10".to_owned(),
+        "sigma" => "σ (control window)".to_owned(),
         r => r.strip_prefix("r_").and_then(|i| i.parse::<usize>().ok()).map_or(r.to_owned(), |i| format!("r_{} (rad)", i + 1)),
     };
     let series: Vec<(String, Vec<(f64, f64)>)> = header

@@ -79,7 +79,7 @@ pub async fn presets(AxState(state): AxState<AppState>) -> Result<Json<Vec<Prese
         out.push(Preset {
             strategy: config.strategy.as_str().to_owned(),
             body: enum_str(&config.body),
-            dofs: config.arm.dofs,
+            dofs: config.dofs(),
             steps: config.steps,
             name,
         });
@@ -105,6 +105,8 @@ pub struct ExperimentInfo {
     pub budget: u64,
     /// The goal space S', one [lo, hi] per dimension.
     pub goal_space: Vec<[f64; 2]>,
+    /// The goal space's axis names: `x`, `y` for the arm; `u`, `v`, `θ` for the quadruped.
+    pub goal_axes: Vec<String>,
     /// Radius of the arm's reachable half disc x ≥ 0, where known.
     pub reach: Option<f64>,
     #[serde(flatten)]
@@ -124,10 +126,11 @@ pub fn info_with(e: &Experiment, progress: Progress) -> ExperimentInfo {
         preset: e.preset.clone(),
         strategy: c.strategy.as_str().to_owned(),
         body: enum_str(&c.body),
-        dofs: c.arm.dofs,
+        dofs: c.dofs(),
         seed: c.seed,
         budget: c.steps,
         goal_space: e.goal_space.intervals().to_vec(),
+        goal_axes: c.goal_axes().iter().map(|s| s.to_string()).collect(),
         reach: e.reach,
         progress,
     }
@@ -395,6 +398,18 @@ pub async fn events(AxState(state): AxState<AppState>, Path(id): Path<String>) -
     let e = state.get(&id)?;
     let log = lock(&e.log).clone();
     Ok(Json(log))
+}
+
+/// The motion of the last experimentation (the quadruped's gait): the parts
+/// (name, half extents in metres) and, every few physics steps, each part's
+/// pose (translation; rotation as a quaternion x, y, z, w), world axes x
+/// forward, y up, z right. 404 for bodies without one.
+#[utoipa::path(get, path = "/api/experiments/{id}/gait", params(("id" = String, Path)),
+    responses((status = 200, description = "{parts: [{name, half_extents}], frames: [{time, poses: [[[x, y, z], [qx, qy, qz, qw]]]}]}"),
+        (status = 404, body = ErrorBody), (status = 409, body = ErrorBody)))]
+pub async fn gait(AxState(state): AxState<AppState>, Path(id): Path<String>) -> Result<Response, ApiError> {
+    let gait = state.get(&id)?.gait().await?;
+    Ok(Json(gait).into_response())
 }
 
 /// The run folder's files that exist now.

@@ -54,6 +54,8 @@ pub struct Landed {
 
 enum Request {
     Act(Action, oneshot::Sender<Result<Landed, String>>),
+    /// The last experimentation's motion (a replay: bodies are deterministic).
+    Gait(oneshot::Sender<Option<babble_engine::body::quadruped::Gait>>),
     /// The server is going down: checkpoint and leave.
     Shutdown,
 }
@@ -97,8 +99,8 @@ pub struct Start {
 
 impl Experiment {
     pub fn new(id: String, dir: PathBuf, preset: String, config: Config, progress: Progress) -> Self {
-        let goal_space = config.arm.goal_space.clone();
-        let reach = config.arm.wall.then_some(config.arm.length);
+        let goal_space = config.goal_space().clone();
+        let reach = config.reach();
         Self {
             id,
             dir,
@@ -167,6 +169,21 @@ impl Experiment {
             Ok(Ok(Ok(landed))) => Ok(landed),
             Ok(Ok(Err(why))) => Err(ApiError::conflict(why)),
             Ok(Err(_)) => Err(ApiError::conflict(format!("experiment {} ended before the request landed", self.id))),
+            Err(_) => Err(ApiError::internal("the experiment did not answer within 60 s")),
+        }
+    }
+
+    /// The motion of the experiment's last experimentation, for bodies that have one.
+    pub async fn gait(&self) -> Result<babble_engine::body::quadruped::Gait, ApiError> {
+        let (reply, answer) = oneshot::channel();
+        let sent = lock(&self.control).as_ref().is_some_and(|tx| tx.send(Request::Gait(reply)).is_ok());
+        if !sent {
+            return Err(ApiError::conflict(format!("experiment {} is not running: its last gait is in recording.rrd", self.id)));
+        }
+        match tokio::time::timeout(Duration::from_secs(60), answer).await {
+            Ok(Ok(Some(gait))) => Ok(gait),
+            Ok(Ok(None)) => Err(ApiError::not_found(format!("experiment {} has no gait to show (its body has none, or nothing ran yet)", self.id))),
+            Ok(Err(_)) => Err(ApiError::conflict(format!("experiment {} ended before answering", self.id))),
             Err(_) => Err(ApiError::internal("the experiment did not answer within 60 s")),
         }
     }
@@ -404,6 +421,10 @@ impl Worker {
                 return Ok(());
             }
             Request::Act(action, reply) => (action, reply),
+            Request::Gait(reply) => {
+                let _ = reply.send(self.run.learner().gait());
+                return Ok(());
+            }
         };
         if let Err(e) = intervention::apply(&mut self.run, &action) {
             let _ = reply.send(Err(format!("{e:#}")));

@@ -112,6 +112,7 @@ pub fn router(state: AppState) -> Router {
         .route("/experiments/{id}/params", axum::routing::patch(api::params))
         .route("/experiments/{id}/goals", post(api::goals))
         .route("/experiments/{id}/events", get(api::events))
+        .route("/experiments/{id}/gait", get(api::gait))
         .route("/experiments/{id}/files", get(api::files))
         .route("/experiments/{id}/files/{name}", get(api::file))
         .route("/experiments/{id}/stream", get(stream::stream))

@@ -32,6 +32,7 @@ but GET needs `Authorization: Bearer TOKEN`."
         api::params,
         api::goals,
         api::events,
+        api::gait,
         api::files,
         api::file,
         stream::stream,
