@@ -356,18 +356,21 @@ function setupProjection() {
 $("projection").addEventListener("change", (ev) => { dims = ev.target.value.split(",").map(Number); schedule(); });
 for (const id of ["window", "show-hist", "show-regions", "show-goals"]) $(id).addEventListener("change", schedule);
 
-// The mapping between goal coordinates and canvas pixels, equal scales on both axes.
+// The mapping between goal coordinates and canvas pixels: equal scales on both
+// axes for a 2-D goal space (the arm's x, y); for more dimensions the axes may
+// be of different kinds (u, v in dm, θ in rad), so each fills the canvas.
 function frame(w, h) {
   const sp = view.info.goal_space;
   const [x0, x1] = sp[dims[0]], [y0, y1] = sp[dims[1]];
-  const s = Math.min((w - 20) / (x1 - x0), (h - 20) / (y1 - y0));
-  const ox = (w - s * (x1 - x0)) / 2, oy = (h - s * (y1 - y0)) / 2;
+  let sx = Math.min((w - 20) / (x1 - x0), (h - 20) / (y1 - y0)), sy = sx;
+  if (sp.length > 2) { sx = (w - 20) / (x1 - x0); sy = (h - 20) / (y1 - y0); }
+  const ox = (w - sx * (x1 - x0)) / 2, oy = (h - sy * (y1 - y0)) / 2;
   return {
-    x0, x1, y0, y1, s,
-    px: (x) => ox + (x - x0) * s,
-    py: (y) => h - oy - (y - y0) * s,
-    gx: (px) => x0 + (px - ox) / s,
-    gy: (py) => y0 + (h - oy - py) / s,
+    x0, x1, y0, y1, sx, sy,
+    px: (x) => ox + (x - x0) * sx,
+    py: (y) => h - oy - (y - y0) * sy,
+    gx: (px) => x0 + (px - ox) / sx,
+    gy: (py) => y0 + (h - oy - py) / sy,
   };
 }
 
@@ -380,7 +383,7 @@ function drawSpace() {
   const f = frame(w, h);
   const [a, b] = dims;
   g.strokeStyle = "#999";
-  g.strokeRect(f.px(f.x0), f.py(f.y1), (f.x1 - f.x0) * f.s, (f.y1 - f.y0) * f.s);
+  g.strokeRect(f.px(f.x0), f.py(f.y1), (f.x1 - f.x0) * f.sx, (f.y1 - f.y0) * f.sy);
   const n = Number($("window").value);
   const goals = n > 0 ? view.goals.slice(-n) : view.goals;
   if ($("show-hist").checked && goals.length) {
@@ -395,7 +398,7 @@ function drawSpace() {
       const c = count[j * bins + i];
       if (!c) continue;
       g.fillStyle = `rgba(35, 100, 170, ${0.12 + 0.6 * Math.log1p(c) / Math.log1p(max)})`;
-      g.fillRect(f.px(f.x0 + i * cx), f.py(f.y0 + (j + 1) * cy), cx * f.s + 0.5, cy * f.s + 0.5);
+      g.fillRect(f.px(f.x0 + i * cx), f.py(f.y0 + (j + 1) * cy), cx * f.sx + 0.5, cy * f.sy + 0.5);
     }
   }
   if (view.info.reach && view.info.goal_space.length === 2) {
@@ -403,7 +406,7 @@ function drawSpace() {
     g.strokeStyle = "#2e7d32";
     g.lineWidth = 1.5;
     g.beginPath();
-    g.arc(f.px(0), f.py(0), r * f.s, -Math.PI / 2, Math.PI / 2);
+    g.arc(f.px(0), f.py(0), r * f.sx, -Math.PI / 2, Math.PI / 2);
     g.closePath();
     g.stroke();
     g.lineWidth = 1;
@@ -413,9 +416,9 @@ function drawSpace() {
     for (const l of view.leaves) {
       const [lx, hx] = l.bounds[a], [ly, hy] = l.bounds[b];
       g.fillStyle = `rgba(255, 152, 0, ${0.35 * l.interest / top})`;
-      g.fillRect(f.px(lx), f.py(hy), (hx - lx) * f.s, (hy - ly) * f.s);
+      g.fillRect(f.px(lx), f.py(hy), (hx - lx) * f.sx, (hy - ly) * f.sy);
       g.strokeStyle = "rgba(80, 80, 80, .55)";
-      g.strokeRect(f.px(lx), f.py(hy), (hx - lx) * f.s, (hy - ly) * f.s);
+      g.strokeRect(f.px(lx), f.py(hy), (hx - lx) * f.sx, (hy - ly) * f.sy);
     }
   }
   if ($("show-goals").checked) {
@@ -431,7 +434,7 @@ function drawSpace() {
     g.beginPath(); g.moveTo(x - 5, y); g.lineTo(x + 5, y); g.moveTo(x, y - 5); g.lineTo(x, y + 5); g.stroke();
     if (i === 0 && view.radius) {
       g.setLineDash([4, 3]);
-      g.beginPath(); g.arc(x, y, view.radius * f.s, 0, 2 * Math.PI); g.stroke();
+      g.beginPath(); g.ellipse(x, y, view.radius * f.sx, view.radius * f.sy, 0, 0, 2 * Math.PI); g.stroke();
       g.setLineDash([]);
     }
   }
@@ -540,6 +543,7 @@ function drawGait() {
   if (gait.id !== view.id) { gait.data = null; gait.id = view.id; fetchGait(); }
   const [g, w, h] = fit(canvas);
   const d = gait.data;
+  canvas.dataset.frames = d ? d.frames.length : 0;
   if (!d || !d.frames.length) { g.fillStyle = "#999"; g.fillText("gait: waiting for an experimentation", 12, 20); return; }
   const end = d.frames[d.frames.length - 1].time;
   const t = ((performance.now() - gait.start) / 1000) % Math.max(end, 1e-3);

@@ -8,7 +8,10 @@
 //! - `maturation.csv` (McSAGG-RIAC only): ψ and each constraint after every
 //!   reaching attempt; the stages and seeds go into `summary.json`, and the
 //!   figures `fig10a-constraints` and `fig10b-clock` (PNG and SVG) are drawn
-//!   from them when the run ends.
+//!   from them when the run ends;
+//! - `experimentations.csv` (synergy bodies: the quadruped): every
+//!   experimentation's synergy and outcome (u, v, θ), written when the run
+//!   ends — the data of Fig. 14 and of `babble window-seed`.
 //!
 //! Nothing in the folder depends on the clock or the machine: the same config
 //! gives byte-identical folders.
@@ -33,6 +36,10 @@ pub const FILES: [&str; 5] = ["config.toml", "goals.csv", "evaluation.csv", "reg
 /// The extra files of a run with a maturational clock.
 pub const MATURATION_FILES: [&str; 5] =
     ["maturation.csv", "fig10a-constraints.png", "fig10a-constraints.svg", "fig10b-clock.png", "fig10b-clock.svg"];
+
+/// The extra file of a run on an episodic synergy body (the quadruped): every
+/// experimentation, step by step, with its command and its outcome.
+pub const EPISODIC_FILES: [&str; 1] = ["experimentations.csv"];
 
 /// Final figures of a run (`summary.json`).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -122,6 +129,26 @@ pub struct RunWriter {
 /// checkpoint and the Rerun recording.
 pub const LIVE_FILES: [&str; 3] = ["interventions.jsonl", "checkpoint.json", "recording.rrd"];
 
+/// `experimentations.csv` for learners that keep whole commands (step,
+/// command c_0…, outcome o_0…); nothing for the others.
+fn write_experimentations(dir: &Path, run: &Run) -> Result<()> {
+    let (commands, outcomes) = (run.learner().commands(), run.learner().outcomes());
+    let (Some(c0), Some(o0)) = (commands.first(), outcomes.first()) else { return Ok(()) };
+    let mut w = csv::Writer::from_path(dir.join(EPISODIC_FILES[0])).context("creating experimentations.csv")?;
+    let mut row: Vec<String> = vec!["step".into()];
+    row.extend((0..c0.len()).map(|i| format!("command_{i}")));
+    row.extend((0..o0.len()).map(|i| format!("outcome_{i}")));
+    w.write_record(&row)?;
+    for (i, (c, o)) in commands.iter().zip(&outcomes).enumerate() {
+        row.clear();
+        row.push((i + 1).to_string());
+        row.extend(c.iter().chain(o.iter()).map(f64::to_string));
+        w.write_record(&row)?;
+    }
+    w.flush()?;
+    Ok(())
+}
+
 /// Creates `dir` for a new run; refuses to mix a new run into an old folder
 /// unless `overwrite`, in which case the old run's files are removed.
 pub fn prepare(dir: &Path, overwrite: bool) -> Result<()> {
@@ -130,7 +157,7 @@ pub fn prepare(dir: &Path, overwrite: bool) -> Result<()> {
         if used && !overwrite {
             bail!("{} already holds a run; pass --force to overwrite it", dir.display());
         }
-        for f in FILES.iter().chain(&MATURATION_FILES).chain(&LIVE_FILES) {
+        for f in FILES.iter().chain(&MATURATION_FILES).chain(&LIVE_FILES).chain(&EPISODIC_FILES) {
             let p = dir.join(f);
             if p.exists() {
                 std::fs::remove_file(&p).with_context(|| format!("removing {}", p.display()))?;
@@ -291,6 +318,7 @@ impl RunWriter {
         };
         let tree = run.strategy().regions();
         write_json(&self.dir.join("regions.json"), &regions_json(tree))?;
+        write_experimentations(&self.dir, run)?;
         let config = run.config();
         let summary = Summary {
             name: config.name.clone(),

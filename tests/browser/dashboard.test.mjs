@@ -127,6 +127,31 @@ try {
     await page.screenshot({ path: join(artifacts, "dashboard-mcsagg.png"), fullPage: true });
   });
 
+  await check("a quadruped experiment shows its (u, v, θ) projections, its body and its gait", async () => {
+    const res = await fetch(new URL("/api/experiments", url), {
+      method: "POST",
+      headers: { "content-type": "application/json" },
+      body: JSON.stringify({ preset: "quadruped-sagg-riac", seed: 1, overrides: { "evaluation.every": 0 } }),
+    });
+    assert.equal(res.status, 201);
+    const { id } = await res.json();
+    await until("the new experiment in the list", async () => (await page.locator(`#experiment option[value="${id}"]`).count()) > 0);
+    await page.locator("#experiment").selectOption(id);
+    await until("the projection choice", async () => page.locator("#projection").isVisible());
+    const options = await page.locator("#projection option").allTextContents();
+    assert.deepEqual(options, ["u × v", "u × θ", "v × θ"]);
+    await until("goals drawn", async () => Number(await page.locator("#goal-space").getAttribute("data-goals")) > 0);
+    const before = await page.locator("#goal-space").evaluate((c) => c.toDataURL());
+    await page.locator("#projection").selectOption("0,2");
+    await until("the u × θ picture", async () => (await page.locator("#goal-space").evaluate((c) => c.toDataURL())) !== before);
+    await until("the gait view", async () => page.locator("#gait").isVisible());
+    const blank = await page.evaluate(() => { const c = document.createElement("canvas"); c.width = 10; c.height = 10; return c.toDataURL(); });
+    await until("a gait fetched", async () => page.evaluate(() => document.querySelector("#gait").dataset.frames > 0), 30000);
+    const g = await page.locator("#gait").evaluate((c) => c.toDataURL());
+    assert.notEqual(g, blank);
+    await page.screenshot({ path: join(artifacts, "dashboard-quadruped.png"), fullPage: true });
+  });
+
   await check("no script errors", async () => assert.deepEqual(errors, []));
   await page.screenshot({ path: join(artifacts, "dashboard.png"), fullPage: true });
   console.log(`screenshot: ${join(artifacts, "dashboard.png")}`);

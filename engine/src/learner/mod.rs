@@ -111,4 +111,8 @@ pub trait Learner: Send {
     fn commands(&self) -> Vec<&[f64]> {
         Vec::new()
     }
+    /// The outcome of each of [`commands`](Self::commands), in the same order.
+    fn outcomes(&self) -> Vec<&[f64]> {
+        Vec::new()
+    }
 }

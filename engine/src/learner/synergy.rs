@@ -440,6 +440,10 @@ impl<B: EpisodicBody> Learner for SynergyLearner<B> {
     fn commands(&self) -> Vec<&[f64]> {
         (0..self.memory.len()).map(|i| self.memory.command(i)).collect()
     }
+
+    fn outcomes(&self) -> Vec<&[f64]> {
+        (0..self.memory.len()).map(|i| self.memory.outcome(i)).collect()
+    }
 }
 
 #[cfg(test)]

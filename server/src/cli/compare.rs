@@ -137,7 +137,8 @@ pub fn main(args: CompareArgs) -> Result<()> {
     })?;
     bar.finish_and_clear();
     let secs = started.elapsed().as_secs_f64();
-    let report = Report::new(&cells, &outcomes);
+    let mut report = Report::new(&cells, &outcomes);
+    report.markdown.push_str(&plot_reached(&args.out, &cells)?);
     report.write(&args.out)?;
     plot_curves(&args.out, &report)?;
     plot_histograms(&args.out, &cells)?;
@@ -326,6 +327,95 @@ fn plot_histograms(out: &Path, cells: &[Cell]) -> Result<()> {
         goal_histogram(&c.dir, &out.join(stem), &format!("{} goals, {} DOF", c.strategy.to_uppercase(), c.dofs))?;
     }
     Ok(())
+}
+
+/// Fig. 14: for runs that keep every experimentation (the quadruped's
+/// `experimentations.csv`), the (u, v) reached by each strategy's first seed —
+/// histograms over [−10, 10]², the chapter's estimate of the reachable area —
+/// and, for every run, how far it got. Returns a Markdown section for
+/// compare.md (empty without such runs).
+fn plot_reached(out: &Path, cells: &[Cell]) -> Result<String> {
+    let mut windows = Vec::new();
+    let mut extents: BTreeMap<(usize, String), Vec<Extent>> = BTreeMap::new();
+    for c in cells {
+        let path = c.dir.join("experimentations.csv");
+        if !path.is_file() {
+            continue;
+        }
+        let mut reader = csv::Reader::from_path(&path).with_context(|| format!("reading {}", path.display()))?;
+        let header = reader.headers()?.clone();
+        let col = |n: &str| header.iter().position(|h| h == n);
+        let (Some(u), Some(v), Some(t)) = (col("outcome_0"), col("outcome_1"), col("outcome_2")) else { continue };
+        let mut reached = Vec::new();
+        for row in reader.records() {
+            let row = row?;
+            reached.push([row[u].parse::<f64>()?, row[v].parse::<f64>()?, row[t].parse::<f64>()?]);
+        }
+        extents.entry((c.dofs, c.strategy.clone())).or_default().push(Extent::of(&reached));
+        if c.seed == 1 {
+            windows.push(HistogramWindow { title: c.strategy.clone(), goals: reached.iter().map(|r| [r[0], r[1]]).collect(), regions: Vec::new() });
+        }
+    }
+    if extents.is_empty() {
+        return Ok(String::new());
+    }
+    if !windows.is_empty() {
+        plots::goal_histogram(
+            &out.join("fig14-reached"),
+            "Reached (u, v), seed 1 (Fig. 14)",
+            [[-10.0, 10.0], [-10.0, 10.0]],
+            &windows,
+            None,
+            (40, 40),
+        )?;
+    }
+    let mut md = String::from(
+        "\n## Explored area (Fig. 14)\n\nReached positions of every experimentation (mean ± sd over the n runs that kept them): the 1st–99th percentile range of u and v, the largest |θ|, and the area of the (u, v) cells of 0.5 × 0.5 visited at least once.\n\n| DOF | strategy | n | u range (p1 – p99) | v range (p1 – p99) | max abs θ | (u, v) area visited |\n|---|---|---|---|---|---|---|\n",
+    );
+    for ((d, s), e) in &extents {
+        let f = |get: fn(&Extent) -> f64| {
+            let (m, sd) = mean_sd(&e.iter().map(get).collect::<Vec<_>>());
+            if e.len() > 1 { format!("{m:.2} ± {sd:.2}") } else { format!("{m:.2}") }
+        };
+        let _ = writeln!(
+            md,
+            "| {d} | {s} | {} | [{}, {}] | [{}, {}] | {} | {} |",
+            e.len(),
+            f(|e| e.u.0),
+            f(|e| e.u.1),
+            f(|e| e.v.0),
+            f(|e| e.v.1),
+            f(|e| e.theta),
+            f(|e| e.area)
+        );
+    }
+    Ok(md)
+}
+
+/// How far a run's experimentations went.
+struct Extent {
+    u: (f64, f64),
+    v: (f64, f64),
+    theta: f64,
+    area: f64,
+}
+
+impl Extent {
+    fn of(reached: &[[f64; 3]]) -> Self {
+        let pct = |d: usize, q: f64| {
+            let mut v: Vec<f64> = reached.iter().map(|r| r[d]).collect();
+            v.sort_by(f64::total_cmp);
+            v.get(((v.len() as f64 - 1.0) * q).round() as usize).copied().unwrap_or(f64::NAN)
+        };
+        let cells: std::collections::BTreeSet<(i64, i64)> =
+            reached.iter().map(|r| ((r[0] / 0.5).floor() as i64, (r[1] / 0.5).floor() as i64)).collect();
+        Self {
+            u: (pct(0, 0.01), pct(0, 0.99)),
+            v: (pct(1, 0.01), pct(1, 0.99)),
+            theta: reached.iter().map(|r| r[2].abs()).fold(0.0, f64::max),
+            area: cells.len() as f64 * 0.25,
+        }
+    }
 }
 
 /// Draws the Fig. 6 histogram of one run folder into `stem`.{png,svg}.
