@@ -422,7 +422,7 @@ fn mcsagg_run_writes_the_clock_and_its_figures_deterministically() {
     // maturation.csv: one row per reaching attempt, ψ never falling, within
     // [0, ψ_max], each constraint the preset's formula of ψ.
     let (header, rows) = read_csv(&a.join("maturation.csv"));
-    assert_eq!(header, ["step", "psi", "period", "tolerance", "radius", "r_0", "r_1", "r_2"]);
+    assert_eq!(header, ["step", "psi", "period", "tolerance", "radius", "sigma", "r_0", "r_1", "r_2"]);
     let attempts = read_csv(&a.join("goals.csv")).1.len();
     assert_eq!(rows.len(), attempts);
     let num = |s: &str| s.parse::<f64>().unwrap_or_else(|_| panic!("`{s}` is not a number"));
@@ -435,7 +435,8 @@ fn mcsagg_run_writes_the_clock_and_its_figures_deterministically() {
         assert_eq!(num(&r[2]), period, "{r:?}");
         assert!((num(&r[3]) - (5.0 - 0.4 * psi)).abs() < 1e-9, "{r:?}");
         assert!((num(&r[4]) - (10.0 + 10.0 * psi)).abs() < 1e-9, "{r:?}");
-        let ranges: Vec<f64> = r[5..].iter().map(|v| num(v)).collect();
+        assert_eq!(r[5], "", "the arm has no control window: σ is empty");
+        let ranges: Vec<f64> = r[6..].iter().map(|v| num(v)).collect();
         for (i, k) in [0.6, 0.45, 0.3].iter().enumerate() {
             assert!((ranges[i] - (0.2 + k * psi).min(std::f64::consts::PI)).abs() < 1e-9, "{r:?}");
         }
