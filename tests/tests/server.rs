@@ -279,7 +279,10 @@ fn bad_input_is_answered_with_4xx_naming_the_field_and_the_run_goes_on() {
     s.refused("POST", &format!("{p}/step"), r#"{"rounds": 0}"#, 422, Some("rounds"));
     s.refused("POST", "/api/experiments/nope/pause", "", 404, None);
     s.refused("POST", "/api/experiments/nope/goals", r#"{"goals": [[30, 10]]}"#, 404, None);
-    let huge = format!(r#"{{"goals": [{}]}}"#, vec!["[30, 10]"; 20_000].join(","));
+    // Just over the 64 KiB limit: a much larger body can break the pipe while
+    // it is still being written, after the server answered 413 and closed.
+    let huge = format!(r#"{{"goals": [{}]}}"#, vec!["[30, 10]"; 8_000].join(","));
+    assert!(huge.len() > 64 * 1024 && huge.len() < 80 * 1024);
     s.refused("POST", &format!("{p}/goals"), &huge, 413, None);
     s.refused("POST", &format!("{p}/goals"), "this is not JSON", 400, None);
     s.refused("POST", "/api/experiments", r#"{"preset": "arm7-sagg-riac"}"#, 429, Some("experiments"));
