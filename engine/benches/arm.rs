@@ -69,9 +69,11 @@ fn index_section() {
     println!("\n## Nearest-neighbour index (15 DOF, k = 20, keys of a real SAGG-RIAC run)\n");
     println!("Scattered: 2 000 queries at random stored postures, moved by ±0.005 rad.");
     println!("Along paths: 2 000 queries following stored trajectories (50 runs of 40");
-    println!("consecutive postures), as the controller asks them, with and without a cursor.\n");
-    println!("| samples | index | insert all (ms) | scattered query (µs) | along paths (µs) | along paths with cursor (µs) | cursor hits | same neighbours as brute force |");
-    println!("|---|---|---|---|---|---|---|---|");
+    println!("consecutive postures), as the controller asks them: plain, through a cursor,");
+    println!("and as the Jacobian asks them (bounded by the previous answer), exact and with");
+    println!("ε = {} (`reaching.approximation`, the default; exact indexes ignore it).\n", ReachingParams::default().approximation);
+    println!("| samples | index | insert all (ms) | scattered query (µs) | along paths (µs) | with cursor (µs) | cursor hits | bounded (µs) | bounded, ε (µs) | same neighbours as brute force |");
+    println!("|---|---|---|---|---|---|---|---|---|---|");
     for steps in [20_000u64, 200_000] {
         let learner = learned_arm(15, steps);
         let memory = learner.memory();
@@ -85,7 +87,7 @@ fn index_section() {
             })
             .collect();
         let mut reference: Vec<Vec<usize>> = Vec::new();
-        for kind in [IndexKind::BruteForce, IndexKind::KdTree] {
+        for kind in [IndexKind::BruteForce, IndexKind::KdtreeCrate, IndexKind::KdTree] {
             let t = Instant::now();
             let mut idx = index::build(kind, 15);
             for i in 0..n {
@@ -121,6 +123,16 @@ fn index_section() {
             }
             let cursor_us = t.elapsed().as_secs_f64() * 1e6 / path.len() as f64;
             let hits = format!("{:.0} %", 100.0 * cursor.hits as f64 / (cursor.hits + cursor.misses) as f64);
+            let bounded = |eps: f64| {
+                let (mut previous, mut out) = (Vec::new(), Vec::new());
+                let t = Instant::now();
+                for &j in &path {
+                    mem.nearest_hinted(mem.key(j), 20, eps, &previous, &mut out);
+                    std::mem::swap(&mut previous, &mut out);
+                }
+                t.elapsed().as_secs_f64() * 1e6 / path.len() as f64
+            };
+            let (bounded_us, approx_us) = (bounded(0.0), bounded(ReachingParams::default().approximation));
             let same = if reference.is_empty() {
                 reference = found;
                 "(reference)".to_owned()
@@ -128,27 +140,37 @@ fn index_section() {
                 let agree = found.iter().zip(&reference).filter(|(a, b)| a == b).count();
                 format!("{agree}/{}", queries.len())
             };
-            println!("| {n} | {kind:?} | {insert_ms:.1} | {query_us:.2} | {plain_us:.2} | {cursor_us:.2} | {hits} | {same} |");
+            println!("| {n} | {kind:?} | {insert_ms:.1} | {query_us:.2} | {plain_us:.2} | {cursor_us:.2} | {hits} | {bounded_us:.2} | {approx_us:.2} | {same} |");
         }
     }
 }
 
+/// Cost per micro-action as the memory grows, with the default neighbour
+/// search and with an exact one (ε = 0; up to 200 000 steps, as it is slow).
 fn scaling_section() {
     println!("\n## Cost per micro-action, 15-DOF SAGG-RIAC, learning only (no evaluations)\n");
-    println!("| steps | seconds | micro-actions/s | µs per micro-action | peak RSS so far (MiB) |");
-    println!("|---|---|---|---|---|");
-    let sizes: Vec<u64> = match std::env::var("BABBLE_BENCH_MAX") {
-        Ok(v) => [20_000, 200_000, 2_000_000].into_iter().filter(|s| *s <= v.parse().unwrap_or(u64::MAX)).collect(),
-        Err(_) => vec![20_000, 200_000, 2_000_000],
-    };
-    for steps in sizes {
-        let (secs, done) = time_run(config("sagg-riac", 15, steps, "kd-tree", 0, "arm"));
-        println!(
-            "| {done} | {secs:.2} | {:.0} | {:.2} | {:.0} |",
-            done as f64 / secs,
-            secs * 1e6 / done as f64,
-            peak_rss_mib()
-        );
+    println!("| reaching.approximation | steps | seconds | micro-actions/s | µs per micro-action | peak RSS so far (MiB) |");
+    println!("|---|---|---|---|---|---|");
+    let max: u64 = std::env::var("BABBLE_BENCH_MAX").ok().and_then(|v| v.parse().ok()).unwrap_or(u64::MAX);
+    let default = ReachingParams::default().approximation;
+    for eps in [default, 0.0] {
+        for steps in [20_000, 200_000, 2_000_000] {
+            if steps > max || (eps == 0.0 && default != 0.0 && steps > 200_000) {
+                continue;
+            }
+            let mut c = config("sagg-riac", 15, steps, "kd-tree", 0, "arm");
+            c.reaching.approximation = eps;
+            let (secs, done) = time_run(c);
+            println!(
+                "| {eps} | {done} | {secs:.2} | {:.0} | {:.2} | {:.0} |",
+                done as f64 / secs,
+                secs * 1e6 / done as f64,
+                peak_rss_mib()
+            );
+        }
+        if default == 0.0 {
+            break;
+        }
     }
 }
 

@@ -168,6 +168,9 @@ impl Config {
         if !(r.tolerance.is_finite() && r.tolerance >= 0.0) {
             return Err(err("reaching.tolerance", format!("{} must be a finite number ≥ 0", r.tolerance)));
         }
+        if !(r.approximation.is_finite() && r.approximation >= 0.0) {
+            return Err(err("reaching.approximation", format!("{} must be a finite number ≥ 0 (0: exact neighbours)", r.approximation)));
+        }
         at_least("reaching.rest_every", r.rest_every.into(), 1)?;
         if r.neighbours == 0 || r.neighbours > 1000 {
             return Err(err("reaching.neighbours", format!("{} must be between 1 and 1000", r.neighbours)));

@@ -22,6 +22,9 @@ const RIDGE: f64 = 1e-6;
 #[derive(Debug)]
 pub struct LocalJacobian {
     neighbours: Vec<Neighbour>,
+    /// The previous estimate's neighbours: θ moves little between two
+    /// estimates, so they bound the next search (same answer, faster).
+    previous: Vec<Neighbour>,
     /// k × n: the neighbours' Δθ, one per row.
     a: DMatrix<f64>,
     /// k × m: their Δx.
@@ -36,6 +39,7 @@ impl LocalJacobian {
     pub fn new(joints: usize, outcome_dims: usize) -> Self {
         Self {
             neighbours: Vec::new(),
+            previous: Vec::new(),
             a: DMatrix::zeros(0, joints),
             b: DMatrix::zeros(0, outcome_dims),
             j: DMatrix::zeros(outcome_dims, joints),
@@ -47,12 +51,15 @@ impl LocalJacobian {
     /// minimising Σ‖J Δθ_i − Δx_i‖², the minimum-norm solution when the samples
     /// do not determine J (fewer than n of them: q = 20 explorations of a
     /// 30-joint arm), so that J stays within the span that was explored.
+    /// The neighbours may be (1 + `approximation`)-approximate (see
+    /// [`Memory::nearest_hinted`]).
     /// Returns false when the memory holds fewer than `min_samples` samples.
-    pub fn estimate(&mut self, memory: &Memory, key: &[f64], k: usize, min_samples: usize) -> bool {
+    pub fn estimate(&mut self, memory: &Memory, key: &[f64], k: usize, approximation: f64, min_samples: usize) -> bool {
         if memory.len() < min_samples.max(1) {
             return false;
         }
-        memory.nearest(key, k, &mut self.neighbours);
+        std::mem::swap(&mut self.previous, &mut self.neighbours);
+        memory.nearest_hinted(key, k, approximation, &self.previous, &mut self.neighbours);
         let (m, n) = self.j.shape();
         let rows = self.neighbours.len();
         self.a.resize_mut(rows, n, 0.0);
@@ -151,7 +158,7 @@ mod tests {
             memory.push(&[0.0, 0.0, 0.0], &dt, dx.as_slice());
         }
         let mut jac = LocalJacobian::new(3, 2);
-        assert!(jac.estimate(&memory, &[0.0; 3], 20, 5));
+        assert!(jac.estimate(&memory, &[0.0; 3], 20, 0.0, 5));
         assert!((jac.matrix() - &truth).abs().max() < 1e-5);
         let mut dtheta = [0.0; 3];
         jac.command(&[0.3, -0.4], &mut dtheta);
@@ -174,7 +181,7 @@ mod tests {
             samples.push((dt, dx));
         }
         let mut jac = LocalJacobian::new(6, 2);
-        assert!(jac.estimate(&memory, &[0.0; 6], 20, 1));
+        assert!(jac.estimate(&memory, &[0.0; 6], 20, 0.0, 1));
         let mut dx = [0.0; 2];
         for (dt, want) in &samples {
             jac.predict(dt, &mut dx);
@@ -185,6 +192,6 @@ mod tests {
     #[test]
     fn empty_memory_gives_no_estimate() {
         let memory = Memory::new(IndexKind::KdTree, 3, 3, 2);
-        assert!(!LocalJacobian::new(3, 2).estimate(&memory, &[0.0; 3], 20, 1));
+        assert!(!LocalJacobian::new(3, 2).estimate(&memory, &[0.0; 3], 20, 0.0, 1));
     }
 }

@@ -39,6 +39,10 @@ pub struct ReachingParams {
     pub rest_every: u32,
     /// Samples the Jacobian is estimated from (nearest in θ).
     pub neighbours: usize,
+    /// ε of the neighbour search: with the k-d tree, each of the `neighbours`
+    /// may be up to 1 + ε times as far from θ as the exact one of its rank
+    /// (0: exact). In 15-D an exact search costs most of a micro-action.
+    pub approximation: f64,
     /// Largest joint move of one micro-action (rad): the arm's speed limit.
     /// Larger commands are scaled down, keeping their direction.
     pub max_joint_step: f64,
@@ -60,11 +64,15 @@ impl Default for ReachingParams {
             tolerance: 0.1,
             rest_every: 2,
             neighbours: 20,
+            approximation: APPROXIMATION,
             max_joint_step: 0.1,
             babble_rest_every: 200,
         }
     }
 }
+
+/// Default ε of the neighbour search (see docs/benchmarks.md for the choice).
+const APPROXIMATION: f64 = 1.0;
 
 /// Δθ smaller than this everywhere (the arm pushed against a stop) teaches
 /// nothing and is not stored.
@@ -349,7 +357,7 @@ fn plan(
     if d <= tolerance {
         return Plan::Reached;
     }
-    if !jacobian.estimate(memory, theta, params.neighbours, min_samples) {
+    if !jacobian.estimate(memory, theta, params.neighbours, params.approximation, min_samples) {
         return Plan::NoModel;
     }
     let speed = params.velocity.min(d / f64::from(horizon)) / d;
@@ -431,7 +439,7 @@ impl Learner for ArmLearner {
         }
         self.babbles_since_rest += 1;
         let mut predicted = [0.0; 2];
-        if predict && self.jacobian.estimate(&self.memory, &self.theta, self.params.neighbours, 1) {
+        if predict && self.jacobian.estimate(&self.memory, &self.theta, self.params.neighbours, self.params.approximation, 1) {
             self.jacobian.predict(command, &mut predicted);
         }
         self.command.copy_from_slice(command);

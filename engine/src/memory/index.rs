@@ -1,18 +1,14 @@
 //! Nearest-neighbour indexes over the memory's keys.
 //!
-//! Two are offered so that the choice stays a measurement, not a belief
+//! Three are offered so that the choice stays a measurement, not a belief
 //! (`cargo bench -p babble-engine --bench arm -- index` compares them on the
 //! keys of a real run; docs/benchmarks.md has the figures, and those of the
 //! other crates we tried):
-//! - [`IndexKind::KdTree`], the dynamic-dimension k-d tree of the `kdtree`
-//!   crate — the default: the fastest on the learner's own query stream (it
-//!   splits the axis of widest spread, where kiddo cycles through the axes);
+//! - [`IndexKind::KdTree`], babble's own bucketed k-d tree
+//!   ([`super::kd_tree`]) — the default, the fastest on the learner's queries;
+//! - [`IndexKind::KdtreeCrate`], the dynamic-dimension k-d tree of the
+//!   `kdtree` crate, the default until it was measured slower than ours;
 //! - [`IndexKind::BruteForce`], a linear scan, exact and allocation-free.
-//!
-//! kiddo was the third until rerun joined the workspace: every kiddo from
-//! 5.3.2 on pins `fixed` below 1.31, which rerun 0.36 needs, and 5.3.1 panics
-//! when more than a bucket of samples share a coordinate, as the rest posture
-//! makes them do. It was slower than `kdtree` here anyway (docs/benchmarks.md).
 //!
 //! All are exact, so a run's results do not depend on the choice.
 
@@ -33,6 +29,7 @@ pub struct Neighbour {
 pub enum IndexKind {
     #[default]
     KdTree,
+    KdtreeCrate,
     BruteForce,
 }
 
@@ -45,13 +42,23 @@ pub trait NeighbourIndex: Send + Sync {
     fn insert(&mut self, point: &[f64]);
     /// Writes the `k` nearest points to `query` into `out`, nearest first.
     fn nearest(&self, query: &[f64], k: usize, out: &mut Vec<Neighbour>);
+    /// [`Self::nearest`], given `bound` ≥ the squared distance of the k-th
+    /// nearest point (from points the caller already knows), which lets the
+    /// search skip more of the index, and allowed to be (1 + `approximation`)-
+    /// approximate: the i-th neighbour returned at most 1 + ε times as far as
+    /// the exact i-th. Exact indexes ignore both, and answer exactly.
+    fn nearest_within(&self, query: &[f64], k: usize, bound: f64, approximation: f64, out: &mut Vec<Neighbour>) {
+        let _ = (bound, approximation);
+        self.nearest(query, k, out);
+    }
     fn heap_bytes(&self) -> usize;
 }
 
 pub fn build(kind: IndexKind, dims: usize) -> Box<dyn NeighbourIndex> {
     match kind {
         IndexKind::BruteForce => Box::new(BruteForce::new(dims)),
-        IndexKind::KdTree => Box::new(DynKdTree::new(dims)),
+        IndexKind::KdTree => Box::new(super::kd_tree::KdTree::new(dims)),
+        IndexKind::KdtreeCrate => Box::new(DynKdTree::new(dims)),
     }
 }
 
@@ -151,7 +158,7 @@ mod tests {
         let mut rng = crate::Rng::seed_from_u64(11);
         for dims in [2, 5, 15, 30] {
             let mut all: Vec<Box<dyn NeighbourIndex>> =
-                [IndexKind::BruteForce, IndexKind::KdTree].map(|k| build(k, dims)).into();
+                [IndexKind::BruteForce, IndexKind::KdTree, IndexKind::KdtreeCrate].map(|k| build(k, dims)).into();
             for _ in 0..3000 {
                 let p: Vec<f64> = (0..dims).map(|_| rng.random_range(-1.0..1.0)).collect();
                 all.iter_mut().for_each(|i| i.insert(&p));
@@ -174,7 +181,7 @@ mod tests {
     /// take them (kiddo 5.3.1 panicked past a bucket of equal coordinates).
     #[test]
     fn many_equal_points_are_fine() {
-        for kind in [IndexKind::BruteForce, IndexKind::KdTree] {
+        for kind in [IndexKind::BruteForce, IndexKind::KdTree, IndexKind::KdtreeCrate] {
             let mut i = build(kind, 15);
             for n in 0..5000 {
                 let mut p = vec![0.0; 15];

@@ -6,6 +6,7 @@
 //! models are computed from it, never from the body's own model.
 
 pub mod index;
+pub mod kd_tree;
 
 mod cursor;
 
@@ -69,6 +70,19 @@ impl Memory {
     /// The k samples whose keys are nearest to `key`, nearest first.
     pub fn nearest(&self, key: &[f64], k: usize, out: &mut Vec<Neighbour>) {
         self.index.nearest(key, k, out);
+    }
+
+    /// [`Self::nearest`], (1 + `approximation`)-approximate where the index
+    /// can be (see [`NeighbourIndex::nearest_within`]), and faster when
+    /// `hints` holds k distinct samples near `key` (the neighbours of a nearby
+    /// earlier query, say): the farthest of them bounds the search.
+    pub fn nearest_hinted(&self, key: &[f64], k: usize, approximation: f64, hints: &[Neighbour], out: &mut Vec<Neighbour>) {
+        let bound = if k > 0 && hints.len() >= k {
+            hints[..k].iter().map(|h| crate::space::distance2(self.key(h.id), key)).fold(0.0, f64::max)
+        } else {
+            f64::INFINITY
+        };
+        self.index.nearest_within(key, k, bound, approximation, out);
     }
 
     /// The same answer as [`Self::nearest`], through a caller's cursor that

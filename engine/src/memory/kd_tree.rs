@@ -1,0 +1,379 @@
+//! babble's k-d tree: exact k-nearest neighbours over a growing set of points
+//! whose dimension is known only at run time.
+//!
+//! Why not a crate: the learner needs what none of those we measured offers
+//! together (docs/benchmarks.md): insertion one point at a time, a dimension
+//! chosen at run time, a search bounded by neighbours already known, and a
+//! (1 + ε)-approximate search. Exact and unbounded, it is as fast as the
+//! `kdtree` crate it replaced (kiddo 5 and 6 were no faster). Its layout:
+//! - leaves are buckets of up to [`BUCKET`] points stored contiguously, each
+//!   with the bounding box of the points it holds. The learner's samples lie
+//!   along trajectories in a 15-D space, so a leaf's box is far smaller than
+//!   its cell, and many leaves are skipped on the box alone;
+//! - the distance from the query to a cell is kept incrementally on the way
+//!   down (Arya & Mount), so an internal node costs a few flops;
+//! - a search allocates nothing: its state lives on the stack and in `out`.
+//!
+//! A search can also be (1 + ε)-approximate (Arya, Mount et al. 1998): a cell
+//! is skipped unless it could hold a point more than (1 + ε) times closer than
+//! the k-th found, so the i-th neighbour returned is at most (1 + ε) times as
+//! far as the exact i-th. In 15-D this is what makes the search cheap
+//! (docs/benchmarks.md); `reaching.approximation` sets ε for the arm.
+//!
+//! Each full bucket is split at the median of its widest axis. A bucket whose
+//! points are all equal is never split; it just grows, which is what a memory
+//! that keeps returning to the same posture needs. The tree is never
+//! rebalanced: rebuilding it balanced at doubling sizes was measured to make
+//! the learner's searches visit more leaves, not fewer.
+
+use super::index::{Neighbour, NeighbourIndex, offer};
+
+/// Points per leaf before it is split (not tuned).
+const BUCKET: usize = 32;
+
+/// Dimensions whose search state fits on the stack; larger ones use the heap.
+const STACK_DIMS: usize = 64;
+
+#[derive(Clone, Copy, Debug)]
+enum Node {
+    /// Points with `p[axis] < value` are under `below`, the others under `above`.
+    Split { axis: u32, value: f64, below: u32, above: u32 },
+    Leaf(u32),
+}
+
+#[derive(Debug, Default)]
+struct Leaf {
+    ids: Vec<u32>,
+    /// `ids.len()` points of `dims` coordinates, in the order of `ids`.
+    points: Vec<f64>,
+    /// Bounding box of `points`: `dims` minima, then `dims` maxima.
+    bounds: Vec<f64>,
+}
+
+/// See the module documentation.
+#[derive(Debug)]
+pub struct KdTree {
+    dims: usize,
+    len: usize,
+    /// `nodes[0]` is the root.
+    nodes: Vec<Node>,
+    leaves: Vec<Leaf>,
+}
+
+impl KdTree {
+    pub fn new(dims: usize) -> Self {
+        assert!(dims > 0, "a k-d tree needs at least one dimension");
+        Self { dims, len: 0, nodes: vec![Node::Leaf(0)], leaves: vec![Leaf::default()] }
+    }
+
+    fn leaf_of(&self, point: &[f64]) -> (usize, u32) {
+        let mut at = 0;
+        loop {
+            match self.nodes[at] {
+                Node::Split { axis, value, below, above } => {
+                    at = if point[axis as usize] < value { below } else { above } as usize;
+                }
+                Node::Leaf(leaf) => return (at, leaf),
+            }
+        }
+    }
+
+    /// Splits the full leaf under node `at` at the median of its widest axis.
+    fn split(&mut self, at: usize, leaf: u32) {
+        let dims = self.dims;
+        let old = &self.leaves[leaf as usize];
+        let (axis, spread) = (0..dims)
+            .map(|d| (d, old.bounds[dims + d] - old.bounds[d]))
+            .fold((0, 0.0), |best, c| if c.1 > best.1 { c } else { best });
+        if spread <= 0.0 || spread.is_nan() {
+            return; // all points equal: nothing to cut
+        }
+        let mut values: Vec<f64> = old.points.iter().skip(axis).step_by(dims).copied().collect();
+        values.sort_unstable_by(f64::total_cmp);
+        let min = values[0];
+        let median = values[values.len() / 2];
+        // The median may equal the minimum when many points share it: cut
+        // above them instead, so that neither side is empty.
+        let value = if median > min { median } else { *values.iter().find(|v| **v > min).expect("spread > 0") };
+        let old = std::mem::take(&mut self.leaves[leaf as usize]);
+        let mut below = Leaf::default();
+        let mut above = Leaf::default();
+        for (id, p) in old.ids.iter().zip(old.points.chunks_exact(dims)) {
+            let side = if p[axis] < value { &mut below } else { &mut above };
+            side.push(*id, p, dims);
+        }
+        let above_leaf = self.leaves.len() as u32;
+        self.leaves[leaf as usize] = below;
+        self.leaves.push(above);
+        let below_node = self.nodes.len() as u32;
+        self.nodes.push(Node::Leaf(leaf));
+        self.nodes.push(Node::Leaf(above_leaf));
+        self.nodes[at] = Node::Split { axis: axis as u32, value, below: below_node, above: below_node + 1 };
+    }
+
+    /// Depth first, nearer child first. `rd` is the squared distance from the
+    /// query to this node's cell, `off[a]` its part along axis a; a cell or box
+    /// is skipped when `rd · shrink` could not beat the k-th found
+    /// (`shrink` = (1 + ε)², 1 when exact).
+    #[allow(clippy::too_many_arguments)]
+    fn search(&self, at: usize, q: &[f64], k: usize, b: Bounds, rd: f64, off: &mut [f64], out: &mut Vec<Neighbour>) {
+        match self.nodes[at] {
+            Node::Split { axis, value, below, above } => {
+                let axis = axis as usize;
+                let diff = q[axis] - value;
+                let (near, far) = if diff < 0.0 { (below, above) } else { (above, below) };
+                self.search(near as usize, q, k, b, rd, off, out);
+                let old = off[axis];
+                let far_rd = rd - old * old + diff * diff;
+                if visit_cell(far_rd, out, k, b) {
+                    off[axis] = diff;
+                    self.search(far as usize, q, k, b, far_rd, off, out);
+                    off[axis] = old;
+                }
+            }
+            Node::Leaf(leaf) => {
+                let leaf = &self.leaves[leaf as usize];
+                if leaf.ids.is_empty() {
+                    return;
+                }
+                let dims = self.dims;
+                let (lo, hi) = leaf.bounds.split_at(dims);
+                let mut to_box = 0.0;
+                for ((x, l), h) in q.iter().zip(lo).zip(hi) {
+                    let e = if x < l { l - x } else if x > h { x - h } else { 0.0 };
+                    to_box += e * e;
+                }
+                if !visit_cell(to_box, out, k, b) {
+                    return;
+                }
+                for (id, p) in leaf.ids.iter().zip(leaf.points.chunks_exact(dims)) {
+                    let limit = if out.len() == k { out[k - 1].dist2 } else { b.bound };
+                    // Partial distance: stop summing once past the limit.
+                    // Summed in the same order as `distance2`, so that
+                    // distances (and ties) are those of the other indexes.
+                    let mut d2 = 0.0;
+                    for (a, b) in p.chunks(4).zip(q.chunks(4)) {
+                        for (x, y) in a.iter().zip(b) {
+                            d2 += (x - y) * (x - y);
+                        }
+                        if d2 > limit {
+                            break;
+                        }
+                    }
+                    if visit(d2, out, k, b.bound) {
+                        offer(out, k, *id as usize, d2);
+                    }
+                }
+            }
+        }
+    }
+}
+
+#[derive(Clone, Copy)]
+struct Bounds {
+    bound: f64,
+    shrink: f64,
+}
+
+/// Whether a cell or box at squared distance `rd` may hold one of the k
+/// best: ε-approximate against the k-th found once there are k; exact
+/// against the caller's bound before (scaling that too could leave fewer
+/// than k found).
+#[inline]
+fn visit_cell(rd: f64, out: &[Neighbour], k: usize, b: Bounds) -> bool {
+    if out.len() == k { rd * b.shrink < out[k - 1].dist2 } else { rd <= b.bound }
+}
+
+/// Whether a point at squared distance `d2` can still enter the k best:
+/// closer than the current k-th once there are k, and no farther than `bound`
+/// (a caller's upper bound on the k-th distance) before.
+#[inline]
+fn visit(d2: f64, out: &[Neighbour], k: usize, bound: f64) -> bool {
+    if out.len() == k { d2 < out[k - 1].dist2 } else { d2 <= bound }
+}
+
+impl Leaf {
+    fn push(&mut self, id: u32, p: &[f64], dims: usize) {
+        if self.ids.is_empty() {
+            self.bounds.clear();
+            self.bounds.extend_from_slice(p);
+            self.bounds.extend_from_slice(p);
+        } else {
+            let (lo, hi) = self.bounds.split_at_mut(dims);
+            for ((x, l), h) in p.iter().zip(lo).zip(hi) {
+                *l = l.min(*x);
+                *h = h.max(*x);
+            }
+        }
+        self.ids.push(id);
+        self.points.extend_from_slice(p);
+    }
+}
+
+impl NeighbourIndex for KdTree {
+    fn len(&self) -> usize {
+        self.len
+    }
+
+    fn insert(&mut self, point: &[f64]) {
+        assert_eq!(point.len(), self.dims, "point of the index's dimension");
+        assert!(point.iter().all(|x| x.is_finite()), "finite point");
+        let id = u32::try_from(self.len).expect("fewer than 2³² points");
+        let (at, leaf) = self.leaf_of(point);
+        self.leaves[leaf as usize].push(id, point, self.dims);
+        self.len += 1;
+        if self.leaves[leaf as usize].ids.len() > BUCKET {
+            self.split(at, leaf);
+        }
+    }
+
+    fn nearest(&self, query: &[f64], k: usize, out: &mut Vec<Neighbour>) {
+        self.nearest_within(query, k, f64::INFINITY, 0.0, out);
+    }
+
+    fn nearest_within(&self, query: &[f64], k: usize, bound: f64, approximation: f64, out: &mut Vec<Neighbour>) {
+        out.clear();
+        if k == 0 || self.len == 0 {
+            return;
+        }
+        assert_eq!(query.len(), self.dims, "query of the index's dimension");
+        let b = Bounds { bound, shrink: (1.0 + approximation) * (1.0 + approximation) };
+        if self.dims <= STACK_DIMS {
+            let mut off = [0.0; STACK_DIMS];
+            self.search(0, query, k, b, 0.0, &mut off[..self.dims], out);
+        } else {
+            self.search(0, query, k, b, 0.0, &mut vec![0.0; self.dims], out);
+        }
+    }
+
+    fn heap_bytes(&self) -> usize {
+        let leaves: usize = self
+            .leaves
+            .iter()
+            .map(|l| 4 * l.ids.capacity() + 8 * (l.points.capacity() + l.bounds.capacity()) + size_of::<Leaf>())
+            .sum();
+        leaves + self.nodes.capacity() * size_of::<Node>()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::memory::index::BruteForce;
+    use crate::space::distance2;
+    use rand::{Rng as _, SeedableRng};
+
+    fn ids(v: &[Neighbour]) -> Vec<usize> {
+        v.iter().map(|n| n.id).collect()
+    }
+
+    /// Random walks from the origin, the shape of the arm's memory: every
+    /// query, plain or bounded by the previous answer, gives what a linear
+    /// scan gives, in the same order.
+    #[test]
+    fn agrees_with_brute_force_on_walks_from_rest() {
+        for dims in [2, 7, 15, 30] {
+            let mut rng = crate::Rng::seed_from_u64(dims as u64);
+            let (mut tree, mut scan) = (KdTree::new(dims), BruteForce::new(dims));
+            let mut walk = vec![0.0; dims];
+            let mut points: Vec<Vec<f64>> = Vec::new();
+            let (mut want, mut got, mut previous) = (Vec::new(), Vec::new(), Vec::<Neighbour>::new());
+            for t in 0..8000 {
+                if t % 250 == 0 {
+                    walk.fill(0.0);
+                }
+                walk.iter_mut().for_each(|x| *x += rng.random_range(-0.01..0.01));
+                tree.insert(&walk);
+                scan.insert(&walk);
+                points.push(walk.clone());
+                if t % 7 == 0 {
+                    let q: Vec<f64> = walk.iter().map(|x| x + rng.random_range(-0.005..0.005)).collect();
+                    scan.nearest(&q, 20, &mut want);
+                    tree.nearest(&q, 20, &mut got);
+                    assert_eq!(ids(&got), ids(&want), "dims {dims}, query {t}");
+                    // The previous answer's farthest point, seen from q, bounds the search.
+                    if previous.len() == 20 {
+                        let bound = previous.iter().map(|n| distance2(&points[n.id], &q)).fold(0.0, f64::max);
+                        tree.nearest_within(&q, 20, bound, 0.0, &mut got);
+                        assert_eq!(ids(&got), ids(&want), "dims {dims}, bounded query {t}");
+                        // A bound of exactly the 20th distance is still enough.
+                        tree.nearest_within(&q, 20, want[19].dist2, 0.0, &mut got);
+                        assert_eq!(ids(&got), ids(&want), "dims {dims}, tight bound {t}");
+                    }
+                    previous.clone_from(&want);
+                }
+            }
+            assert!(tree.leaves.len() > 8000 / BUCKET, "the tree split: {} leaves", tree.leaves.len());
+        }
+    }
+
+    /// A (1 + ε)-approximate search returns k points, each at most 1 + ε
+    /// times as far as the exact one of its rank, and is exact at ε = 0.
+    #[test]
+    fn approximate_search_keeps_its_guarantee() {
+        let dims = 15;
+        let mut rng = crate::Rng::seed_from_u64(4);
+        let (mut tree, mut scan) = (KdTree::new(dims), BruteForce::new(dims));
+        let mut walk = vec![0.0; dims];
+        for t in 0..20_000 {
+            if t % 300 == 0 {
+                walk.fill(0.0);
+            }
+            walk.iter_mut().for_each(|x| *x += rng.random_range(-0.01..0.01));
+            tree.insert(&walk);
+            scan.insert(&walk);
+        }
+        let (mut want, mut got) = (Vec::new(), Vec::new());
+        let mut inexact = 0;
+        for _ in 0..300 {
+            let q: Vec<f64> = (0..dims).map(|_| rng.random_range(-0.1..0.1)).collect();
+            scan.nearest(&q, 20, &mut want);
+            for eps in [0.0, 0.5, 1.0, 3.0] {
+                // Also bounded, as the learner asks: by the exact 20th distance.
+                for bound in [f64::INFINITY, want[19].dist2] {
+                    tree.nearest_within(&q, 20, bound, eps, &mut got);
+                    assert_eq!(got.len(), 20);
+                    for (g, w) in got.iter().zip(&want) {
+                        assert!(g.dist2 <= (1.0 + eps) * (1.0 + eps) * w.dist2 * (1.0 + 1e-12), "ε {eps}: {g:?} vs {w:?}");
+                    }
+                    if eps == 0.0 {
+                        assert_eq!(ids(&got), ids(&want));
+                    } else if ids(&got) != ids(&want) {
+                        inexact += 1;
+                    }
+                }
+            }
+        }
+        assert!(inexact > 0, "an approximate search that is always exact saves nothing");
+    }
+
+    /// A bucket of equal points is not split, and still answers.
+    #[test]
+    fn equal_points_stay_in_one_growing_leaf() {
+        let mut tree = KdTree::new(3);
+        for _ in 0..200 {
+            tree.insert(&[1.0, 2.0, 3.0]);
+        }
+        tree.insert(&[1.0, 2.0, 4.0]);
+        let mut out = Vec::new();
+        tree.nearest(&[1.0, 2.0, 4.1], 3, &mut out);
+        assert_eq!(out[0].id, 200);
+        assert!((out[1].dist2 - 1.21).abs() < 1e-12);
+        assert_eq!(tree.len(), 201);
+    }
+
+    #[test]
+    fn fewer_points_than_k_and_k_zero() {
+        let mut tree = KdTree::new(2);
+        let mut out = Vec::new();
+        tree.nearest(&[0.0, 0.0], 3, &mut out);
+        assert!(out.is_empty());
+        tree.insert(&[1.0, 0.0]);
+        tree.insert(&[0.0, 0.5]);
+        tree.nearest(&[0.0, 0.0], 3, &mut out);
+        assert_eq!(ids(&out), vec![1, 0]);
+        tree.nearest(&[0.0, 0.0], 0, &mut out);
+        assert!(out.is_empty());
+    }
+}
+
