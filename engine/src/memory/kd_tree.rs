@@ -152,8 +152,8 @@ impl KdTree {
                     // Summed in the same order as `distance2`, so that
                     // distances (and ties) are those of the other indexes.
                     let mut d2 = 0.0;
-                    for (a, b) in p.chunks(4).zip(q.chunks(4)) {
-                        for (x, y) in a.iter().zip(b) {
+                    for (pc, qc) in p.chunks(4).zip(q.chunks(4)) {
+                        for (x, y) in pc.iter().zip(qc) {
                             d2 += (x - y) * (x - y);
                         }
                         if d2 > limit {
