@@ -408,7 +408,9 @@ fn recording_rows(path: &Path) -> std::collections::BTreeMap<String, usize> {
 fn each_experiment_records_what_it_did_to_a_rerun_file() {
     let tmp = TempDir::new("server-rerun");
     let s = Server::start(&tmp.join("runs"), &["--no-default"]);
-    let id = s.create("arm7-sagg-riac", 4, json!({"steps": 8000, "evaluation.every": 2000}), None, true);
+    // 12 000 steps: enough for this seed to split at least twice (8 000 split once
+    // after the neighbour search became approximate).
+    let id = s.create("arm7-sagg-riac", 4, json!({"steps": 12000, "evaluation.every": 2000}), None, true);
     s.send("POST", &format!("/api/experiments/{id}/step"), json!({"rounds": 5}));
     s.wait_for(&id, "5 rounds", |e| e["status"] == "paused" && e["rounds"] == 5);
     s.send("POST", &format!("/api/experiments/{id}/goals"), json!({"goals": [[25, 5]]}));
