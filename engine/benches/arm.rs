@@ -1,6 +1,7 @@
 //! Speed of the arm learner: `cargo bench -p babble-engine --bench arm -- [SECTION…]`
 //! with sections `index` (nearest-neighbour indexes on a real run's memory),
-//! `scaling` (cost per micro-action from 20 000 to 2 000 000 steps), `eval`
+//! `scaling` (cost per micro-action from 20 000 to 2 000 000 steps), `growth`
+//! (the same within one run, interval by interval), `eval`
 //! (cost of evaluations), `episodic` (goals/s of the episodic arm),
 //! `maturation` (McSAGG-RIAC's clock and constraints against SAGG-RIAC). No
 //! section runs them all. Results print as Markdown tables (docs/benchmarks.md keeps them).
@@ -10,7 +11,7 @@ use std::time::Instant;
 use babble_engine::learner::arm::{ArmLearner, ReachingParams};
 use babble_engine::learner::Learner;
 use babble_engine::memory::index::{self, IndexKind, Neighbour};
-use babble_engine::memory::{Memory, NeighbourCursor};
+use babble_engine::memory::{Approximation, Memory, NeighbourCursor};
 use babble_engine::strategy;
 use babble_engine::{Config, Rng, Run};
 use rand::{Rng as _, SeedableRng};
@@ -20,6 +21,17 @@ fn config(strategy: &str, dofs: usize, steps: u64, index: &str, every: u64, body
         "strategy = \"{strategy}\"\nsteps = {steps}\nseed = 1\nbody = \"{body}\"\n[arm]\ndofs = {dofs}\n[memory]\nindex = \"{index}\"\n[evaluation]\nevery = {every}\n"
     );
     toml::from_str(&text).expect("bench config")
+}
+
+/// A shipped preset, as `babble run --preset NAME` reads it, without evaluations.
+fn preset(name: &str, steps: u64) -> Config {
+    let path = format!("{}/../assets/presets/{name}.toml", env!("CARGO_MANIFEST_DIR"));
+    let text = std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{path}: {e}"));
+    let mut c: Config = toml::from_str(&text).expect("preset");
+    c.steps = steps;
+    c.seed = 1;
+    c.evaluation.every = 0;
+    c
 }
 
 fn test_goals() -> Vec<Vec<f64>> {
@@ -123,16 +135,16 @@ fn index_section() {
             }
             let cursor_us = t.elapsed().as_secs_f64() * 1e6 / path.len() as f64;
             let hits = format!("{:.0} %", 100.0 * cursor.hits as f64 / (cursor.hits + cursor.misses) as f64);
-            let bounded = |eps: f64| {
+            let bounded = |search: Approximation| {
                 let (mut previous, mut out) = (Vec::new(), Vec::new());
                 let t = Instant::now();
                 for &j in &path {
-                    mem.nearest_hinted(mem.key(j), 20, eps, &previous, &mut out);
+                    mem.nearest_hinted(mem.key(j), 20, search, &previous, &mut out);
                     std::mem::swap(&mut previous, &mut out);
                 }
                 t.elapsed().as_secs_f64() * 1e6 / path.len() as f64
             };
-            let (bounded_us, approx_us) = (bounded(0.0), bounded(ReachingParams::default().approximation));
+            let (bounded_us, approx_us) = (bounded(Approximation::EXACT), bounded(ReachingParams::default().search()));
             let same = if reference.is_empty() {
                 reference = found;
                 "(reference)".to_owned()
@@ -148,29 +160,63 @@ fn index_section() {
 /// Cost per micro-action as the memory grows, with the default neighbour
 /// search and with an exact one (ε = 0; up to 200 000 steps, as it is slow).
 fn scaling_section() {
-    println!("\n## Cost per micro-action, 15-DOF SAGG-RIAC, learning only (no evaluations)\n");
-    println!("| reaching.approximation | steps | seconds | micro-actions/s | µs per micro-action | peak RSS so far (MiB) |");
-    println!("|---|---|---|---|---|---|");
+    println!("\n## Cost per micro-action, preset arm15-sagg-riac, learning only (no evaluations)\n");
+    println!("| reaching.approximation | reaching.max_leaves | steps | seconds | micro-actions/s | µs per micro-action | peak RSS so far (MiB) |");
+    println!("|---|---|---|---|---|---|---|");
     let max: u64 = std::env::var("BABBLE_BENCH_MAX").ok().and_then(|v| v.parse().ok()).unwrap_or(u64::MAX);
-    let default = ReachingParams::default().approximation;
-    for eps in [default, 0.0] {
+    let default = preset("arm15-sagg-riac", 0).reaching;
+    // The defaults, then an uncapped and an exact search (those two only up
+    // to 200 000 steps: they are the slow ones).
+    let variants = [(default.approximation, default.max_leaves), (default.approximation, 0), (0.0, 0)];
+    for (i, &(eps, leaves)) in variants.iter().enumerate() {
+        if i > 0 && variants[..i].contains(&(eps, leaves)) {
+            continue;
+        }
         for steps in [20_000, 200_000, 2_000_000] {
-            if steps > max || (eps == 0.0 && default != 0.0 && steps > 200_000) {
+            if steps > max || (i > 0 && steps > 200_000) {
                 continue;
             }
-            let mut c = config("sagg-riac", 15, steps, "kd-tree", 0, "arm");
+            let mut c = preset("arm15-sagg-riac", steps);
             c.reaching.approximation = eps;
+            c.reaching.max_leaves = leaves;
             let (secs, done) = time_run(c);
             println!(
-                "| {eps} | {done} | {secs:.2} | {:.0} | {:.2} | {:.0} |",
+                "| {eps} | {leaves} | {done} | {secs:.2} | {:.0} | {:.2} | {:.0} |",
                 done as f64 / secs,
                 secs * 1e6 / done as f64,
                 peak_rss_mib()
             );
         }
-        if default == 0.0 {
-            break;
+    }
+}
+
+/// The cost of a micro-action as the memory grows, within one run: the
+/// average over each interval between two marks (a whole-run average hides
+/// how much the last micro-actions cost).
+fn growth_section() {
+    println!("\n## Marginal cost per micro-action as the memory grows, preset arm15-sagg-riac, learning only\n");
+    let max: u64 = std::env::var("BABBLE_BENCH_MAX").ok().and_then(|v| v.parse().ok()).unwrap_or(2_000_000);
+    let marks: Vec<u64> = [20_000, 50_000, 100_000, 200_000, 500_000, 1_000_000, 2_000_000].into_iter().filter(|&m| m <= max).collect();
+    let default = preset("arm15-sagg-riac", 0).reaching.max_leaves;
+    let caps: Vec<usize> = if default == 0 { vec![0] } else { vec![default, 0] };
+    let header: Vec<String> = marks.iter().map(|m| format!("≤ {m}")).collect();
+    println!("| reaching.max_leaves | µs per micro-action over steps {} |", header.join(" | "));
+    println!("|---|{}", "---|".repeat(marks.len()));
+    for cap in caps {
+        let mut c = preset("arm15-sagg-riac", *marks.last().expect("a mark"));
+        c.reaching.max_leaves = cap;
+        let mut run = Run::new(c, test_goals()).expect("valid");
+        let (mut cells, mut next) = (Vec::new(), 0);
+        let (mut t0, mut s0) = (Instant::now(), 0);
+        while next < marks.len() {
+            if run.next().is_none() || run.steps() >= marks[next] {
+                let done = run.steps();
+                cells.push(format!("{:.1}", t0.elapsed().as_secs_f64() * 1e6 / (done - s0).max(1) as f64));
+                (t0, s0) = (Instant::now(), done);
+                next += 1;
+            }
         }
+        println!("| {cap} | {} |", cells.join(" | "));
     }
 }
 
@@ -244,6 +290,9 @@ fn main() {
     }
     if want("scaling") {
         scaling_section();
+    }
+    if want("growth") {
+        growth_section();
     }
     if want("eval") {
         eval_section();

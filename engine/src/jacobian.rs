@@ -5,7 +5,7 @@
 
 use nalgebra::DMatrix;
 
-use crate::memory::{Memory, Neighbour};
+use crate::memory::{Approximation, Memory, Neighbour};
 
 /// Singular values of J below this fraction of the largest are treated as zero
 /// in J⁺: directions the local data barely excites (the radial direction of the
@@ -51,10 +51,9 @@ impl LocalJacobian {
     /// minimising Σ‖J Δθ_i − Δx_i‖², the minimum-norm solution when the samples
     /// do not determine J (fewer than n of them: q = 20 explorations of a
     /// 30-joint arm), so that J stays within the span that was explored.
-    /// The neighbours may be (1 + `approximation`)-approximate (see
-    /// [`Memory::nearest_hinted`]).
+    /// The neighbours may be approximate (see [`Approximation`]).
     /// Returns false when the memory holds fewer than `min_samples` samples.
-    pub fn estimate(&mut self, memory: &Memory, key: &[f64], k: usize, approximation: f64, min_samples: usize) -> bool {
+    pub fn estimate(&mut self, memory: &Memory, key: &[f64], k: usize, approximation: Approximation, min_samples: usize) -> bool {
         if memory.len() < min_samples.max(1) {
             return false;
         }
@@ -158,7 +157,7 @@ mod tests {
             memory.push(&[0.0, 0.0, 0.0], &dt, dx.as_slice());
         }
         let mut jac = LocalJacobian::new(3, 2);
-        assert!(jac.estimate(&memory, &[0.0; 3], 20, 0.0, 5));
+        assert!(jac.estimate(&memory, &[0.0; 3], 20, Approximation::EXACT, 5));
         assert!((jac.matrix() - &truth).abs().max() < 1e-5);
         let mut dtheta = [0.0; 3];
         jac.command(&[0.3, -0.4], &mut dtheta);
@@ -181,7 +180,7 @@ mod tests {
             samples.push((dt, dx));
         }
         let mut jac = LocalJacobian::new(6, 2);
-        assert!(jac.estimate(&memory, &[0.0; 6], 20, 0.0, 1));
+        assert!(jac.estimate(&memory, &[0.0; 6], 20, Approximation::EXACT, 1));
         let mut dx = [0.0; 2];
         for (dt, want) in &samples {
             jac.predict(dt, &mut dx);
@@ -192,6 +191,6 @@ mod tests {
     #[test]
     fn empty_memory_gives_no_estimate() {
         let memory = Memory::new(IndexKind::KdTree, 3, 3, 2);
-        assert!(!LocalJacobian::new(3, 2).estimate(&memory, &[0.0; 3], 20, 0.0, 1));
+        assert!(!LocalJacobian::new(3, 2).estimate(&memory, &[0.0; 3], 20, Approximation::EXACT, 1));
     }
 }

@@ -12,7 +12,7 @@ use crate::body::{ArmConfig, PlanarArm};
 use crate::competence::{CompetenceParams, competence};
 use crate::evaluation::{EvaluationConfig, EvaluationPoint, Schedule, summarize};
 use crate::jacobian::LocalJacobian;
-use crate::memory::{IndexKind, Memory};
+use crate::memory::{Approximation, IndexKind, Memory};
 use crate::space::{Bounds, distance};
 
 /// The lower level's parameters (defaults: the chapter's where it gives them).
@@ -43,6 +43,12 @@ pub struct ReachingParams {
     /// may be up to 1 + ε times as far from θ as the exact one of its rank
     /// (0: exact). In 15-D an exact search costs most of a micro-action.
     pub approximation: f64,
+    /// With the k-d tree, the neighbour search reads at most this many of its
+    /// leaves (buckets of up to 32 samples), which keeps the cost of a
+    /// micro-action from growing with the memory (0: no limit). Default 32:
+    /// at 200 000 steps of the 15-DOF arm an uncapped search reads 22 on
+    /// average, so the cap changes little there (docs/benchmarks.md).
+    pub max_leaves: usize,
     /// Largest joint move of one micro-action (rad): the arm's speed limit.
     /// Larger commands are scaled down, keeping their direction.
     pub max_joint_step: f64,
@@ -65,9 +71,18 @@ impl Default for ReachingParams {
             rest_every: 2,
             neighbours: 20,
             approximation: APPROXIMATION,
+            max_leaves: 32,
             max_joint_step: 0.1,
             babble_rest_every: 200,
         }
+    }
+}
+
+impl ReachingParams {
+    /// The neighbour search that `approximation` and `max_leaves` ask for.
+    pub fn search(&self) -> Approximation {
+        let max_leaves = if self.max_leaves == 0 { usize::MAX } else { self.max_leaves };
+        Approximation { epsilon: self.approximation, max_leaves }
     }
 }
 
@@ -357,7 +372,7 @@ fn plan(
     if d <= tolerance {
         return Plan::Reached;
     }
-    if !jacobian.estimate(memory, theta, params.neighbours, params.approximation, min_samples) {
+    if !jacobian.estimate(memory, theta, params.neighbours, params.search(), min_samples) {
         return Plan::NoModel;
     }
     let speed = params.velocity.min(d / f64::from(horizon)) / d;
@@ -439,7 +454,7 @@ impl Learner for ArmLearner {
         }
         self.babbles_since_rest += 1;
         let mut predicted = [0.0; 2];
-        if predict && self.jacobian.estimate(&self.memory, &self.theta, self.params.neighbours, self.params.approximation, 1) {
+        if predict && self.jacobian.estimate(&self.memory, &self.theta, self.params.neighbours, self.params.search(), 1) {
             self.jacobian.predict(command, &mut predicted);
         }
         self.command.copy_from_slice(command);

@@ -10,7 +10,10 @@
 //!   `kdtree` crate, the default until it was measured slower than ours;
 //! - [`IndexKind::BruteForce`], a linear scan, exact and allocation-free.
 //!
-//! All are exact, so a run's results do not depend on the choice.
+//! All answer [`NeighbourIndex::nearest`] exactly. Only babble's tree can
+//! answer approximately ([`Approximation`]), which the arm's Jacobian asks for
+//! by default; with `reaching.approximation = 0` and `reaching.max_leaves = 0`
+//! a run's results do not depend on the choice.
 
 use serde::{Deserialize, Serialize};
 
@@ -21,6 +24,25 @@ use crate::space::distance2;
 pub struct Neighbour {
     pub id: usize,
     pub dist2: f64,
+}
+
+/// How far a search may depart from the exact k nearest neighbours, for speed.
+/// Exact indexes ignore it.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Approximation {
+    /// ε ≥ 0: the i-th neighbour returned is at most 1 + ε times as far as the
+    /// exact i-th (0: exact).
+    pub epsilon: f64,
+    /// The k-d tree reads at most this many leaves (buckets of up to 32
+    /// samples) per search, more only while it has found fewer than k points
+    /// (`usize::MAX`: no limit). This bounds the cost of a search however
+    /// large the memory grows; the answer is then the best k of the leaves
+    /// read, nearest leaves first, with no distance guarantee.
+    pub max_leaves: usize,
+}
+
+impl Approximation {
+    pub const EXACT: Self = Self { epsilon: 0.0, max_leaves: usize::MAX };
 }
 
 /// Which index a memory uses.
@@ -44,10 +66,9 @@ pub trait NeighbourIndex: Send + Sync {
     fn nearest(&self, query: &[f64], k: usize, out: &mut Vec<Neighbour>);
     /// [`Self::nearest`], given `bound` ≥ the squared distance of the k-th
     /// nearest point (from points the caller already knows), which lets the
-    /// search skip more of the index, and allowed to be (1 + `approximation`)-
-    /// approximate: the i-th neighbour returned at most 1 + ε times as far as
-    /// the exact i-th. Exact indexes ignore both, and answer exactly.
-    fn nearest_within(&self, query: &[f64], k: usize, bound: f64, approximation: f64, out: &mut Vec<Neighbour>) {
+    /// search skip more of the index, and allowed the `approximation`. Exact
+    /// indexes ignore both, and answer exactly.
+    fn nearest_within(&self, query: &[f64], k: usize, bound: f64, approximation: Approximation, out: &mut Vec<Neighbour>) {
         let _ = (bound, approximation);
         self.nearest(query, k, out);
     }

@@ -20,13 +20,20 @@
 //! far as the exact i-th. In 15-D this is what makes the search cheap
 //! (docs/benchmarks.md); `reaching.approximation` sets ε for the arm.
 //!
+//! A search can also stop after a number of leaves (Muja & Lowe's "checks",
+//! here in a depth-first, nearer-child-first order). With ε alone the leaves
+//! a search reads still grow with the memory, as n^0.75 in a 15-DOF
+//! SAGG-RIAC run with ε = 1 (22 a search at 200 000 steps, 124 at 2 000 000;
+//! counted in session 5), so a cap is what keeps the cost of a micro-action
+//! from growing with the memory; `reaching.max_leaves` sets it for the arm.
+//!
 //! Each full bucket is split at the median of its widest axis. A bucket whose
 //! points are all equal is never split; it just grows, which is what a memory
 //! that keeps returning to the same posture needs. The tree is never
 //! rebalanced: rebuilding it balanced at doubling sizes was measured to make
 //! the learner's searches visit more leaves, not fewer.
 
-use super::index::{Neighbour, NeighbourIndex, offer};
+use super::index::{Approximation, Neighbour, NeighbourIndex, offer};
 
 /// Points per leaf before it is split (not tuned).
 const BUCKET: usize = 32;
@@ -111,23 +118,44 @@ impl KdTree {
         self.nodes[at] = Node::Split { axis: axis as u32, value, below: below_node, above: below_node + 1 };
     }
 
+    /// [`NeighbourIndex::nearest_within`], returning the number of leaves it
+    /// read (for tests and benchmarks).
+    pub fn nearest_counted(&self, query: &[f64], k: usize, bound: f64, approximation: Approximation, out: &mut Vec<Neighbour>) -> usize {
+        out.clear();
+        if k == 0 || self.len == 0 {
+            return 0;
+        }
+        assert_eq!(query.len(), self.dims, "query of the index's dimension");
+        let e = approximation.epsilon;
+        let b = Bounds { bound, shrink: (1.0 + e) * (1.0 + e), max_leaves: approximation.max_leaves };
+        let mut read = 0;
+        if self.dims <= STACK_DIMS {
+            let mut off = [0.0; STACK_DIMS];
+            self.search(0, query, k, b, 0.0, &mut off[..self.dims], &mut read, out);
+        } else {
+            self.search(0, query, k, b, 0.0, &mut vec![0.0; self.dims], &mut read, out);
+        }
+        read
+    }
+
     /// Depth first, nearer child first. `rd` is the squared distance from the
     /// query to this node's cell, `off[a]` its part along axis a; a cell or box
     /// is skipped when `rd · shrink` could not beat the k-th found
-    /// (`shrink` = (1 + ε)², 1 when exact).
+    /// (`shrink` = (1 + ε)², 1 when exact), or when k were found and `read`,
+    /// the leaves read so far, reached the cap.
     #[allow(clippy::too_many_arguments)]
-    fn search(&self, at: usize, q: &[f64], k: usize, b: Bounds, rd: f64, off: &mut [f64], out: &mut Vec<Neighbour>) {
+    fn search(&self, at: usize, q: &[f64], k: usize, b: Bounds, rd: f64, off: &mut [f64], read: &mut usize, out: &mut Vec<Neighbour>) {
         match self.nodes[at] {
             Node::Split { axis, value, below, above } => {
                 let axis = axis as usize;
                 let diff = q[axis] - value;
                 let (near, far) = if diff < 0.0 { (below, above) } else { (above, below) };
-                self.search(near as usize, q, k, b, rd, off, out);
+                self.search(near as usize, q, k, b, rd, off, read, out);
                 let old = off[axis];
                 let far_rd = rd - old * old + diff * diff;
-                if visit_cell(far_rd, out, k, b) {
+                if visit_cell(far_rd, out, k, b, *read) {
                     off[axis] = diff;
-                    self.search(far as usize, q, k, b, far_rd, off, out);
+                    self.search(far as usize, q, k, b, far_rd, off, read, out);
                     off[axis] = old;
                 }
             }
@@ -143,9 +171,10 @@ impl KdTree {
                     let e = if x < l { l - x } else if x > h { x - h } else { 0.0 };
                     to_box += e * e;
                 }
-                if !visit_cell(to_box, out, k, b) {
+                if !visit_cell(to_box, out, k, b, *read) {
                     return;
                 }
+                *read += 1;
                 for (id, p) in leaf.ids.iter().zip(leaf.points.chunks_exact(dims)) {
                     let limit = if out.len() == k { out[k - 1].dist2 } else { b.bound };
                     // Partial distance: stop summing once past the limit.
@@ -173,15 +202,16 @@ impl KdTree {
 struct Bounds {
     bound: f64,
     shrink: f64,
+    max_leaves: usize,
 }
 
 /// Whether a cell or box at squared distance `rd` may hold one of the k
-/// best: ε-approximate against the k-th found once there are k; exact
-/// against the caller's bound before (scaling that too could leave fewer
-/// than k found).
+/// best: ε-approximate against the k-th found once there are k, and only
+/// while fewer than `max_leaves` leaves were `read`; exact against the
+/// caller's bound before (scaling that too could leave fewer than k found).
 #[inline]
-fn visit_cell(rd: f64, out: &[Neighbour], k: usize, b: Bounds) -> bool {
-    if out.len() == k { rd * b.shrink < out[k - 1].dist2 } else { rd <= b.bound }
+fn visit_cell(rd: f64, out: &[Neighbour], k: usize, b: Bounds, read: usize) -> bool {
+    if out.len() == k { read < b.max_leaves && rd * b.shrink < out[k - 1].dist2 } else { rd <= b.bound }
 }
 
 /// Whether a point at squared distance `d2` can still enter the k best:
@@ -228,22 +258,11 @@ impl NeighbourIndex for KdTree {
     }
 
     fn nearest(&self, query: &[f64], k: usize, out: &mut Vec<Neighbour>) {
-        self.nearest_within(query, k, f64::INFINITY, 0.0, out);
+        self.nearest_within(query, k, f64::INFINITY, Approximation::EXACT, out);
     }
 
-    fn nearest_within(&self, query: &[f64], k: usize, bound: f64, approximation: f64, out: &mut Vec<Neighbour>) {
-        out.clear();
-        if k == 0 || self.len == 0 {
-            return;
-        }
-        assert_eq!(query.len(), self.dims, "query of the index's dimension");
-        let b = Bounds { bound, shrink: (1.0 + approximation) * (1.0 + approximation) };
-        if self.dims <= STACK_DIMS {
-            let mut off = [0.0; STACK_DIMS];
-            self.search(0, query, k, b, 0.0, &mut off[..self.dims], out);
-        } else {
-            self.search(0, query, k, b, 0.0, &mut vec![0.0; self.dims], out);
-        }
+    fn nearest_within(&self, query: &[f64], k: usize, bound: f64, approximation: Approximation, out: &mut Vec<Neighbour>) {
+        self.nearest_counted(query, k, bound, approximation, out);
     }
 
     fn heap_bytes(&self) -> usize {
@@ -294,10 +313,10 @@ mod tests {
                     // The previous answer's farthest point, seen from q, bounds the search.
                     if previous.len() == 20 {
                         let bound = previous.iter().map(|n| distance2(&points[n.id], &q)).fold(0.0, f64::max);
-                        tree.nearest_within(&q, 20, bound, 0.0, &mut got);
+                        tree.nearest_within(&q, 20, bound, Approximation::EXACT, &mut got);
                         assert_eq!(ids(&got), ids(&want), "dims {dims}, bounded query {t}");
                         // A bound of exactly the 20th distance is still enough.
-                        tree.nearest_within(&q, 20, want[19].dist2, 0.0, &mut got);
+                        tree.nearest_within(&q, 20, want[19].dist2, Approximation::EXACT, &mut got);
                         assert_eq!(ids(&got), ids(&want), "dims {dims}, tight bound {t}");
                     }
                     previous.clone_from(&want);
@@ -331,7 +350,7 @@ mod tests {
             for eps in [0.0, 0.5, 1.0, 3.0] {
                 // Also bounded, as the learner asks: by the exact 20th distance.
                 for bound in [f64::INFINITY, want[19].dist2] {
-                    tree.nearest_within(&q, 20, bound, eps, &mut got);
+                    tree.nearest_within(&q, 20, bound, Approximation { epsilon: eps, max_leaves: usize::MAX }, &mut got);
                     assert_eq!(got.len(), 20);
                     for (g, w) in got.iter().zip(&want) {
                         assert!(g.dist2 <= (1.0 + eps) * (1.0 + eps) * w.dist2 * (1.0 + 1e-12), "ε {eps}: {g:?} vs {w:?}");
@@ -345,6 +364,54 @@ mod tests {
             }
         }
         assert!(inexact > 0, "an approximate search that is always exact saves nothing");
+    }
+
+    /// A search capped at m leaves reads at most m once it holds k points (it
+    /// reads on only to find k), returns k points at their true distances,
+    /// nearest first, never nearer than the exact k-th; uncapped it is exact.
+    #[test]
+    fn leaf_cap_bounds_the_leaves_read() {
+        let dims = 15;
+        let mut rng = crate::Rng::seed_from_u64(5);
+        let (mut tree, mut scan) = (KdTree::new(dims), BruteForce::new(dims));
+        let mut points = Vec::new();
+        let mut walk = vec![0.0; dims];
+        for t in 0..20_000 {
+            if t % 300 == 0 {
+                walk.fill(0.0);
+            }
+            walk.iter_mut().for_each(|x| *x += rng.random_range(-0.01..0.01));
+            tree.insert(&walk);
+            scan.insert(&walk);
+            points.push(walk.clone());
+        }
+        let capped = |m| Approximation { epsilon: 0.0, max_leaves: m };
+        let (mut want, mut got) = (Vec::new(), Vec::new());
+        let (mut binding, mut inexact) = (0, 0);
+        for _ in 0..200 {
+            let q: Vec<f64> = (0..dims).map(|_| rng.random_range(-0.1..0.1)).collect();
+            scan.nearest(&q, 20, &mut want);
+            let all = tree.nearest_counted(&q, 20, f64::INFINITY, Approximation::EXACT, &mut got);
+            assert_eq!(ids(&got), ids(&want));
+            // With a cap of 1 the search stops as soon as it holds k: the
+            // leaves it needs to fill k, whatever the cap.
+            let fill = tree.nearest_counted(&q, 20, f64::INFINITY, capped(1), &mut got);
+            for m in [1, 2, 8] {
+                let read = tree.nearest_counted(&q, 20, f64::INFINITY, capped(m), &mut got);
+                assert!(read <= m.max(fill), "cap {m}: read {read}, fill {fill}");
+                assert_eq!(got.len(), 20);
+                for (i, n) in got.iter().enumerate() {
+                    assert_eq!(n.dist2, distance2(&points[n.id], &q));
+                    assert!(i == 0 || got[i - 1].dist2 <= n.dist2);
+                }
+                assert!(got[19].dist2 >= want[19].dist2);
+                if read < all && ids(&got) != ids(&want) {
+                    inexact += 1;
+                }
+            }
+            binding += usize::from(all > 8);
+        }
+        assert!(binding > 0 && inexact > 0, "the cap never bound ({binding}) or never changed the answer ({inexact})");
     }
 
     /// A bucket of equal points is not split, and still answers.

@@ -11,7 +11,7 @@ pub mod kd_tree;
 mod cursor;
 
 pub use cursor::NeighbourCursor;
-pub use index::{IndexKind, Neighbour, NeighbourIndex};
+pub use index::{Approximation, IndexKind, Neighbour, NeighbourIndex};
 
 /// Append-only sample store with a nearest-neighbour index over the keys.
 pub struct Memory {
@@ -72,11 +72,11 @@ impl Memory {
         self.index.nearest(key, k, out);
     }
 
-    /// [`Self::nearest`], (1 + `approximation`)-approximate where the index
-    /// can be (see [`NeighbourIndex::nearest_within`]), and faster when
+    /// [`Self::nearest`], within the `approximation` where the index can be
+    /// approximate (see [`Approximation`]), and faster when
     /// `hints` holds k distinct samples near `key` (the neighbours of a nearby
     /// earlier query, say): the farthest of them bounds the search.
-    pub fn nearest_hinted(&self, key: &[f64], k: usize, approximation: f64, hints: &[Neighbour], out: &mut Vec<Neighbour>) {
+    pub fn nearest_hinted(&self, key: &[f64], k: usize, approximation: Approximation, hints: &[Neighbour], out: &mut Vec<Neighbour>) {
         let bound = if k > 0 && hints.len() >= k {
             hints[..k].iter().map(|h| crate::space::distance2(self.key(h.id), key)).fold(0.0, f64::max)
         } else {
