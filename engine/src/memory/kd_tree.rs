@@ -286,6 +286,24 @@ mod tests {
         v.iter().map(|n| n.id).collect()
     }
 
+    /// 20 000 points of random walks that restart from the origin every 300
+    /// steps, in a tree and a linear scan (and as a list).
+    fn walks_from_rest(dims: usize, rng: &mut crate::Rng) -> (KdTree, BruteForce, Vec<Vec<f64>>) {
+        let (mut tree, mut scan) = (KdTree::new(dims), BruteForce::new(dims));
+        let mut points = Vec::new();
+        let mut walk = vec![0.0; dims];
+        for t in 0..20_000 {
+            if t % 300 == 0 {
+                walk.fill(0.0);
+            }
+            walk.iter_mut().for_each(|x| *x += rng.random_range(-0.01..0.01));
+            tree.insert(&walk);
+            scan.insert(&walk);
+            points.push(walk.clone());
+        }
+        (tree, scan, points)
+    }
+
     /// Random walks from the origin, the shape of the arm's memory: every
     /// query, plain or bounded by the previous answer, gives what a linear
     /// scan gives, in the same order.
@@ -332,16 +350,7 @@ mod tests {
     fn approximate_search_keeps_its_guarantee() {
         let dims = 15;
         let mut rng = crate::Rng::seed_from_u64(4);
-        let (mut tree, mut scan) = (KdTree::new(dims), BruteForce::new(dims));
-        let mut walk = vec![0.0; dims];
-        for t in 0..20_000 {
-            if t % 300 == 0 {
-                walk.fill(0.0);
-            }
-            walk.iter_mut().for_each(|x| *x += rng.random_range(-0.01..0.01));
-            tree.insert(&walk);
-            scan.insert(&walk);
-        }
+        let (tree, scan, _) = walks_from_rest(dims, &mut rng);
         let (mut want, mut got) = (Vec::new(), Vec::new());
         let mut inexact = 0;
         for _ in 0..300 {
@@ -373,18 +382,7 @@ mod tests {
     fn leaf_cap_bounds_the_leaves_read() {
         let dims = 15;
         let mut rng = crate::Rng::seed_from_u64(5);
-        let (mut tree, mut scan) = (KdTree::new(dims), BruteForce::new(dims));
-        let mut points = Vec::new();
-        let mut walk = vec![0.0; dims];
-        for t in 0..20_000 {
-            if t % 300 == 0 {
-                walk.fill(0.0);
-            }
-            walk.iter_mut().for_each(|x| *x += rng.random_range(-0.01..0.01));
-            tree.insert(&walk);
-            scan.insert(&walk);
-            points.push(walk.clone());
-        }
+        let (tree, scan, points) = walks_from_rest(dims, &mut rng);
         let capped = |m| Approximation { epsilon: 0.0, max_leaves: m };
         let (mut want, mut got) = (Vec::new(), Vec::new());
         let (mut binding, mut inexact) = (0, 0);
