@@ -47,7 +47,8 @@ pub struct ReachingParams {
     /// leaves (buckets of up to 32 samples), which keeps the cost of a
     /// micro-action from growing with the memory (0: no limit). Default 32:
     /// at 200 000 steps of the 15-DOF arm an uncapped search reads 22 on
-    /// average, so the cap changes little there (docs/benchmarks.md).
+    /// average, so the cap changes little there (docs/benchmarks.md). In
+    /// 30-D it binds far more and costs accuracy: the arm30 presets set 0.
     pub max_leaves: usize,
     /// Largest joint move of one micro-action (rad): the arm's speed limit.
     /// Larger commands are scaled down, keeping their direction.
