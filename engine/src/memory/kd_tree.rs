@@ -119,7 +119,7 @@ impl KdTree {
     }
 
     /// [`NeighbourIndex::nearest_within`], returning the number of leaves it
-    /// read (for tests and benchmarks).
+    /// read (the tests check the leaf cap with it).
     pub fn nearest_counted(&self, query: &[f64], k: usize, bound: f64, approximation: Approximation, out: &mut Vec<Neighbour>) -> usize {
         out.clear();
         if k == 0 || self.len == 0 {
