@@ -23,7 +23,8 @@ fn config(strategy: &str, dofs: usize, steps: u64, index: &str, every: u64, body
     toml::from_str(&text).expect("bench config")
 }
 
-/// A shipped preset, as `babble run --preset NAME` reads it, without evaluations.
+/// A shipped preset, as `babble run --preset NAME` reads it, evaluating only
+/// at its first and last step (none with [`learning_only`]).
 fn preset(name: &str, steps: u64) -> Config {
     let path = format!("{}/../assets/presets/{name}.toml", env!("CARGO_MANIFEST_DIR"));
     let text = std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{path}: {e}"));
@@ -47,12 +48,19 @@ fn peak_rss_mib() -> f64 {
         .map_or(f64::NAN, |kb| kb / 1024.0)
 }
 
-/// Runs a whole run, returning (seconds, steps).
-fn time_run(config: Config) -> (f64, u64) {
+/// Runs a whole run, evaluating on `test_goals` as its config says, returning
+/// (seconds, steps).
+fn time_run(config: Config, test_goals: Vec<Vec<f64>>) -> (f64, u64) {
     let start = Instant::now();
-    let mut run = Run::new(config, test_goals()).expect("valid");
+    let mut run = Run::new(config, test_goals).expect("valid");
     for _ in run.by_ref() {}
     (start.elapsed().as_secs_f64(), run.steps())
+}
+
+/// [`time_run`] without test goals: a run evaluates at its first and last
+/// step even when `evaluation.every` is 0, and with no goals those cost nothing.
+fn learning_only(config: Config) -> (f64, u64) {
+    time_run(config, Vec::new())
 }
 
 /// A SAGG-RIAC learner driven for `steps` micro-actions, without evaluations.
@@ -179,7 +187,7 @@ fn scaling_section() {
             let mut c = preset("arm15-sagg-riac", steps);
             c.reaching.approximation = eps;
             c.reaching.max_leaves = leaves;
-            let (secs, done) = time_run(c);
+            let (secs, done) = learning_only(c);
             println!(
                 "| {eps} | {leaves} | {done} | {secs:.2} | {:.0} | {:.2} | {:.0} |",
                 done as f64 / secs,
@@ -205,7 +213,7 @@ fn growth_section() {
     for cap in caps {
         let mut c = preset("arm15-sagg-riac", *marks.last().expect("a mark"));
         c.reaching.max_leaves = cap;
-        let mut run = Run::new(c, test_goals()).expect("valid");
+        let mut run = Run::new(c, Vec::new()).expect("valid");
         let (mut cells, mut next) = (Vec::new(), 0);
         let (mut t0, mut s0) = (Instant::now(), 0);
         while next < marks.len() {
@@ -221,14 +229,17 @@ fn growth_section() {
 }
 
 fn eval_section() {
-    println!("\n## Evaluations (15-DOF SAGG-RIAC, 200 000 steps, 100 test goals)\n");
+    println!("\n## Evaluations (preset arm15-sagg-riac, 200 000 steps, 100 test goals)\n");
     println!("| evaluation every | evaluations | seconds | share of the run |");
     println!("|---|---|---|---|");
-    let (base, _) = time_run(config("sagg-riac", 15, 200_000, "kd-tree", 0, "arm"));
+    let (base, _) = learning_only(preset("arm15-sagg-riac", 200_000));
     for every in [0u64, 20_000, 10_000] {
-        let (secs, _) = if every == 0 { (base, 0) } else { time_run(config("sagg-riac", 15, 200_000, "kd-tree", every, "arm")) };
+        let mut c = preset("arm15-sagg-riac", 200_000);
+        c.evaluation.every = every;
+        let (secs, _) = time_run(c, test_goals());
         let evals = 200_000u64.checked_div(every).map_or(2, |n| n + 1);
-        println!("| {} | {evals} | {secs:.2} | {:.0} % |", if every == 0 { "end only".into() } else { every.to_string() }, 100.0 * (secs - base).max(0.0) / secs);
+        let label = if every == 0 { "first and last step only".into() } else { every.to_string() };
+        println!("| {label} | {evals} | {secs:.2} | {:.0} % |", 100.0 * (secs - base).max(0.0) / secs);
     }
 }
 
@@ -237,7 +248,7 @@ fn episodic_section() {
     println!("| strategy | experimentations | seconds | per second |");
     println!("|---|---|---|---|");
     for s in ["sagg-riac", "sagg-random", "actuator-random"] {
-        let (secs, done) = time_run(config(s, 15, 100_000, "kd-tree", 0, "episodic-arm"));
+        let (secs, done) = learning_only(config(s, 15, 100_000, "kd-tree", 0, "episodic-arm"));
         println!("| {s} | {done} | {secs:.2} | {:.0} |", done as f64 / secs);
     }
 }
@@ -267,7 +278,7 @@ fn maturation_section() {
                 let base = format!(
                     "strategy = \"{strategy}\"\nsteps = {steps}\nseed = 1\n[arm]\ndofs = 15\n[evaluation]\nevery = 0\n{extra}"
                 );
-                time_run(toml::from_str(&base).expect("bench config")).0
+                learning_only(toml::from_str(&base).expect("bench config")).0
             })
             .collect();
         times.sort_by(f64::total_cmp);
