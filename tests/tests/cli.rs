@@ -381,6 +381,22 @@ fn compare_writes_table_curves_and_figures() {
     assert_same_run_files(&one, &single, "compare's run differs from `babble run`'s");
 }
 
+/// `--first-seed` moves the whole seed range: held-out seeds for tuning.
+#[test]
+fn compare_runs_the_seed_range_from_first_seed() {
+    let tmp = TempDir::new("compare-seeds");
+    let out = tmp.join("cmp");
+    let o = out.to_str().unwrap();
+    ok(&tmp.0, &["compare", "--strategies", "sagg-riac", "--dofs", "7", "--seeds", "2", "--first-seed", "11", "--steps", "500", "--out", o, "-q"]);
+    let (_, rows) = read_csv(&out.join("runs.csv"));
+    let seeds: BTreeSet<String> = rows.iter().map(|r| r[2].clone()).collect();
+    assert_eq!(seeds, ["11", "12"].map(String::from).into(), "{rows:?}");
+    assert!(out.join("runs/arm7-sagg-riac-s11").is_dir() && !out.join("runs/arm7-sagg-riac-s1").exists());
+    assert!(out.join("fig6-goals-7dof.png").is_file(), "Fig. 6 is drawn from the first seed of the range");
+    let err = fails(&tmp.0, &["compare", "--dofs", "7", "--seeds", "2", "--first-seed", &u64::MAX.to_string(), "--out", o, "-q"]);
+    assert!(err.contains("--first-seed"), "{err}");
+}
+
 #[test]
 fn compare_refuses_unknown_strategy_and_missing_presets() {
     let tmp = TempDir::new("compare-bad");

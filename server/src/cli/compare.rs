@@ -29,9 +29,13 @@ pub struct CompareArgs {
     /// Arm sizes, comma-separated.
     #[arg(long, value_delimiter = ',', default_value = "7,15,30")]
     pub dofs: Vec<usize>,
-    /// Number of seeds (1..=N) per strategy and DOF.
+    /// Number of seeds per strategy and DOF: --first-seed and the N − 1 after it.
     #[arg(long, default_value_t = 5)]
     pub seeds: u64,
+    /// The first seed of the range (tune on 11–15, say, and report on 1–5,
+    /// so that what was chosen is not judged on the seeds it was chosen on).
+    #[arg(long, default_value_t = 1, value_name = "S")]
+    pub first_seed: u64,
     /// Step budget of every run (default: the presets').
     #[arg(long)]
     pub steps: Option<u64>,
@@ -88,12 +92,15 @@ pub fn main(args: CompareArgs) -> Result<()> {
     if args.seeds == 0 {
         bail!("--seeds must be at least 1");
     }
+    let Some(last_seed) = args.first_seed.checked_add(args.seeds - 1) else {
+        bail!("--first-seed {} with --seeds {} passes the largest seed", args.first_seed, args.seeds);
+    };
     let mut cells = Vec::new();
     let mut configs = Vec::new();
     for &dofs in &args.dofs {
         for strategy in &args.strategies {
             let preset = args.template.replace("{dofs}", &dofs.to_string()).replace("{strategy}", strategy);
-            for seed in 1..=args.seeds {
+            for seed in args.first_seed..=last_seed {
                 let mut o = vec![format!("seed={seed}")];
                 if let Some(steps) = args.steps {
                     o.push(format!("steps={steps}"));
@@ -138,10 +145,10 @@ pub fn main(args: CompareArgs) -> Result<()> {
     bar.finish_and_clear();
     let secs = started.elapsed().as_secs_f64();
     let mut report = Report::new(&cells, &outcomes);
-    report.markdown.push_str(&plot_reached(&args.out, &cells)?);
+    report.markdown.push_str(&plot_reached(&args.out, &cells, args.first_seed)?);
     report.write(&args.out)?;
     plot_curves(&args.out, &report)?;
-    plot_histograms(&args.out, &cells)?;
+    plot_histograms(&args.out, &cells, args.first_seed)?;
     if !args.quiet {
         print!("{}", report.markdown);
     }
@@ -317,8 +324,8 @@ fn plot_curves(out: &Path, report: &Report) -> Result<()> {
 /// Fig. 6: for the first seed of SAGG-RIAC (and of McSAGG-RIAC and its
 /// variants) at each DOF, the goal histogram in four windows of the goal
 /// sequence, with the leaves at the end of each window.
-fn plot_histograms(out: &Path, cells: &[Cell]) -> Result<()> {
-    for c in cells.iter().filter(|c| c.seed == 1) {
+fn plot_histograms(out: &Path, cells: &[Cell], first_seed: u64) -> Result<()> {
+    for c in cells.iter().filter(|c| c.seed == first_seed) {
         let stem = match c.strategy.as_str() {
             "sagg-riac" => format!("fig6-goals-{}dof", c.dofs),
             s if s.starts_with("mcsagg") => format!("fig6-goals-{s}-{}dof", c.dofs),
@@ -334,7 +341,7 @@ fn plot_histograms(out: &Path, cells: &[Cell]) -> Result<()> {
 /// histograms over [−10, 10]², the chapter's estimate of the reachable area —
 /// and, for every run, how far it got. Returns a Markdown section for
 /// compare.md (empty without such runs).
-fn plot_reached(out: &Path, cells: &[Cell]) -> Result<String> {
+fn plot_reached(out: &Path, cells: &[Cell], first_seed: u64) -> Result<String> {
     let mut windows = Vec::new();
     let mut extents: BTreeMap<(usize, String), Vec<Extent>> = BTreeMap::new();
     for c in cells {
@@ -352,7 +359,7 @@ fn plot_reached(out: &Path, cells: &[Cell]) -> Result<String> {
             reached.push([row[u].parse::<f64>()?, row[v].parse::<f64>()?, row[t].parse::<f64>()?]);
         }
         extents.entry((c.dofs, c.strategy.clone())).or_default().push(Extent::of(&reached));
-        if c.seed == 1 {
+        if c.seed == first_seed {
             windows.push(HistogramWindow { title: c.strategy.clone(), goals: reached.iter().map(|r| [r[0], r[1]]).collect(), regions: Vec::new() });
         }
     }
@@ -362,7 +369,7 @@ fn plot_reached(out: &Path, cells: &[Cell]) -> Result<String> {
     if !windows.is_empty() {
         plots::goal_histogram(
             &out.join("fig14-reached"),
-            "Reached (u, v), seed 1 (Fig. 14)",
+            &format!("Reached (u, v), seed {first_seed} (Fig. 14)"),
             [[-10.0, 10.0], [-10.0, 10.0]],
             &windows,
             None,
