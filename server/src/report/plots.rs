@@ -441,7 +441,10 @@ struct ErrorCurves<'a> {
 impl Figure for ErrorCurves<'_> {
     fn size(&self) -> (u32, u32) {
         let (w, h) = CURVE_PANEL_SIZE;
-        (w * self.panels.len() as u32, h + 50)
+        // Wide enough for the title too: one panel alone is narrower than
+        // compare's title (about 0.6 em a character, with a margin).
+        let title = (self.title.chars().count() as f64 * 0.6 * TITLE_SIZE as f64) as u32 + 40;
+        ((w * self.panels.len() as u32).max(title), h + 50)
     }
 
     fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<()>
