@@ -44,8 +44,9 @@ pub struct ReachingParams {
     /// (0: exact). In 15-D an exact search costs most of a micro-action.
     pub approximation: f64,
     /// With the k-d tree, the neighbour search reads at most this many of its
-    /// leaves (buckets of up to 32 samples), which keeps the cost of a
-    /// micro-action from growing with the memory (0: no limit). Default 32:
+    /// leaves (buckets of up to 32 samples) once it holds `neighbours`, which
+    /// slows, but does not stop, the growth of a micro-action's cost with the
+    /// memory (0: no limit). Default 32:
     /// at 200 000 steps of the 15-DOF arm an uncapped search reads 22 on
     /// average, so the cap changes little there (docs/benchmarks.md). In
     /// 30-D it binds far more and costs accuracy: the arm30 presets set 0.

@@ -35,9 +35,10 @@ pub struct Approximation {
     pub epsilon: f64,
     /// The k-d tree reads at most this many leaves (buckets of up to 32
     /// samples) per search, more only while it has found fewer than k points
-    /// (`usize::MAX`: no limit). This bounds the cost of a search however
-    /// large the memory grows; the answer is then the best k of the leaves
-    /// read, nearest leaves first, with no distance guarantee.
+    /// (`usize::MAX`: no limit). It limits the leaves read once k are held,
+    /// not the whole search (see [`super::kd_tree`]); the answer is then the
+    /// best k of the leaves read, nearest leaves first, with no distance
+    /// guarantee.
     pub max_leaves: usize,
 }
 

@@ -24,8 +24,11 @@
 //! here in a depth-first, nearer-child-first order). With ε alone the leaves
 //! a search reads still grow with the memory, as n^0.75 in a 15-DOF
 //! SAGG-RIAC run with ε = 1 (22 a search at 200 000 steps, 124 at 2 000 000;
-//! counted in session 5), so a cap is what keeps the cost of a micro-action
-//! from growing with the memory; `reaching.max_leaves` sets it for the arm.
+//! counted in session 5); the cap limits them, and `reaching.max_leaves`
+//! sets it for the arm. It does not bound the whole search: the leaves read
+//! before k points are held, and those reached but skipped on their box,
+//! still grow (about n^0.5 tree nodes a search; docs/benchmarks.md, where a
+//! search that bounds them all is measured to learn worse).
 //!
 //! Each full bucket is split at the median of its widest axis. A bucket whose
 //! points are all equal is never split; it just grows, which is what a memory
