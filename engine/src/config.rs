@@ -191,6 +191,10 @@ impl Config {
         at_least("evaluation.timeout", self.evaluation.timeout.into(), 1)?;
         at_least("regions.g_max", self.regions.g_max as u64, 2)?;
         at_least("regions.zeta", self.regions.zeta as u64, 2)?;
+        let w = self.regions.mean_weight;
+        if !(w.is_finite() && (0.0..=1000.0).contains(&w)) {
+            return Err(err("regions.mean_weight", format!("{w} must be a number in [0, 1000] (0: the chapter's split)")));
+        }
         self.modes.validate().map_err(|e| match e {
             ModeError::OutOfRange { field, .. } => err(&format!("modes.{field}"), e.to_string()),
             ModeError::Sum { .. } => err("modes", e.to_string()),
@@ -256,6 +260,11 @@ mod tests {
         let mut c = base();
         c.steps = 0;
         assert_eq!(c.validate().unwrap_err().field, "steps");
+        let mut c = base();
+        c.regions.mean_weight = f64::NAN;
+        assert_eq!(c.validate().unwrap_err().field, "regions.mean_weight");
+        c.regions.mean_weight = -1.0;
+        assert_eq!(c.validate().unwrap_err().field, "regions.mean_weight");
         let unknown = toml::from_str::<Config>("strategy = \"sagg-riac\"\nsteps = 1\nstepz = 3\n");
         assert!(unknown.unwrap_err().to_string().contains("stepz"));
         let negative = toml::from_str::<Config>("strategy = \"sagg-riac\"\nsteps = -5\n");

@@ -259,7 +259,7 @@ mod tests {
     #[test]
     fn mode_and_region_frequencies() {
         let space = Bounds::new(vec![[0.0, 10.0]]);
-        let mut tree = RegionTree::new(space.clone(), RegionParams { g_max: 4, zeta: 4, candidate_cuts: 0 });
+        let mut tree = RegionTree::new(space.clone(), RegionParams { g_max: 4, zeta: 4, candidate_cuts: 0, ..Default::default() });
         // The split of the region-tree test: cut at 5, left improving, right flat.
         for (x, v) in [(1.0, -1.0), (9.0, -0.5), (2.0, -0.8), (8.0, -0.5), (1.5, -0.1), (6.0, -1.0)] {
             tree.add(&[x], v, 0);

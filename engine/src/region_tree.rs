@@ -31,11 +31,19 @@ pub struct RegionParams {
     /// 22–38 % of SAGG-RIAC's goals in the reachable area against 10–22 % for
     /// every midpoint, and ended with a lower test error on each seed.
     pub candidate_cuts: usize,
+    /// w ≥ 0 in the split score |R1|·|R2|·(|interest(R1) − interest(R2)| +
+    /// w·|mean(R1) − mean(R2)|), both over each side's last ζ values (see
+    /// [`choose_cut`]). 0, the default, is the chapter's criterion, under
+    /// which a leaf that straddles the edge of the reachable area is not cut
+    /// along that edge: the reached side (γ ≈ 0) and the failed side
+    /// (γ ≈ min_C) are each uniform, so both have interest 0 and the cut
+    /// scores nothing. The arm's SAGG presets set 3 (docs/arm-comparison.md).
+    pub mean_weight: f64,
 }
 
 impl Default for RegionParams {
     fn default() -> Self {
-        Self { g_max: 50, zeta: 20, candidate_cuts: 7 }
+        Self { g_max: 50, zeta: 20, candidate_cuts: 7, mean_weight: 0.0 }
     }
 }
 
@@ -121,17 +129,26 @@ pub fn interest(values: &[f64], zeta: usize) -> f64 {
     (older - newer).abs() / (2 * half) as f64
 }
 
+/// Mean of a non-empty window (both sides of a candidate cut hold a sample).
+fn mean(values: &[f64]) -> f64 {
+    values.iter().sum::<f64>() / values.len() as f64
+}
+
 /// The best cut of a leaf's samples.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct CutChoice {
     pub dim: usize,
     pub cut: f64,
-    /// |R1|·|R2|·|interest(R1) − interest(R2)|; 0 for the fallback cut.
+    /// |R1|·|R2|·(|interest(R1) − interest(R2)| + w·|mean(R1) − mean(R2)|);
+    /// 0 for the fallback cut.
     pub score: f64,
 }
 
 /// Chooses the cut of a leaf's samples that maximises
-/// |R1|·|R2|·|interest(R1) − interest(R2)| (the R-IAC split criterion).
+/// |R1|·|R2|·|interest(R1) − interest(R2)| (the R-IAC split criterion), plus
+/// `mean_weight`·|R1|·|R2|·|mean(R1) − mean(R2)| when that weight is not 0
+/// ([`RegionParams::mean_weight`]: a term that separates reached from failed
+/// goals, which the interest alone does not).
 ///
 /// Candidates: every dimension, and on each either every midpoint between two
 /// consecutive distinct sample coordinates (`candidate_cuts = 0`; with g_max = 50
@@ -151,6 +168,7 @@ pub fn choose_cut(
     scale: &Bounds,
     zeta: usize,
     candidate_cuts: usize,
+    mean_weight: f64,
 ) -> CutChoice {
     let dims = bounds.dims();
     let n = values.len();
@@ -199,7 +217,11 @@ pub fn choose_cut(
             }
             lower.reverse();
             upper.reverse();
-            let score = (k * (n - k)) as f64 * (interest(&lower, zeta) - interest(&upper, zeta)).abs();
+            let mut separation = (interest(&lower, zeta) - interest(&upper, zeta)).abs();
+            if mean_weight > 0.0 {
+                separation += mean_weight * (mean(&lower) - mean(&upper)).abs();
+            }
+            let score = (k * (n - k)) as f64 * separation;
             if best.is_none_or(|b| score > b.score) {
                 best = Some(CutChoice { dim, cut, score });
             }
@@ -331,7 +353,7 @@ impl RegionTree {
         let dims = self.space.dims();
         let zeta = self.params.zeta;
         let parent = &mut self.regions[id];
-        let choice = choose_cut(&parent.points, &parent.values, &parent.bounds, &self.space, zeta, self.params.candidate_cuts);
+        let choice = choose_cut(&parent.points, &parent.values, &parent.bounds, &self.space, zeta, self.params.candidate_cuts, self.params.mean_weight);
         let points = std::mem::take(&mut parent.points);
         let (lower_box, upper_box) = parent.bounds.split(choice.dim, choice.cut);
         let depth = parent.depth + 1;
@@ -399,7 +421,7 @@ mod tests {
         let space = Bounds::new(vec![[0.0, 100.0], [0.0, 100.0]]);
         let (points, values) = two_interest_layout();
         // Largest left x: i = 38 → 24; smallest right x: i = 1 → 41.
-        let choice = choose_cut(&points, &values, &space, &space, 20, 0);
+        let choice = choose_cut(&points, &values, &space, &space, 20, 0, 0.0);
         assert_eq!(choice.dim, 0);
         assert_eq!(choice.cut, 0.5 * (24.0 + 41.0));
         assert!(choice.score > 0.0);
@@ -411,7 +433,7 @@ mod tests {
     fn evenly_spaced_candidates() {
         let space = Bounds::new(vec![[0.0, 100.0], [0.0, 100.0]]);
         let (points, values) = two_interest_layout();
-        let choice = choose_cut(&points, &values, &space, &space, 20, 3);
+        let choice = choose_cut(&points, &values, &space, &space, 20, 3, 0.0);
         assert_eq!((choice.dim, choice.cut), (0, 25.0));
     }
 
@@ -428,12 +450,31 @@ mod tests {
         (points, values)
     }
 
+    /// A leaf across the edge of what can be reached: goals left of x = 2 are
+    /// reached (γ = 0), those right of it fail (γ = −0.5), in an order that
+    /// leaves every candidate side with interest 0 (each half of its window
+    /// holds as many failures as the other). The chapter's criterion scores
+    /// every cut 0 and halves the box, at 3; with mean_weight = 1 the cut at 2
+    /// scores 4·8·|0 − (−0.5)| = 16 and wins over x = 1 (2·10·0.4 = 8),
+    /// x = 3 (6·6·(0.5 − 1/6) = 12), x = 4 (8·4·0.25 = 8), x = 5 (10·2·0.2 = 4).
+    #[test]
+    fn mean_weight_cuts_reached_from_failed() {
+        let space = Bounds::new(vec![[0.0, 6.0]]);
+        let points: Vec<f64> = [0.5, 2.5, 3.5, 1.5, 4.5, 5.5].repeat(2);
+        let values: Vec<f64> = points.iter().map(|&x| if x < 2.0 { 0.0 } else { -0.5 }).collect();
+        let chapter = choose_cut(&points, &values, &space, &space, 20, 5, 0.0);
+        assert_eq!((chapter.cut, chapter.score), (3.0, 0.0));
+        let weighted = choose_cut(&points, &values, &space, &space, 20, 5, 1.0);
+        assert_eq!(weighted.cut, 2.0);
+        assert!((weighted.score - 16.0).abs() < 1e-12);
+    }
+
     #[test]
     fn split_without_any_difference_halves_the_widest_side() {
         let space = Bounds::new(vec![[0.0, 150.0], [-150.0, 150.0]]);
         let points: Vec<f64> = (0..10).flat_map(|i| [i as f64, i as f64]).collect();
         let values = vec![-1.0; 10];
-        let choice = choose_cut(&points, &values, &space, &space, 20, 0);
+        let choice = choose_cut(&points, &values, &space, &space, 20, 0, 0.0);
         // Both dimensions are at full relative width: the first one is halved.
         assert_eq!((choice.dim, choice.cut, choice.score), (0, 75.0, 0.0));
         let narrow = Bounds::new(vec![[0.0, 75.0], [-150.0, 150.0]]);
@@ -441,13 +482,13 @@ mod tests {
     }
 
     fn choice_dim(b: &Bounds, scale: &Bounds) -> usize {
-        choose_cut(&[1.0, 1.0, 2.0, 2.0], &[-1.0, -1.0], b, scale, 20, 0).dim
+        choose_cut(&[1.0, 1.0, 2.0, 2.0], &[-1.0, -1.0], b, scale, 20, 0, 0.0).dim
     }
 
     #[test]
     fn tree_splits_past_g_max_and_children_inherit_in_order() {
         let space = Bounds::new(vec![[0.0, 10.0]]);
-        let mut tree = RegionTree::new(space, RegionParams { g_max: 4, zeta: 4, candidate_cuts: 0 });
+        let mut tree = RegionTree::new(space, RegionParams { g_max: 4, zeta: 4, candidate_cuts: 0, ..Default::default() });
         // Left half improves, right half stays flat.
         let samples = [(1.0, -1.0), (9.0, -0.5), (2.0, -0.8), (8.0, -0.5), (1.5, -0.1)];
         let mut splits = Vec::new();
@@ -478,7 +519,7 @@ mod tests {
     fn leaves_at_a_context_slice() {
         // 2-D (θ, Δθ): split on θ at 0, then the θ ≥ 0 side on Δθ at 0.
         let space = Bounds::new(vec![[-1.0, 1.0], [-1.0, 1.0]]);
-        let mut tree = RegionTree::new(space, RegionParams { g_max: 1000, zeta: 4, candidate_cuts: 0 });
+        let mut tree = RegionTree::new(space, RegionParams { g_max: 1000, zeta: 4, candidate_cuts: 0, ..Default::default() });
         let s = tree.split(0, 1);
         assert_eq!(s.dim, 0);
         let s2 = tree.split(2, 2);

@@ -273,6 +273,7 @@ fn bad_input_is_answered_with_4xx_naming_the_field_and_the_run_goes_on() {
     s.refused("PATCH", &format!("{p}/params"), r#"{"p1": 0.5, "p2": 0.5}"#, 422, Some("p3"));
     s.refused("PATCH", &format!("{p}/params"), r#"{"p1": -0.5, "p2": 1.0, "p3": 0.5}"#, 422, Some("p1"));
     s.refused("PATCH", &format!("{p}/params"), r#"{"zeta": 1}"#, 422, Some("zeta"));
+    s.refused("PATCH", &format!("{p}/params"), r#"{"mean_weight": -1}"#, 422, Some("mean_weight"));
     s.refused("PATCH", &format!("{p}/params"), r#"{"p4": 1}"#, 422, None);
     s.refused("PATCH", &format!("{p}/params"), r#"{"p1": 0.5,"#, 400, None);
     s.refused("POST", &format!("{p}/speed"), r#"{"steps_per_s": -3}"#, 422, Some("steps_per_s"));
@@ -342,7 +343,7 @@ fn after_a_crash_the_server_lists_earlier_runs_resumes_one_and_replay_reproduces
     s.send("POST", &format!("/api/experiments/{id}/step"), json!({"rounds": 15}));
     s.wait_for(&id, "15 rounds", |e| e["status"] == "paused" && e["rounds"] == 15);
     s.send("POST", &format!("/api/experiments/{id}/goals"), json!({"goals": [[20, 20]]}));
-    s.send("PATCH", &format!("/api/experiments/{id}/params"), json!({"p1": 0.5, "p2": 0.3, "p3": 0.2, "g_max": 30}));
+    s.send("PATCH", &format!("/api/experiments/{id}/params"), json!({"p1": 0.5, "p2": 0.3, "p3": 0.2, "g_max": 30, "mean_weight": 1.5}));
     s.send("POST", &format!("/api/experiments/{id}/speed"), json!({"steps_per_s": 8000}));
     s.send("POST", &format!("/api/experiments/{id}/resume"), json!(null));
     s.wait_for(&done, "the short run to finish", |e| e["status"] == "finished");

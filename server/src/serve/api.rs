@@ -286,6 +286,8 @@ pub struct ParamsPatch {
     pub zeta: Option<usize>,
     /// Candidate cuts per dimension at a split (0: every midpoint).
     pub candidate_cuts: Option<usize>,
+    /// Weight of the children's mean competence in the split score (0: the chapter's).
+    pub mean_weight: Option<f64>,
 }
 
 #[derive(Serialize, ToSchema)]
@@ -324,14 +326,23 @@ pub async fn params(
             return Err(ApiError::invalid(missing, "p1, p2 and p3 are set together (they sum to 1)"));
         }
     }
-    if req.g_max.is_some() || req.zeta.is_some() || req.candidate_cuts.is_some() {
+    if req.g_max.is_some() || req.zeta.is_some() || req.candidate_cuts.is_some() || req.mean_weight.is_some() {
         let Some(mut r) = now.regions else {
-            let field = if req.g_max.is_some() { "g_max" } else if req.zeta.is_some() { "zeta" } else { "candidate_cuts" };
+            let field = if req.g_max.is_some() {
+                "g_max"
+            } else if req.zeta.is_some() {
+                "zeta"
+            } else if req.candidate_cuts.is_some() {
+                "candidate_cuts"
+            } else {
+                "mean_weight"
+            };
             return Err(ApiError::invalid(field, format!("{} has no region tree", e.config.strategy.as_str())));
         };
         r.g_max = req.g_max.unwrap_or(r.g_max);
         r.zeta = req.zeta.unwrap_or(r.zeta);
         r.candidate_cuts = req.candidate_cuts.unwrap_or(r.candidate_cuts);
+        r.mean_weight = req.mean_weight.unwrap_or(r.mean_weight);
         if r.candidate_cuts > 1000 {
             return Err(ApiError::invalid("candidate_cuts", format!("{} must be at most 1000", r.candidate_cuts)));
         }
@@ -339,7 +350,7 @@ pub async fn params(
         actions.push(Action::Regions { params: r });
     }
     if actions.is_empty() {
-        return Err(ApiError::invalid("body", "nothing to change: give p1/p2/p3, g_max, zeta or candidate_cuts"));
+        return Err(ApiError::invalid("body", "nothing to change: give p1/p2/p3, g_max, zeta, candidate_cuts or mean_weight"));
     }
     check.validate().map_err(|err| {
         let field = match err.field.as_str() {
