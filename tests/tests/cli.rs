@@ -351,6 +351,15 @@ fn compare_writes_table_curves_and_figures() {
     for s in ["sagg-riac", "actuator-random"] {
         assert!(table.lines().any(|l| l.starts_with("| 7 |") && l.contains(&format!(" {s} "))), "{s} missing:\n{table}");
     }
+    // The last column: the share of a strategy's own goals in the reachable
+    // area, a number in [0, 1] for SAGG-RIAC; ACTUATOR-Random chooses none.
+    let last_cell = |s: &str| {
+        let row = table.lines().find(|l| l.contains(&format!(" {s} "))).unwrap();
+        row.trim_end_matches('|').rsplit('|').next().unwrap().trim().to_owned()
+    };
+    let share: f64 = last_cell("sagg-riac").split(' ').next().unwrap().parse().expect("a share");
+    assert!((0.0..=1.0).contains(&share), "{table}");
+    assert_eq!(last_cell("actuator-random"), "—", "{table}");
 
     let (header, rows) = read_csv(&out.join("runs.csv"));
     assert_eq!(&header[..4], ["strategy", "dofs", "seed", "steps"]);

@@ -184,6 +184,8 @@ struct Report {
     finals: BTreeMap<(usize, String), Vec<f64>>,
     /// (dofs, strategy) → step → errors over seeds.
     curves: BTreeMap<(usize, String), BTreeMap<u64, Vec<f64>>>,
+    /// (dofs, strategy) → share of own goals in the reachable area, per run.
+    shares: BTreeMap<(usize, String), Vec<f64>>,
     strategies: Vec<String>,
     per_run: String,
     markdown: String,
@@ -193,6 +195,7 @@ impl Report {
     fn new(cells: &[Cell], outcomes: &[Outcome]) -> Self {
         let mut finals: BTreeMap<(usize, String), Vec<f64>> = BTreeMap::new();
         let mut curves: BTreeMap<(usize, String), BTreeMap<u64, Vec<f64>>> = BTreeMap::new();
+        let mut shares: BTreeMap<(usize, String), Vec<f64>> = BTreeMap::new();
         let mut strategies: Vec<String> = Vec::new();
         let mut per_run = String::from("strategy,dofs,seed,steps,final_mean_error,final_median_error,goals,goals_reachable_fraction\n");
         for (c, o) in cells.iter().zip(outcomes) {
@@ -207,6 +210,9 @@ impl Report {
             for p in &o.curve {
                 curves.entry(key.clone()).or_default().entry(p.step).or_default().push(p.mean);
             }
+            if let Some(f) = o.summary.goals_reachable_fraction {
+                shares.entry(key.clone()).or_default().push(f);
+            }
             let _ = writeln!(
                 per_run,
                 "{},{},{},{},{},{},{},{}",
@@ -220,17 +226,22 @@ impl Report {
                 o.summary.goals_reachable_fraction.map_or(String::new(), |f| f.to_string())
             );
         }
-        let mut r = Self { finals, curves, strategies, per_run, markdown: String::new() };
+        let mut r = Self { finals, curves, shares, strategies, per_run, markdown: String::new() };
         r.markdown = r.table();
         r
     }
 
     /// Mean ± sd of the final error per strategy and DOF, Welch's t-test of each
-    /// strategy against the best one, and a one-way ANOVA across strategies.
+    /// strategy against the best one, a one-way ANOVA across strategies, and
+    /// the share of the strategy's own goals that fell in the reachable area
+    /// (mean and range over seeds; "—" where the body has no such area or the
+    /// strategy chooses no goals).
     fn table(&self) -> String {
         let mut dofs: Vec<usize> = self.finals.keys().map(|(d, _)| *d).collect();
         dofs.dedup();
-        let mut md = String::from("| DOF | strategy | n | final test error (mean ± sd) | rank | Welch p vs best |\n|---|---|---|---|---|---|\n");
+        let mut md = String::from(
+            "| DOF | strategy | n | final test error (mean ± sd) | rank | Welch p vs best | own goals in the reachable area (mean, min–max) |\n|---|---|---|---|---|---|---|\n",
+        );
         let mut anovas = String::new();
         for d in dofs {
             let mut rows: Vec<(&String, &Vec<f64>, f64, f64)> = self
@@ -250,7 +261,14 @@ impl Report {
                 } else {
                     welch_t_test(&best, v).map_or("n/a".into(), |t| format!("{:.3}", t.p))
                 };
-                let _ = writeln!(md, "| {d} | {s} | {} | {m:.3} ± {sd:.3} | {} | {p} |", v.len(), rank + 1);
+                let share = match self.shares.get(&(d, (*s).clone())) {
+                    Some(f) if !f.is_empty() => {
+                        let (lo, hi) = f.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), x| (lo.min(*x), hi.max(*x)));
+                        format!("{:.3} ({lo:.2}–{hi:.2})", mean_sd(f).0)
+                    }
+                    _ => "—".to_owned(),
+                };
+                let _ = writeln!(md, "| {d} | {s} | {} | {m:.3} ± {sd:.3} | {} | {p} | {share} |", v.len(), rank + 1);
             }
             let groups: Vec<&[f64]> = rows.iter().map(|r| r.1.as_slice()).collect();
             if let Some(a) = one_way_anova(&groups) {
