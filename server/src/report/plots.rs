@@ -640,7 +640,7 @@ fn heat_cells(
     counts.iter().enumerate().flat_map(move |(i, column)| {
         column.iter().enumerate().map(move |(j, &count)| {
             let (cx, cy) = (x0 + i as f64 * w, y0 + j as f64 * h);
-            let colour = colour_scale(f64::from(count) / f64::from(max_count));
+            let colour = count_colour(f64::from(count) / f64::from(max_count));
             Rectangle::new([(cx, cy), (cx + w, cy + h)], colour.filled())
         })
     })
@@ -685,6 +685,13 @@ fn colour_scale(t: f64) -> RGBColor {
     RGBColor(mix(r0, r1), mix(g0, g1), mix(b0, b1))
 }
 
+/// Colour of a cell holding `fraction` of the fullest cell's goals: on a
+/// square-root scale, because a few cells by the rest hand hold tens of goals
+/// each, and on a linear scale every other cell looked empty.
+fn count_colour(fraction: f64) -> RGBColor {
+    colour_scale(fraction.max(0.0).sqrt())
+}
+
 /// Vertical colour scale from 0 to `max_count` goals per cell, sized to
 /// line up with the first row of windows (`window_height` pixels).
 fn draw_colour_bar<DB: DrawingBackend>(
@@ -719,7 +726,7 @@ where
             f64::from(k) / f64::from(STEPS),
             f64::from(k + 1) / f64::from(STEPS),
         );
-        let colour = colour_scale((lo + hi) / 2.0);
+        let colour = count_colour((lo + hi) / 2.0);
         Rectangle::new([(0.0, lo * top), (1.0, hi * top)], colour.filled())
     }))?;
     Ok(())
