@@ -326,17 +326,15 @@ pub async fn params(
             return Err(ApiError::invalid(missing, "p1, p2 and p3 are set together (they sum to 1)"));
         }
     }
-    if req.g_max.is_some() || req.zeta.is_some() || req.candidate_cuts.is_some() || req.mean_weight.is_some() {
+    let tree_fields = [
+        ("g_max", req.g_max.is_some()),
+        ("zeta", req.zeta.is_some()),
+        ("candidate_cuts", req.candidate_cuts.is_some()),
+        ("mean_weight", req.mean_weight.is_some()),
+    ];
+    // The first tree field given names the error when there is no tree.
+    if let Some(&(field, _)) = tree_fields.iter().find(|(_, given)| *given) {
         let Some(mut r) = now.regions else {
-            let field = if req.g_max.is_some() {
-                "g_max"
-            } else if req.zeta.is_some() {
-                "zeta"
-            } else if req.candidate_cuts.is_some() {
-                "candidate_cuts"
-            } else {
-                "mean_weight"
-            };
             return Err(ApiError::invalid(field, format!("{} has no region tree", e.config.strategy.as_str())));
         };
         r.g_max = req.g_max.unwrap_or(r.g_max);
