@@ -244,11 +244,15 @@ function rebalance(moved) {
   for (const q of P) $(`${q}-out`).value = fmt2(Number($(q).value));
 }
 
-for (const k of ["g_max", "zeta"]) {
+// The region tree's parameters the dashboard retunes (PATCH /params).
+const TREE = ["g_max", "zeta", "mean_weight"];
+const treeText = (r) => `g_max ${r.g_max}, ζ ${r.zeta}, split weight ${r.mean_weight}`;
+
+for (const k of TREE) {
   $(k).addEventListener("change", async (ev) => {
     try {
       const r = await api("PATCH", `/experiments/${view.id}/params`, { [k]: Number(ev.target.value) });
-      say(`g_max ${r.regions.g_max}, ζ ${r.regions.zeta} from round ${r.landed[0].round}`, true);
+      say(`${treeText(r.regions)} from round ${r.landed[0].round}`, true);
     } catch (e) {
       say(e.message);
     }
@@ -268,7 +272,7 @@ function renderProgress() {
   }
   $("tree-params").hidden = !x.regions;
   if (x.regions) {
-    for (const k of ["g_max", "zeta"]) if (document.activeElement !== $(k)) $(k).value = x.regions[k];
+    for (const k of TREE) if (document.activeElement !== $(k)) $(k).value = x.regions[k];
   }
   if (document.activeElement !== $("speed")) $("speed").value = x.speed || 0;
   const live = ["running", "paused", "resuming"].includes(x.status);
@@ -284,7 +288,7 @@ function renderLog() {
     const { round, step, action, ...rest } = x;
     const detail = action === "modes" ? `p1 ${fmt2(rest.modes.p1)}, p2 ${fmt2(rest.modes.p2)}, p3 ${fmt2(rest.modes.p3)}`
       : action === "goals" ? rest.goals.map((g) => `(${g.map((v) => v.toFixed(1)).join(", ")})`).join(" ")
-      : action === "regions" ? `g_max ${rest.params.g_max}, ζ ${rest.params.zeta}`
+      : action === "regions" ? treeText(rest.params)
       : action === "speed" ? (rest.steps_per_s ? `${rest.steps_per_s} steps/s` : "no cap")
       : action === "step" ? `${rest.rounds} round(s)` : "";
     li.textContent = `round ${round} · step ${step.toLocaleString()} · ${action} ${detail}`;

@@ -95,6 +95,14 @@ try {
     await until("the page to say so", async () => (await page.locator("#message").textContent()).includes("p1/p2/p3 = 0.40"));
   });
 
+  await check("the split weight box retunes the server's region tree", async () => {
+    await page.locator("#mean_weight").fill("1.5");
+    await page.locator("#mean_weight").press("Enter");
+    await until("mean_weight = 1.5 on the server", async () => (await getJson(`/api/experiments/${exp.id}`)).regions.mean_weight === 1.5);
+    await until("the page to say so", async () => (await page.locator("#message").textContent()).includes("split weight 1.5"));
+    await until("the page's log to show it", async () => (await page.locator("#log").textContent()).includes("split weight 1.5"));
+  });
+
   await check("a click in the goal space gives a goal that shows in the event log", async () => {
     const canvas = page.locator("#goal-space");
     const box = await canvas.boundingBox();
