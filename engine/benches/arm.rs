@@ -70,7 +70,7 @@ fn learned_arm(dofs: usize, steps: u64) -> ArmLearner {
         &c.arm,
         ReachingParams::default(),
         c.competence,
-        IndexKind::KdTree,
+        &c.memory,
         steps,
         vec![],
         &c.evaluation,
@@ -205,14 +205,19 @@ fn growth_section() {
     println!("\n## Marginal cost per micro-action as the memory grows, preset arm15-sagg-riac, learning only\n");
     let max: u64 = std::env::var("BABBLE_BENCH_MAX").ok().and_then(|v| v.parse().ok()).unwrap_or(2_000_000);
     let marks: Vec<u64> = [20_000, 50_000, 100_000, 200_000, 500_000, 1_000_000, 2_000_000].into_iter().filter(|&m| m <= max).collect();
-    let default = preset("arm15-sagg-riac", 0).reaching.max_leaves;
-    let caps: Vec<usize> = if default == 0 { vec![0] } else { vec![default, 0] };
+    let default = preset("arm15-sagg-riac", 0);
+    let (leaves, capacity) = (default.reaching.max_leaves, default.memory.capacity);
+    // The preset, without the leaf cap, and with (or without) a bounded memory.
+    let other_capacity = if capacity == 0 { 200_000 } else { 0 };
+    let mut variants = vec![(leaves, capacity), (0, capacity), (leaves, other_capacity)];
+    variants.dedup();
     let header: Vec<String> = marks.iter().map(|m| format!("≤ {m}")).collect();
-    println!("| reaching.max_leaves | µs per micro-action over steps {} |", header.join(" | "));
-    println!("|---|{}", "---|".repeat(marks.len()));
-    for cap in caps {
+    println!("| reaching.max_leaves | memory.capacity | µs per micro-action over steps {} |", header.join(" | "));
+    println!("|---|---|{}", "---|".repeat(marks.len()));
+    for (cap, capacity) in variants {
         let mut c = preset("arm15-sagg-riac", *marks.last().expect("a mark"));
         c.reaching.max_leaves = cap;
+        c.memory.capacity = capacity;
         let mut run = Run::new(c, Vec::new()).expect("valid");
         let (mut cells, mut next) = (Vec::new(), 0);
         let (mut t0, mut s0) = (Instant::now(), 0);
@@ -224,7 +229,7 @@ fn growth_section() {
                 next += 1;
             }
         }
-        println!("| {cap} | {} |", cells.join(" | "));
+        println!("| {cap} | {capacity} | {} |", cells.join(" | "));
     }
 }
 

@@ -33,6 +33,11 @@ pub enum BodyKind {
 #[serde(deny_unknown_fields, default)]
 pub struct MemoryConfig {
     pub index: IndexKind,
+    /// The arm's memory keeps its latest `capacity` micro-actions, each new
+    /// one replacing the oldest (0: it keeps them all). A bounded memory
+    /// bounds the cost of a neighbour search, which otherwise grows with the
+    /// memory (docs/benchmarks.md). Episodic bodies keep every sample.
+    pub capacity: u64,
 }
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -188,6 +193,17 @@ impl Config {
         if !(c.min.is_finite() && c.min < c.epsilon) {
             return Err(err("competence.min", format!("{} must be finite and below competence.epsilon", c.min)));
         }
+        let m = &self.memory;
+        if m.capacity > 0 {
+            if self.body != BodyKind::Arm {
+                return Err(err("memory.capacity", format!("{}: only the arm's memory can be bounded (0 keeps every sample)", m.capacity)));
+            }
+            if m.index == IndexKind::KdtreeCrate {
+                return Err(err("memory.capacity", "a bounded memory needs index \"kd-tree\" or \"brute-force\"".to_owned()));
+            }
+            // Fewer samples than a Jacobian fit needs would never give a model.
+            at_least("memory.capacity", m.capacity, 1000)?;
+        }
         at_least("evaluation.timeout", self.evaluation.timeout.into(), 1)?;
         at_least("regions.g_max", self.regions.g_max as u64, 2)?;
         at_least("regions.zeta", self.regions.zeta as u64, 2)?;
@@ -282,5 +298,24 @@ mod tests {
         assert!(c.validate().is_ok(), "the goal-space constraint alone suits any body");
         let unknown = toml::from_str::<Config>("strategy = \"mcsagg-riac\"\nsteps = 1\n[maturation.clock]\nzeta = 3\n");
         assert!(unknown.unwrap_err().to_string().contains("zeta"));
+    }
+
+    #[test]
+    fn a_bounded_memory_is_the_arms_only() {
+        let mut c = base();
+        c.memory.capacity = 200_000;
+        assert!(c.validate().is_ok());
+        c.memory.capacity = 999;
+        let e = c.validate().unwrap_err();
+        assert_eq!((e.field.as_str(), e.message.as_str()), ("memory.capacity", "999 must be at least 1000"));
+        c.memory.capacity = 5000;
+        c.memory.index = IndexKind::KdtreeCrate;
+        assert_eq!(c.validate().unwrap_err().field, "memory.capacity");
+        c.memory.index = IndexKind::BruteForce;
+        assert!(c.validate().is_ok());
+        c.body = BodyKind::Quadruped;
+        assert_eq!(c.validate().unwrap_err().field, "memory.capacity");
+        c.memory.capacity = 0;
+        assert!(c.validate().is_ok());
     }
 }

@@ -73,7 +73,7 @@ impl Run {
                 &config.arm,
                 config.reaching.clone(),
                 config.competence,
-                config.memory.index,
+                &config.memory,
                 config.steps,
                 planar(),
                 &config.evaluation,
@@ -261,6 +261,20 @@ mod tests {
             let evals: Vec<u64> = a.iter().filter(|e| matches!(e, Event::Evaluation(_))).map(|e| e.step()).collect();
             assert_eq!(evals, vec![0, 1000, 2000, 3000], "{s}");
         }
+    }
+
+    /// `memory.capacity` bounds the arm's memory; a run within its capacity
+    /// is the unbounded run, event for event.
+    #[test]
+    fn a_bounded_memory_holds_its_capacity() {
+        let mut c = config("sagg-riac", 4000, 3);
+        c.memory.capacity = 1000;
+        let mut run = Run::new(c.clone(), goals()).unwrap();
+        run.by_ref().for_each(drop);
+        assert_eq!(run.learner().memory_len(), 1000);
+        c.memory.capacity = 4000;
+        let within: Vec<Event> = Run::new(c, goals()).unwrap().collect();
+        assert_eq!(within, Run::new(config("sagg-riac", 4000, 3), goals()).unwrap().collect::<Vec<_>>());
     }
 
     /// With every constraint off, McSAGG-RIAC is SAGG-RIAC plus a clock: the

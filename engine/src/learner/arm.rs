@@ -12,7 +12,8 @@ use crate::body::{ArmConfig, PlanarArm};
 use crate::competence::{CompetenceParams, competence};
 use crate::evaluation::{EvaluationConfig, EvaluationPoint, Schedule, summarize};
 use crate::jacobian::LocalJacobian;
-use crate::memory::{Approximation, IndexKind, Memory};
+use crate::config::MemoryConfig;
+use crate::memory::{Approximation, Memory};
 use crate::space::{Bounds, distance};
 
 /// The lower level's parameters (defaults: the chapter's where it gives them).
@@ -131,7 +132,7 @@ impl ArmLearner {
         arm: &ArmConfig,
         params: ReachingParams,
         competence: CompetenceParams,
-        index: IndexKind,
+        memory: &MemoryConfig,
         budget: u64,
         test_goals: Vec<[f64; 2]>,
         evaluation: &EvaluationConfig,
@@ -146,7 +147,7 @@ impl ArmLearner {
         let mut learner = Self {
             goal_space: arm.goal_space.clone(),
             motor_space: MotorSpace { bounds: Bounds::new(motor), context_dims: n },
-            memory: Memory::new(index, n, n, 2),
+            memory: Memory::with_capacity(memory.index, n, n, 2, usize::try_from(memory.capacity).unwrap_or(usize::MAX)),
             jacobian: LocalJacobian::new(n, 2),
             theta,
             hand,
@@ -507,7 +508,7 @@ mod tests {
         let arm = ArmConfig { dofs, ..ArmConfig::default() };
         let goals = vec![[30.0, 10.0], [40.0, -20.0]];
         let evaluation = EvaluationConfig { every: 500, ..EvaluationConfig::default() };
-        ArmLearner::new(&arm, ReachingParams::default(), CompetenceParams::default(), IndexKind::KdTree, budget, goals, &evaluation)
+        ArmLearner::new(&arm, ReachingParams::default(), CompetenceParams::default(), &MemoryConfig::default(), budget, goals, &evaluation)
     }
 
     /// A reachable goal near the rest hand is reached by learning alone: the

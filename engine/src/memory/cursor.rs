@@ -55,7 +55,10 @@ impl NeighbourCursor {
             return;
         }
         let fetch = FETCH.max(k);
-        let usable = self.valid && n >= self.stored_at && n - self.stored_at <= MAX_NEW;
+        // Ids stored since are `stored_at..n` only while the memory has let
+        // no sample go; a full bounded memory refetches every time.
+        let kept_all = memory.stored() == n as u64;
+        let usable = self.valid && kept_all && n >= self.stored_at && n - self.stored_at <= MAX_NEW;
         if usable {
             for id in self.candidates.iter().copied().chain(self.stored_at..n) {
                 offer(out, k, id, distance2(memory.key(id), query));

@@ -63,6 +63,9 @@ pub trait NeighbourIndex: Send + Sync {
         self.len() == 0
     }
     fn insert(&mut self, point: &[f64]);
+    /// Moves point `id`, now at `old`, to `new` (a bounded memory reusing
+    /// the slot of its oldest sample).
+    fn replace(&mut self, id: usize, old: &[f64], new: &[f64]);
     /// Writes the `k` nearest points to `query` into `out`, nearest first.
     fn nearest(&self, query: &[f64], k: usize, out: &mut Vec<Neighbour>);
     /// [`Self::nearest`], given `bound` ≥ the squared distance of the k-th
@@ -118,6 +121,10 @@ impl NeighbourIndex for BruteForce {
         self.points.extend_from_slice(point);
     }
 
+    fn replace(&mut self, id: usize, _old: &[f64], new: &[f64]) {
+        self.points[id * self.dims..(id + 1) * self.dims].copy_from_slice(new);
+    }
+
     fn nearest(&self, query: &[f64], k: usize, out: &mut Vec<Neighbour>) {
         out.clear();
         if k == 0 {
@@ -153,6 +160,13 @@ impl NeighbourIndex for DynKdTree {
     fn insert(&mut self, point: &[f64]) {
         let id = self.tree.size() as u32;
         self.tree.add(point.to_vec(), id).expect("finite point of the index's dimension");
+    }
+
+    /// Not offered: the crate's `remove` loops forever on two equal points
+    /// with different ids (kdtree 0.7), which the arm's memory has. Config
+    /// validation refuses `memory.capacity` with this index.
+    fn replace(&mut self, _id: usize, _old: &[f64], _new: &[f64]) {
+        panic!("the kdtree-crate index cannot replace points: use memory.index = \"kd-tree\" with memory.capacity");
     }
 
     fn nearest(&self, query: &[f64], k: usize, out: &mut Vec<Neighbour>) {

@@ -30,6 +30,10 @@
 //! still grow (about n^0.5 tree nodes a search; docs/benchmarks.md, where a
 //! search that bounds them all is measured to learn worse).
 //!
+//! A bounded memory moves its oldest point to the newest sample's place
+//! ([`NeighbourIndex::replace`]): the point leaves its bucket, whose box
+//! shrinks to what remains, and goes where the new coordinates lead.
+//!
 //! Each full bucket is split at the median of its widest axis. A bucket whose
 //! points are all equal is never split; it just grows, which is what a memory
 //! that keeps returning to the same posture needs. The tree is never
@@ -85,6 +89,17 @@ impl KdTree {
                 }
                 Node::Leaf(leaf) => return (at, leaf),
             }
+        }
+    }
+
+    fn insert_with_id(&mut self, id: u32, point: &[f64]) {
+        assert_eq!(point.len(), self.dims, "point of the index's dimension");
+        assert!(point.iter().all(|x| x.is_finite()), "finite point");
+        let (at, leaf) = self.leaf_of(point);
+        self.leaves[leaf as usize].push(id, point, self.dims);
+        self.len += 1;
+        if self.leaves[leaf as usize].ids.len() > BUCKET {
+            self.split(at, leaf);
         }
     }
 
@@ -226,6 +241,21 @@ fn visit(d2: f64, out: &[Neighbour], k: usize, bound: f64) -> bool {
 }
 
 impl Leaf {
+    fn recompute_bounds(&mut self, dims: usize) {
+        self.bounds.clear();
+        let mut points = self.points.chunks_exact(dims);
+        let Some(first) = points.next() else { return };
+        self.bounds.extend_from_slice(first);
+        self.bounds.extend_from_slice(first);
+        let (lo, hi) = self.bounds.split_at_mut(dims);
+        for p in points {
+            for ((x, l), h) in p.iter().zip(lo.iter_mut()).zip(hi.iter_mut()) {
+                *l = l.min(*x);
+                *h = h.max(*x);
+            }
+        }
+    }
+
     fn push(&mut self, id: u32, p: &[f64], dims: usize) {
         if self.ids.is_empty() {
             self.bounds.clear();
@@ -249,15 +279,25 @@ impl NeighbourIndex for KdTree {
     }
 
     fn insert(&mut self, point: &[f64]) {
-        assert_eq!(point.len(), self.dims, "point of the index's dimension");
-        assert!(point.iter().all(|x| x.is_finite()), "finite point");
         let id = u32::try_from(self.len).expect("fewer than 2³² points");
-        let (at, leaf) = self.leaf_of(point);
-        self.leaves[leaf as usize].push(id, point, self.dims);
-        self.len += 1;
-        if self.leaves[leaf as usize].ids.len() > BUCKET {
-            self.split(at, leaf);
-        }
+        self.insert_with_id(id, point);
+    }
+
+    /// Takes the point out of its leaf (found by the path `old` takes down
+    /// the tree, as when it was inserted), shrinks that leaf's box to what
+    /// remains, and inserts `new` under the same id. Leaves are never merged.
+    fn replace(&mut self, id: usize, old: &[f64], new: &[f64]) {
+        let dims = self.dims;
+        let (_, leaf) = self.leaf_of(old);
+        let leaf = &mut self.leaves[leaf as usize];
+        let at = leaf.ids.iter().position(|&i| i as usize == id).expect("the point is in the leaf its coordinates lead to");
+        leaf.ids.swap_remove(at);
+        let last = leaf.ids.len();
+        leaf.points.copy_within(last * dims..(last + 1) * dims, at * dims);
+        leaf.points.truncate(last * dims);
+        leaf.recompute_bounds(dims);
+        self.len -= 1;
+        self.insert_with_id(id as u32, new);
     }
 
     fn nearest(&self, query: &[f64], k: usize, out: &mut Vec<Neighbour>) {

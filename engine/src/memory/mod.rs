@@ -13,12 +13,20 @@ mod cursor;
 pub use cursor::NeighbourCursor;
 pub use index::{Approximation, IndexKind, Neighbour, NeighbourIndex};
 
-/// Append-only sample store with a nearest-neighbour index over the keys.
+/// Sample store with a nearest-neighbour index over the keys. It keeps every
+/// sample, or with a capacity the latest `capacity`: once full, each new
+/// sample takes the slot of the oldest, so sample ids are slots and stay
+/// below the capacity.
 pub struct Memory {
     key_dims: usize,
     command_dims: usize,
     outcome_dims: usize,
     index: Box<dyn NeighbourIndex>,
+    kind: IndexKind,
+    /// Most samples held (`usize::MAX`: no limit).
+    capacity: usize,
+    /// Samples ever stored; the next one goes to slot `stored % capacity`.
+    stored: u64,
     keys: Vec<f64>,
     commands: Vec<f64>,
     outcomes: Vec<f64>,
@@ -31,12 +39,26 @@ impl std::fmt::Debug for Memory {
 }
 
 impl Memory {
+    /// A memory that keeps every sample.
     pub fn new(kind: IndexKind, key_dims: usize, command_dims: usize, outcome_dims: usize) -> Self {
+        Self::with_capacity(kind, key_dims, command_dims, outcome_dims, 0)
+    }
+
+    /// A memory that keeps the latest `capacity` samples (0: every sample).
+    ///
+    /// # Panics
+    /// With a capacity and [`IndexKind::KdtreeCrate`], which cannot move a
+    /// point (config validation refuses the pair).
+    pub fn with_capacity(kind: IndexKind, key_dims: usize, command_dims: usize, outcome_dims: usize, capacity: usize) -> Self {
+        assert!(capacity == 0 || kind != IndexKind::KdtreeCrate, "a bounded memory needs the kd-tree or brute-force index");
         Self {
             key_dims,
             command_dims,
             outcome_dims,
             index: index::build(kind, key_dims),
+            kind,
+            capacity: if capacity == 0 { usize::MAX } else { capacity },
+            stored: 0,
             keys: Vec::new(),
             commands: Vec::new(),
             outcomes: Vec::new(),
@@ -55,16 +77,49 @@ impl Memory {
         self.key_dims
     }
 
-    /// Stores one sample.
+    /// Samples ever stored, including those a full memory has let go.
+    pub fn stored(&self) -> u64 {
+        self.stored
+    }
+
+    /// Stores one sample; a full memory lets its oldest go to make room.
     pub fn push(&mut self, key: &[f64], command: &[f64], outcome: &[f64]) {
         debug_assert_eq!(
             (key.len(), command.len(), outcome.len()),
             (self.key_dims, self.command_dims, self.outcome_dims)
         );
-        self.index.insert(key);
-        self.keys.extend_from_slice(key);
-        self.commands.extend_from_slice(command);
-        self.outcomes.extend_from_slice(outcome);
+        let n = self.len();
+        if n < self.capacity {
+            self.index.insert(key);
+            self.keys.extend_from_slice(key);
+            self.commands.extend_from_slice(command);
+            self.outcomes.extend_from_slice(outcome);
+        } else {
+            // The slot of the oldest sample: slots fill in order, then are
+            // taken over in the same order.
+            let slot = (self.stored % n as u64) as usize;
+            let (k, c, o) = (self.key_dims, self.command_dims, self.outcome_dims);
+            self.index.replace(slot, &self.keys[slot * k..(slot + 1) * k], key);
+            self.keys[slot * k..(slot + 1) * k].copy_from_slice(key);
+            self.commands[slot * c..(slot + 1) * c].copy_from_slice(command);
+            self.outcomes[slot * o..(slot + 1) * o].copy_from_slice(outcome);
+            if slot == n - 1 {
+                self.rebuild_index();
+            }
+        }
+        self.stored += 1;
+    }
+
+    /// Builds the index afresh from the samples held, in slot order (so ids
+    /// stay slots). A bounded memory does so each time it has replaced all
+    /// its samples: moved points leave the k-d tree's cells cut for samples
+    /// long gone, and its searches then slow as they visit them (measured:
+    /// docs/benchmarks.md). It costs one insertion per sample stored.
+    fn rebuild_index(&mut self) {
+        self.index = index::build(self.kind, self.key_dims);
+        for key in self.keys.chunks_exact(self.key_dims) {
+            self.index.insert(key);
+        }
     }
 
     /// The k samples whose keys are nearest to `key`, nearest first.
@@ -110,5 +165,65 @@ impl Memory {
     /// Approximate heap bytes held (samples and index), for benchmarks.
     pub fn heap_bytes(&self) -> usize {
         8 * (self.keys.capacity() + self.commands.capacity() + self.outcomes.capacity()) + self.index.heap_bytes()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::{Rng as _, SeedableRng};
+
+    /// A memory bounded to 1 000 samples, fed 5 000 along random walks from
+    /// the origin: it holds the latest 1 000, each in the slot of the one it
+    /// replaced, and every index answers over them as a linear scan of those
+    /// 1 000 does (the k-d tree moving points between its leaves, the cursor
+    /// refetching once samples are let go).
+    #[test]
+    fn a_bounded_memory_keeps_the_latest_samples() {
+        let (dims, capacity, total) = (15, 1000, 5000);
+        let mut rng = crate::Rng::seed_from_u64(8);
+        let mut memories = [IndexKind::KdTree, IndexKind::BruteForce].map(|k| Memory::with_capacity(k, dims, 1, 2, capacity));
+        let mut all: Vec<Vec<f64>> = Vec::new();
+        let mut walk = vec![0.0; dims];
+        let (mut want, mut got) = (Vec::new(), Vec::new());
+        let mut cursor = NeighbourCursor::new();
+        for t in 0..total {
+            if t % 300 == 0 {
+                walk.fill(0.0);
+            }
+            walk.iter_mut().for_each(|x| *x += rng.random_range(-0.01..0.01));
+            for m in &mut memories {
+                m.push(&walk, &[t as f64], &[t as f64, -(t as f64)]);
+            }
+            all.push(walk.clone());
+            if t % 13 != 0 {
+                continue;
+            }
+            let q: Vec<f64> = walk.iter().map(|x| x + rng.random_range(-0.003..0.003)).collect();
+            // What a memory of the latest `capacity` samples must answer, by sample time.
+            let first = all.len().saturating_sub(capacity);
+            let mut scan: Vec<(f64, usize)> = (first..all.len()).map(|s| (crate::space::distance2(&all[s], &q), s)).collect();
+            scan.sort_by(|a, b| a.0.total_cmp(&b.0));
+            for m in &memories {
+                m.nearest(&q, 20, &mut got);
+                let times: Vec<usize> = got.iter().map(|n| m.command(n.id)[0] as usize).collect();
+                want.clear();
+                want.extend(scan.iter().take(20).map(|&(_, s)| s));
+                assert_eq!(times, want, "step {t}");
+            }
+            memories[0].nearest_with(&mut cursor, &q, 20, &mut got);
+            let times: Vec<usize> = got.iter().map(|n| memories[0].command(n.id)[0] as usize).collect();
+            assert_eq!(times, want, "cursor, step {t}");
+        }
+        for m in &memories {
+            assert_eq!((m.len(), m.stored()), (capacity, total as u64));
+            for slot in 0..capacity {
+                // Slots were filled in order, then taken over in the same order.
+                let t = m.command(slot)[0] as usize;
+                assert_eq!(t % capacity, slot);
+                assert!(t >= total - capacity);
+                assert_eq!((m.key(slot), m.outcome(slot)), (all[t].as_slice(), [t as f64, -(t as f64)].as_slice()));
+            }
+        }
     }
 }
