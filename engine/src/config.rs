@@ -34,9 +34,11 @@ pub enum BodyKind {
 pub struct MemoryConfig {
     pub index: IndexKind,
     /// The arm's memory keeps its latest `capacity` micro-actions, each new
-    /// one replacing the oldest (0: it keeps them all). A bounded memory
-    /// bounds the cost of a neighbour search, which otherwise grows with the
-    /// memory (docs/benchmarks.md). Episodic bodies keep every sample.
+    /// one replacing the oldest (0, the default: it keeps them all). This
+    /// bounds the memory and the cost of a neighbour search, which otherwise
+    /// grows with it, but the learner forgets: 2 000 000-step runs learned
+    /// worse with 200 000 or 500 000 (docs/benchmarks.md, "A bounded
+    /// memory"). Episodic bodies keep every sample.
     pub capacity: u64,
 }
 

@@ -162,9 +162,10 @@ impl NeighbourIndex for DynKdTree {
         self.tree.add(point.to_vec(), id).expect("finite point of the index's dimension");
     }
 
-    /// Not offered: the crate's `remove` loops forever on two equal points
-    /// with different ids (kdtree 0.7), which the arm's memory has. Config
-    /// validation refuses `memory.capacity` with this index.
+    /// Not offered: the crate's `remove` loops forever when a bucket holds
+    /// a point equal to the one removed under another id (kdtree 0.7), and
+    /// a memory may hold equal keys. Config validation refuses
+    /// `memory.capacity` with this index.
     fn replace(&mut self, _id: usize, _old: &[f64], _new: &[f64]) {
         panic!("the kdtree-crate index cannot replace points: use memory.index = \"kd-tree\" with memory.capacity");
     }
