@@ -487,6 +487,19 @@ fn band_outline(s: &Series) -> Vec<(f64, f64)> {
     upper.chain(lower.into_iter().rev()).collect()
 }
 
+/// The top of a curve panel's y axis: the highest mean + sd, except that
+/// the first evaluation (the untrained learner, at the first x) is let off
+/// the top when it is more than twice as high as everything after it.
+/// Otherwise an error of 36 at step 0 squeezes curves that differ by 0.3
+/// into the bottom sixth of the plot; its line still leaves through the top.
+fn curve_top(rows: impl Iterator<Item = (f64, f64, f64)>, x_first: f64) -> f64 {
+    let (first, later) = rows.fold((0.0f64, 0.0f64), |(first, later), (x, m, sd)| {
+        let top = m + sd.abs();
+        if x <= x_first { (first.max(top), later) } else { (first, later.max(top)) }
+    });
+    if later > 0.0 && first > 2.0 * later { later } else { first.max(later) }
+}
+
 fn draw_curve_panel<DB: DrawingBackend>(
     area: &DrawingArea<DB, Shift>,
     panel: &CurvePanel,
@@ -497,10 +510,17 @@ where
 {
     let rows = || panel.series.iter().flat_map(finite_rows);
     let x_range = span(rows().map(|(x, _, _)| x));
-    let y_top = rows().map(|(_, m, sd)| m + sd.abs()).fold(0.0, f64::max);
+    let y_top = curve_top(rows(), x_range.start);
     let y_range = 0.0..if y_top > 0.0 { y_top * 1.05 } else { 1.0 };
+    // Say where a first evaluation let off the top is.
+    let first = rows().filter(|&(x, _, _)| x <= x_range.start).map(|(_, m, _)| m).fold(0.0, f64::max);
+    let caption = if first > y_range.end {
+        format!("{} (at {}: {first:.1}, above the top)", panel.title, tick_label(&x_range.start))
+    } else {
+        panel.title.clone()
+    };
     let mut chart = ChartBuilder::on(area)
-        .caption(&panel.title, text(CAPTION_SIZE))
+        .caption(&caption, text(CAPTION_SIZE))
         .margin(12)
         .margin_right(RIGHT_MARGIN)
         .x_label_area_size(48)
@@ -909,6 +929,17 @@ mod tests {
         let panels = [panel(7, 1.0), panel(15, 1.2), panel(30, 1.4)];
         error_curves(&stem, "Test reaching error", &panels).unwrap();
         assert_written(&stem);
+    }
+
+    /// The untrained learner's error at step 0 is let off the top only when
+    /// it would squeeze the rest of the curves.
+    #[test]
+    fn a_towering_first_evaluation_is_let_off_the_top() {
+        let rows = |first: f64| vec![(0.0, first, 0.0), (20_000.0, 7.0, 1.0), (40_000.0, 6.0, 0.5)].into_iter();
+        assert_eq!(curve_top(rows(36.0), 0.0), 8.0);
+        assert_eq!(curve_top(rows(12.0), 0.0), 12.0);
+        // A curve with one point keeps it.
+        assert_eq!(curve_top(vec![(0.0, 36.0, 0.0)].into_iter(), 0.0), 36.0);
     }
 
     #[test]
