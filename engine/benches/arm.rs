@@ -1,5 +1,6 @@
 //! Speed of the arm learner: `cargo bench -p babble-engine --bench arm -- [SECTION…]`
 //! with sections `index` (nearest-neighbour indexes on a real run's memory),
+//! `search` (the learner's search orders and leaf caps: time and recall),
 //! `scaling` (cost per micro-action from 20 000 to 2 000 000 steps), `growth`
 //! (the same within one run, interval by interval), `eval`
 //! (cost of evaluations), `episodic` (goals/s of the episodic arm),
@@ -11,7 +12,7 @@ use std::time::Instant;
 use babble_engine::learner::arm::{ArmLearner, ReachingParams};
 use babble_engine::learner::Learner;
 use babble_engine::memory::index::{self, IndexKind, Neighbour};
-use babble_engine::memory::{Approximation, Memory, NeighbourCursor};
+use babble_engine::memory::{Approximation, Memory, NeighbourCursor, SearchOrder};
 use babble_engine::strategy;
 use babble_engine::{Config, Rng, Run};
 use rand::{Rng as _, SeedableRng};
@@ -206,16 +207,18 @@ fn growth_section() {
     let max: u64 = std::env::var("BABBLE_BENCH_MAX").ok().and_then(|v| v.parse().ok()).unwrap_or(2_000_000);
     let marks: Vec<u64> = [20_000, 50_000, 100_000, 200_000, 500_000, 1_000_000, 2_000_000].into_iter().filter(|&m| m <= max).collect();
     let default = preset("arm15-sagg-riac", 0);
-    let (leaves, capacity) = (default.reaching.max_leaves, default.memory.capacity);
-    // The preset, without the leaf cap, and with (or without) a bounded memory.
+    let (order, leaves, capacity) = (default.reaching.search, default.reaching.max_leaves, default.memory.capacity);
+    // The preset; without its leaf cap; with the other search order; and
+    // with (or without) a bounded memory.
     let other_capacity = if capacity == 0 { 200_000 } else { 0 };
-    let mut variants = vec![(leaves, capacity), (0, capacity), (leaves, other_capacity)];
-    variants.dedup();
+    let other_order = if order == SearchOrder::DepthFirst { SearchOrder::BestFirst } else { SearchOrder::DepthFirst };
+    let variants = [(order, leaves, capacity), (order, 0, capacity), (other_order, leaves, capacity), (order, leaves, other_capacity)];
     let header: Vec<String> = marks.iter().map(|m| format!("≤ {m}")).collect();
-    println!("| reaching.max_leaves | memory.capacity | µs per micro-action over steps {} |", header.join(" | "));
-    println!("|---|---|{}", "---|".repeat(marks.len()));
-    for (cap, capacity) in variants {
+    println!("| reaching.search | reaching.max_leaves | memory.capacity | µs per micro-action over steps {} |", header.join(" | "));
+    println!("|---|---|---|{}", "---|".repeat(marks.len()));
+    for (order, cap, capacity) in variants {
         let mut c = preset("arm15-sagg-riac", *marks.last().expect("a mark"));
+        c.reaching.search = order;
         c.reaching.max_leaves = cap;
         c.memory.capacity = capacity;
         let mut run = Run::new(c, Vec::new()).expect("valid");
@@ -229,7 +232,7 @@ fn growth_section() {
                 next += 1;
             }
         }
-        println!("| {cap} | {capacity} | {} |", cells.join(" | "));
+        println!("| {order:?} | {cap} | {capacity} | {} |", cells.join(" | "));
     }
 }
 
@@ -297,12 +300,69 @@ fn maturation_section() {
     }
 }
 
+/// The learner's neighbour search, as the search order and leaf cap vary:
+/// time, and how near its answer is to the exact one, on a real memory.
+fn search_section() {
+    println!("\n## Neighbour search orders (15 DOF, k = 20, ε = 1, memory of a SAGG-RIAC run with the engine's defaults)\n");
+    println!("2 000 queries along stored trajectories (50 runs of 40 consecutive postures, each");
+    println!("moved by ±0.005 rad), each bounded by the previous answer, as the controller");
+    println!("asks. Recall: share of the exact 20 nearest found; k-th ratio: distance of the");
+    println!("20th returned over the exact 20th (mean).\n");
+    println!("| samples | reaching.search | reaching.max_leaves | µs per query | recall | k-th ratio |");
+    println!("|---|---|---|---|---|---|");
+    let max: u64 = std::env::var("BABBLE_BENCH_MAX").ok().and_then(|v| v.parse().ok()).unwrap_or(2_000_000);
+    for steps in [20_000u64, 200_000, 2_000_000].into_iter().filter(|&s| s <= max) {
+        let learner = learned_arm(15, steps);
+        let memory = learner.memory();
+        let n = memory.len();
+        let mut rng = Rng::seed_from_u64(5);
+        let queries: Vec<Vec<f64>> = (0..50)
+            .flat_map(|r| {
+                let start = (r * 7919) % (n - 40);
+                start..start + 40
+            })
+            .map(|j| memory.key(j).iter().map(|k| k + rng.random_range(-0.005..0.005)).collect())
+            .collect();
+        let mut exact = Vec::new();
+        let reference: Vec<Vec<Neighbour>> = queries
+            .iter()
+            .map(|q| {
+                memory.nearest(q, 20, &mut exact);
+                exact.clone()
+            })
+            .collect();
+        let variants = [(SearchOrder::DepthFirst, 32), (SearchOrder::DepthFirst, 0), (SearchOrder::BestFirst, 8), (SearchOrder::BestFirst, 32), (SearchOrder::BestFirst, 0)];
+        for (order, cap) in variants {
+            let search = Approximation { epsilon: 1.0, max_leaves: if cap == 0 { usize::MAX } else { cap }, order };
+            let (mut previous, mut out) = (Vec::new(), Vec::new());
+            let (mut found, mut ratio) = (0, 0.0);
+            let mut answers = Vec::with_capacity(queries.len());
+            let t = Instant::now();
+            for q in &queries {
+                memory.nearest_hinted(q, 20, search, &previous, &mut out);
+                answers.push(out.clone());
+                std::mem::swap(&mut previous, &mut out);
+            }
+            let us = t.elapsed().as_secs_f64() * 1e6 / queries.len() as f64;
+            for (got, want) in answers.iter().zip(&reference) {
+                found += got.iter().filter(|g| want.iter().any(|w| w.id == g.id)).count();
+                ratio += (got[19].dist2 / want[19].dist2.max(f64::MIN_POSITIVE)).sqrt();
+            }
+            let q = queries.len() as f64;
+            println!("| {n} | {order:?} | {cap} | {us:.2} | {:.3} | {:.3} |", found as f64 / (20.0 * q), ratio / q);
+        }
+    }
+}
+
 fn main() {
     let args: Vec<String> = std::env::args().skip(1).filter(|a| !a.starts_with('-')).collect();
     let want = |s: &str| args.is_empty() || args.iter().any(|a| a == s);
     println!("# babble-engine arm benchmarks ({} build)", if cfg!(debug_assertions) { "debug" } else { "release" });
     if want("index") {
         index_section();
+    }
+    if want("search") {
+        search_section();
     }
     if want("scaling") {
         scaling_section();

@@ -277,6 +277,24 @@ mod tests {
         assert_eq!(within, Run::new(config("sagg-riac", 4000, 3), goals()).unwrap().collect::<Vec<_>>());
     }
 
+    /// `reaching.search = "best-first"` is read from a config, runs
+    /// deterministically, and, with the leaf cap, reads other leaves than
+    /// depth first, so the run differs; uncapped and exact, both find the
+    /// exact neighbours, and this run is the same.
+    #[test]
+    fn the_search_order_is_a_config_field() {
+        let with = |order: &str, extra: &str| -> Vec<Event> {
+            let text = format!("strategy = \"sagg-riac\"\nsteps = 6000\nseed = 2\n[arm]\ndofs = 15\n[reaching]\nsearch = \"{order}\"\n{extra}[evaluation]\nevery = 2000\n");
+            Run::new(toml::from_str(&text).unwrap(), goals()).unwrap().collect()
+        };
+        let best = with("best-first", "");
+        assert_eq!(best, with("best-first", ""));
+        assert_ne!(best, with("depth-first", ""));
+        let exact = "approximation = 0.0\nmax_leaves = 0\n";
+        assert_eq!(with("best-first", exact), with("depth-first", exact));
+        assert!(toml::from_str::<Config>("[reaching]\nsearch = \"sideways\"\n").is_err());
+    }
+
     /// With every constraint off, McSAGG-RIAC is SAGG-RIAC plus a clock: the
     /// same goals, attempts and splits, and one clock event per attempt.
     #[test]

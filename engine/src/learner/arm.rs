@@ -13,7 +13,7 @@ use crate::competence::{CompetenceParams, competence};
 use crate::evaluation::{EvaluationConfig, EvaluationPoint, Schedule, summarize};
 use crate::jacobian::LocalJacobian;
 use crate::config::MemoryConfig;
-use crate::memory::{Approximation, Memory};
+use crate::memory::{Approximation, Memory, SearchOrder};
 use crate::space::{Bounds, distance};
 
 /// The lower level's parameters (defaults: the chapter's where it gives them).
@@ -52,6 +52,8 @@ pub struct ReachingParams {
     /// average, so the cap changes little there (docs/benchmarks.md). In
     /// 30-D it binds far more and costs accuracy: the arm30 presets set 0.
     pub max_leaves: usize,
+    /// The order in which the k-d tree walks its cells (see [`SearchOrder`]).
+    pub search: SearchOrder,
     /// Largest joint move of one micro-action (rad): the arm's speed limit.
     /// Larger commands are scaled down, keeping their direction.
     pub max_joint_step: f64,
@@ -75,6 +77,7 @@ impl Default for ReachingParams {
             neighbours: 20,
             approximation: APPROXIMATION,
             max_leaves: 32,
+            search: SearchOrder::DepthFirst,
             max_joint_step: 0.1,
             babble_rest_every: 200,
         }
@@ -85,7 +88,7 @@ impl ReachingParams {
     /// The neighbour search that `approximation` and `max_leaves` ask for.
     pub fn search(&self) -> Approximation {
         let max_leaves = if self.max_leaves == 0 { usize::MAX } else { self.max_leaves };
-        Approximation { epsilon: self.approximation, max_leaves }
+        Approximation { epsilon: self.approximation, max_leaves, order: self.search }
     }
 }
 

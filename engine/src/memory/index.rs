@@ -34,16 +34,34 @@ pub struct Approximation {
     /// exact i-th (0: exact).
     pub epsilon: f64,
     /// The k-d tree reads at most this many leaves (buckets of up to 32
-    /// samples) per search, more only while it has found fewer than k points
-    /// (`usize::MAX`: no limit). It limits the leaves read once k are held,
-    /// not the whole search (see [`super::kd_tree`]); the answer is then the
-    /// best k of the leaves read, nearest leaves first, with no distance
-    /// guarantee.
+    /// samples) per search, more only while it holds fewer than k points
+    /// (`usize::MAX`: no limit); the answer is then the best k it has seen,
+    /// with no distance guarantee.
     pub max_leaves: usize,
+    /// The order in which the k-d tree visits its cells.
+    pub order: SearchOrder,
 }
 
 impl Approximation {
-    pub const EXACT: Self = Self { epsilon: 0.0, max_leaves: usize::MAX };
+    pub const EXACT: Self = Self { epsilon: 0.0, max_leaves: usize::MAX, order: SearchOrder::DepthFirst };
+}
+
+/// How babble's k-d tree walks its cells. Both follow the same rules (the
+/// caller's bound, ε, and the cap on leaves read once k are held), are exact without a cap, and keep the ε guarantee; with a cap they
+/// read different leaves. Measured on the 15-DOF arm (docs/benchmarks.md):
+/// best first finds more of the exact neighbours and costs less as the
+/// memory grows, but learns worse, so depth first is the default.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum SearchOrder {
+    /// Depth first, nearer child first: a capped search reads the leaves
+    /// near the query's own leaf in the tree.
+    #[default]
+    DepthFirst,
+    /// Nearest cell first over the whole tree, from a priority queue (Beis &
+    /// Lowe's best-bin-first): a capped search reads the leaves nearest in
+    /// space.
+    BestFirst,
 }
 
 /// Which index a memory uses.

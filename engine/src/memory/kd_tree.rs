@@ -30,6 +30,12 @@
 //! still grow (about n^0.5 tree nodes a search; docs/benchmarks.md, where a
 //! search that bounds them all is measured to learn worse).
 //!
+//! A search can instead walk the cells best first ([`SearchOrder::BestFirst`]):
+//! a priority queue hands out the nearest cell of the whole tree, under the
+//! same rules. With the same cap it finds more of the exact neighbours and
+//! its cost grows more slowly with the memory; the learner learned worse
+//! with it, so depth first stays the default (docs/benchmarks.md).
+//!
 //! A bounded memory moves its oldest point to the newest sample's place
 //! ([`NeighbourIndex::replace`]): the point leaves its bucket, whose box
 //! shrinks to what remains, and goes where the new coordinates lead.
@@ -40,7 +46,11 @@
 //! rebalanced: rebuilding it balanced at doubling sizes was measured to make
 //! the learner's searches visit more leaves, not fewer.
 
-use super::index::{Approximation, Neighbour, NeighbourIndex, offer};
+use std::cmp::Reverse;
+use std::collections::BinaryHeap;
+use std::sync::Mutex;
+
+use super::index::{Approximation, Neighbour, NeighbourIndex, SearchOrder, offer};
 
 /// Points per leaf before it is split (not tuned).
 const BUCKET: usize = 32;
@@ -72,12 +82,15 @@ pub struct KdTree {
     /// `nodes[0]` is the root.
     nodes: Vec<Node>,
     leaves: Vec<Leaf>,
+    /// The best-first search's queue of (squared distance bits, node),
+    /// kept so that a search allocates nothing once it has grown.
+    queue: Mutex<BinaryHeap<Reverse<(u64, u32)>>>,
 }
 
 impl KdTree {
     pub fn new(dims: usize) -> Self {
         assert!(dims > 0, "a k-d tree needs at least one dimension");
-        Self { dims, len: 0, nodes: vec![Node::Leaf(0)], leaves: vec![Leaf::default()] }
+        Self { dims, len: 0, nodes: vec![Node::Leaf(0)], leaves: vec![Leaf::default()], queue: Mutex::default() }
     }
 
     fn leaf_of(&self, point: &[f64]) -> (usize, u32) {
@@ -146,12 +159,58 @@ impl KdTree {
         assert_eq!(query.len(), self.dims, "query of the index's dimension");
         let e = approximation.epsilon;
         let b = Bounds { bound, shrink: (1.0 + e) * (1.0 + e), max_leaves: approximation.max_leaves };
+        if approximation.order == SearchOrder::BestFirst {
+            return self.search_best_first(query, k, b, out);
+        }
         let mut read = 0;
         if self.dims <= STACK_DIMS {
             let mut off = [0.0; STACK_DIMS];
             self.search(0, query, k, b, 0.0, &mut off[..self.dims], &mut read, out);
         } else {
             self.search(0, query, k, b, 0.0, &mut vec![0.0; self.dims], &mut read, out);
+        }
+        read
+    }
+
+    /// Best first: cells come out of a priority queue nearest first, each
+    /// followed down to a leaf, the farther child of every split on the way
+    /// queued. A cell's key is a lower bound of its distance to the query,
+    /// the larger of its parent's and of the distance to the cut (the exact
+    /// distance needs each cell's offsets, too costly to queue); a leaf is
+    /// then judged on its box. The queue is scratch space kept in the tree.
+    fn search_best_first(&self, q: &[f64], k: usize, b: Bounds, out: &mut Vec<Neighbour>) -> usize {
+        let mut queue = self.queue.lock().unwrap_or_else(std::sync::PoisonError::into_inner);
+        queue.clear();
+        queue.push(Reverse((0.0f64.to_bits(), 0)));
+        let mut read = 0;
+        // Keys are squared distances ≥ 0, whose bit patterns sort as the numbers.
+        while let Some(Reverse((key, node))) = queue.pop() {
+            let rd = f64::from_bits(key);
+            if !visit_cell(rd, out, k, b, read) {
+                break; // every cell still queued is as far or farther
+            }
+            let mut at = node as usize;
+            loop {
+                match self.nodes[at] {
+                    Node::Split { axis, value, below, above } => {
+                        let diff = q[axis as usize] - value;
+                        let (near, far) = if diff < 0.0 { (below, above) } else { (above, below) };
+                        let far_rd = rd.max(diff * diff);
+                        if visit_cell(far_rd, out, k, b, read) {
+                            queue.push(Reverse((far_rd.to_bits(), far)));
+                        }
+                        at = near as usize;
+                    }
+                    Node::Leaf(leaf) => {
+                        let leaf = &self.leaves[leaf as usize];
+                        if !leaf.ids.is_empty() && visit_cell(leaf.box_distance2(q), out, k, b, read) {
+                            read += 1;
+                            leaf.offer_points(q, k, b.bound, out);
+                        }
+                        break;
+                    }
+                }
+            }
         }
         read
     }
@@ -179,38 +238,11 @@ impl KdTree {
             }
             Node::Leaf(leaf) => {
                 let leaf = &self.leaves[leaf as usize];
-                if leaf.ids.is_empty() {
-                    return;
-                }
-                let dims = self.dims;
-                let (lo, hi) = leaf.bounds.split_at(dims);
-                let mut to_box = 0.0;
-                for ((x, l), h) in q.iter().zip(lo).zip(hi) {
-                    let e = if x < l { l - x } else if x > h { x - h } else { 0.0 };
-                    to_box += e * e;
-                }
-                if !visit_cell(to_box, out, k, b, *read) {
+                if leaf.ids.is_empty() || !visit_cell(leaf.box_distance2(q), out, k, b, *read) {
                     return;
                 }
                 *read += 1;
-                for (id, p) in leaf.ids.iter().zip(leaf.points.chunks_exact(dims)) {
-                    let limit = if out.len() == k { out[k - 1].dist2 } else { b.bound };
-                    // Partial distance: stop summing once past the limit.
-                    // Summed in the same order as `distance2`, so that
-                    // distances (and ties) are those of the other indexes.
-                    let mut d2 = 0.0;
-                    for (pc, qc) in p.chunks(4).zip(q.chunks(4)) {
-                        for (x, y) in pc.iter().zip(qc) {
-                            d2 += (x - y) * (x - y);
-                        }
-                        if d2 > limit {
-                            break;
-                        }
-                    }
-                    if visit(d2, out, k, b.bound) {
-                        offer(out, k, *id as usize, d2);
-                    }
-                }
+                leaf.offer_points(q, k, b.bound, out);
             }
         }
     }
@@ -241,6 +273,44 @@ fn visit(d2: f64, out: &[Neighbour], k: usize, bound: f64) -> bool {
 }
 
 impl Leaf {
+    /// Squared distance from `q` to this leaf's box (∞ when empty).
+    #[inline]
+    fn box_distance2(&self, q: &[f64]) -> f64 {
+        if self.ids.is_empty() {
+            return f64::INFINITY;
+        }
+        let (lo, hi) = self.bounds.split_at(q.len());
+        let mut to_box = 0.0;
+        for ((x, l), h) in q.iter().zip(lo).zip(hi) {
+            let e = if x < l { l - x } else if x > h { x - h } else { 0.0 };
+            to_box += e * e;
+        }
+        to_box
+    }
+
+    /// Offers this leaf's points to `out`, the k best so far.
+    #[inline]
+    fn offer_points(&self, q: &[f64], k: usize, bound: f64, out: &mut Vec<Neighbour>) {
+        for (id, p) in self.ids.iter().zip(self.points.chunks_exact(q.len())) {
+            let limit = if out.len() == k { out[k - 1].dist2 } else { bound };
+            // Partial distance: stop summing once past the limit. Summed in
+            // the same order as `distance2`, so that distances (and ties)
+            // are those of the other indexes.
+            let mut d2 = 0.0;
+            for (pc, qc) in p.chunks(4).zip(q.chunks(4)) {
+                for (x, y) in pc.iter().zip(qc) {
+                    d2 += (x - y) * (x - y);
+                }
+                if d2 > limit {
+                    break;
+                }
+            }
+            if visit(d2, out, k, bound) {
+                offer(out, k, *id as usize, d2);
+            }
+        }
+    }
+
     fn recompute_bounds(&mut self, dims: usize) {
         self.bounds.clear();
         let mut points = self.points.chunks_exact(dims);
@@ -325,8 +395,16 @@ mod tests {
     use crate::space::distance2;
     use rand::{Rng as _, SeedableRng};
 
+    const ORDERS: [SearchOrder; 2] = [SearchOrder::DepthFirst, SearchOrder::BestFirst];
+
     fn ids(v: &[Neighbour]) -> Vec<usize> {
         v.iter().map(|n| n.id).collect()
+    }
+
+    /// The squared distance of the farthest of `from`'s points from `q`: the
+    /// bound that known neighbours set.
+    fn bound_of(from: &[Neighbour], points: &[Vec<f64>], q: &[f64]) -> f64 {
+        from.iter().map(|n| distance2(&points[n.id], q)).fold(0.0, f64::max)
     }
 
     /// 20 000 points of random walks that restart from the origin every 300
@@ -371,14 +449,17 @@ mod tests {
                     scan.nearest(&q, 20, &mut want);
                     tree.nearest(&q, 20, &mut got);
                     assert_eq!(ids(&got), ids(&want), "dims {dims}, query {t}");
-                    // The previous answer's farthest point, seen from q, bounds the search.
+                    // Bounded by the previous answer's farthest point, seen
+                    // from q, or by exactly the 20th distance, either order
+                    // is still exact.
                     if previous.len() == 20 {
-                        let bound = previous.iter().map(|n| distance2(&points[n.id], &q)).fold(0.0, f64::max);
-                        tree.nearest_within(&q, 20, bound, Approximation::EXACT, &mut got);
-                        assert_eq!(ids(&got), ids(&want), "dims {dims}, bounded query {t}");
-                        // A bound of exactly the 20th distance is still enough.
-                        tree.nearest_within(&q, 20, want[19].dist2, Approximation::EXACT, &mut got);
-                        assert_eq!(ids(&got), ids(&want), "dims {dims}, tight bound {t}");
+                        for order in ORDERS {
+                            let exact = Approximation { order, ..Approximation::EXACT };
+                            tree.nearest_within(&q, 20, bound_of(&previous, &points, &q), exact, &mut got);
+                            assert_eq!(ids(&got), ids(&want), "dims {dims}, {order:?} bounded query {t}");
+                            tree.nearest_within(&q, 20, want[19].dist2, exact, &mut got);
+                            assert_eq!(ids(&got), ids(&want), "dims {dims}, {order:?} tight bound {t}");
+                        }
                     }
                     previous.clone_from(&want);
                 }
@@ -399,16 +480,16 @@ mod tests {
         for _ in 0..300 {
             let q: Vec<f64> = (0..dims).map(|_| rng.random_range(-0.1..0.1)).collect();
             scan.nearest(&q, 20, &mut want);
-            for eps in [0.0, 0.5, 1.0, 3.0] {
+            for (eps, order) in [0.0, 0.5, 1.0, 3.0].into_iter().flat_map(|e| ORDERS.map(|o| (e, o))) {
                 // Also bounded, as the learner asks: by the exact 20th distance.
                 for bound in [f64::INFINITY, want[19].dist2] {
-                    tree.nearest_within(&q, 20, bound, Approximation { epsilon: eps, max_leaves: usize::MAX }, &mut got);
+                    tree.nearest_within(&q, 20, bound, Approximation { epsilon: eps, max_leaves: usize::MAX, order }, &mut got);
                     assert_eq!(got.len(), 20);
                     for (g, w) in got.iter().zip(&want) {
-                        assert!(g.dist2 <= (1.0 + eps) * (1.0 + eps) * w.dist2 * (1.0 + 1e-12), "ε {eps}: {g:?} vs {w:?}");
+                        assert!(g.dist2 <= (1.0 + eps) * (1.0 + eps) * w.dist2 * (1.0 + 1e-12), "ε {eps} {order:?}: {g:?} vs {w:?}");
                     }
                     if eps == 0.0 {
-                        assert_eq!(ids(&got), ids(&want));
+                        assert_eq!(ids(&got), ids(&want), "{order:?}");
                     } else if ids(&got) != ids(&want) {
                         inexact += 1;
                     }
@@ -419,40 +500,78 @@ mod tests {
     }
 
     /// A search capped at m leaves reads at most m once it holds k points (it
-    /// reads on only to find k), returns k points at their true distances,
-    /// nearest first, never nearer than the exact k-th; uncapped it is exact.
+    /// reads on only to find k), returns k distinct points at their true
+    /// distances, nearest first, never nearer than the exact k-th; uncapped
+    /// it is exact. A bound (a poor one here) keeps every point within it.
     #[test]
     fn leaf_cap_bounds_the_leaves_read() {
         let dims = 15;
         let mut rng = crate::Rng::seed_from_u64(5);
         let (tree, scan, points) = walks_from_rest(dims, &mut rng);
-        let capped = |m| Approximation { epsilon: 0.0, max_leaves: m };
         let (mut want, mut got) = (Vec::new(), Vec::new());
-        let (mut binding, mut inexact) = (0, 0);
+        let (mut binding, mut inexact) = ([0; 2], [0; 2]);
         for _ in 0..200 {
             let q: Vec<f64> = (0..dims).map(|_| rng.random_range(-0.1..0.1)).collect();
             scan.nearest(&q, 20, &mut want);
-            let all = tree.nearest_counted(&q, 20, f64::INFINITY, Approximation::EXACT, &mut got);
-            assert_eq!(ids(&got), ids(&want));
-            // With a cap of 1 the search stops as soon as it holds k: the
-            // leaves it needs to fill k, whatever the cap.
-            let fill = tree.nearest_counted(&q, 20, f64::INFINITY, capped(1), &mut got);
-            for m in [1, 2, 8] {
-                let read = tree.nearest_counted(&q, 20, f64::INFINITY, capped(m), &mut got);
-                assert!(read <= m.max(fill), "cap {m}: read {read}, fill {fill}");
-                assert_eq!(got.len(), 20);
-                for (i, n) in got.iter().enumerate() {
-                    assert_eq!(n.dist2, distance2(&points[n.id], &q));
-                    assert!(i == 0 || got[i - 1].dist2 <= n.dist2);
+            // The bound that poor known neighbours set: 20 stored points at random.
+            let some: Vec<Neighbour> = (0..20).map(|i| Neighbour { id: i * 997 + rng.random_range(0..997), dist2: 0.0 }).collect();
+            let loose = bound_of(&some, &points, &q);
+            for (o, order) in ORDERS.into_iter().enumerate() {
+                let capped = |m| Approximation { epsilon: 0.0, max_leaves: m, order };
+                let all = tree.nearest_counted(&q, 20, f64::INFINITY, capped(usize::MAX), &mut got);
+                assert_eq!(ids(&got), ids(&want), "{order:?}");
+                // With a cap of 1 the search stops as soon as it holds k: the
+                // leaves it needs to fill k, whatever the cap.
+                let fill = tree.nearest_counted(&q, 20, f64::INFINITY, capped(1), &mut got);
+                for m in [1, 2, 8] {
+                    for bounded in [false, true] {
+                        let bound = if bounded { loose } else { f64::INFINITY };
+                        let read = tree.nearest_counted(&q, 20, bound, capped(m), &mut got);
+                        if !bounded {
+                            assert!(read <= m.max(fill), "{order:?} cap {m}: read {read}, fill {fill}");
+                        }
+                        assert_eq!(got.len(), 20);
+                        let mut seen = ids(&got);
+                        seen.sort_unstable();
+                        seen.dedup();
+                        assert_eq!(seen.len(), 20, "{order:?}: an id twice");
+                        for (i, n) in got.iter().enumerate() {
+                            assert_eq!(n.dist2, distance2(&points[n.id], &q));
+                            assert!(i == 0 || got[i - 1].dist2 <= n.dist2);
+                            assert!(n.dist2 >= want[i].dist2);
+                            if bounded {
+                                assert!(n.dist2 <= loose, "{order:?}: beyond the bound");
+                            }
+                        }
+                        if read < all && ids(&got) != ids(&want) {
+                            inexact[o] += 1;
+                        }
+                    }
                 }
-                assert!(got[19].dist2 >= want[19].dist2);
-                if read < all && ids(&got) != ids(&want) {
-                    inexact += 1;
-                }
+                binding[o] += usize::from(all > 8);
             }
-            binding += usize::from(all > 8);
         }
-        assert!(binding > 0 && inexact > 0, "the cap never bound ({binding}) or never changed the answer ({inexact})");
+        assert!(binding.iter().chain(&inexact).all(|&n| n > 0), "the cap never bound ({binding:?}) or never changed the answer ({inexact:?})");
+    }
+
+    /// Best first reads the nearest leaves: with the same cap it finds the
+    /// exact neighbours more often than depth first, on walks from rest.
+    #[test]
+    fn best_first_reads_the_nearer_leaves() {
+        let dims = 15;
+        let mut rng = crate::Rng::seed_from_u64(6);
+        let (tree, scan, _) = walks_from_rest(dims, &mut rng);
+        let (mut want, mut got) = (Vec::new(), Vec::new());
+        let mut found = [0; 2];
+        for _ in 0..300 {
+            let q: Vec<f64> = (0..dims).map(|_| rng.random_range(-0.1..0.1)).collect();
+            scan.nearest(&q, 20, &mut want);
+            for (o, order) in ORDERS.into_iter().enumerate() {
+                tree.nearest_within(&q, 20, f64::INFINITY, Approximation { epsilon: 0.0, max_leaves: 4, order }, &mut got);
+                found[o] += got.iter().filter(|g| want.iter().any(|w| w.id == g.id)).count();
+            }
+        }
+        assert!(found[1] > found[0], "exact neighbours found, depth first {} against best first {}", found[0], found[1]);
     }
 
     /// A bucket of equal points is not split, and still answers.

@@ -11,7 +11,7 @@ pub mod kd_tree;
 mod cursor;
 
 pub use cursor::NeighbourCursor;
-pub use index::{Approximation, IndexKind, Neighbour, NeighbourIndex};
+pub use index::{Approximation, IndexKind, Neighbour, NeighbourIndex, SearchOrder};
 
 /// Sample store with a nearest-neighbour index over the keys. It keeps every
 /// sample, or with a capacity the latest `capacity`: once full, each new
