@@ -213,6 +213,11 @@ impl Config {
         if !(w.is_finite() && (0.0..=1000.0).contains(&w)) {
             return Err(err("regions.mean_weight", format!("{w} must be a number in [0, 1000] (0: the chapter's split)")));
         }
+        // A split scores every cut against every goal of the region: past a
+        // thousand cuts a split stalls the run for nothing it could resolve.
+        if self.regions.candidate_cuts > 1000 {
+            return Err(err("regions.candidate_cuts", format!("{} must be at most 1000 (0: every cut between samples)", self.regions.candidate_cuts)));
+        }
         self.modes.validate().map_err(|e| match e {
             ModeError::OutOfRange { field, .. } => err(&format!("modes.{field}"), e.to_string()),
             ModeError::Sum { .. } => err("modes", e.to_string()),
@@ -283,6 +288,11 @@ mod tests {
         assert_eq!(c.validate().unwrap_err().field, "regions.mean_weight");
         c.regions.mean_weight = -1.0;
         assert_eq!(c.validate().unwrap_err().field, "regions.mean_weight");
+        let mut c = base();
+        c.regions.candidate_cuts = 1001;
+        assert_eq!(c.validate().unwrap_err().field, "regions.candidate_cuts");
+        c.regions.candidate_cuts = 1000;
+        assert!(c.validate().is_ok());
         let unknown = toml::from_str::<Config>("strategy = \"sagg-riac\"\nsteps = 1\nstepz = 3\n");
         assert!(unknown.unwrap_err().to_string().contains("stepz"));
         let negative = toml::from_str::<Config>("strategy = \"sagg-riac\"\nsteps = -5\n");

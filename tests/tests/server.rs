@@ -274,6 +274,8 @@ fn bad_input_is_answered_with_4xx_naming_the_field_and_the_run_goes_on() {
     s.refused("PATCH", &format!("{p}/params"), r#"{"p1": -0.5, "p2": 1.0, "p3": 0.5}"#, 422, Some("p1"));
     s.refused("PATCH", &format!("{p}/params"), r#"{"zeta": 1}"#, 422, Some("zeta"));
     s.refused("PATCH", &format!("{p}/params"), r#"{"mean_weight": -1}"#, 422, Some("mean_weight"));
+    let e = s.refused("PATCH", &format!("{p}/params"), r#"{"candidate_cuts": 5000}"#, 422, Some("candidate_cuts"));
+    assert!(e.contains("at most 1000"), "{e}");
     s.refused("PATCH", &format!("{p}/params"), r#"{"p4": 1}"#, 422, None);
     s.refused("PATCH", &format!("{p}/params"), r#"{"p1": 0.5,"#, 400, None);
     s.refused("POST", &format!("{p}/speed"), r#"{"steps_per_s": -3}"#, 422, Some("steps_per_s"));

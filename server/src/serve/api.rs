@@ -341,9 +341,6 @@ pub async fn params(
         r.zeta = req.zeta.unwrap_or(r.zeta);
         r.candidate_cuts = req.candidate_cuts.unwrap_or(r.candidate_cuts);
         r.mean_weight = req.mean_weight.unwrap_or(r.mean_weight);
-        if r.candidate_cuts > 1000 {
-            return Err(ApiError::invalid("candidate_cuts", format!("{} must be at most 1000", r.candidate_cuts)));
-        }
         check.regions = r;
         actions.push(Action::Regions { params: r });
     }
