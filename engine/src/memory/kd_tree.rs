@@ -6,7 +6,7 @@
 //! chosen at run time, a search bounded by neighbours already known, and a
 //! (1 + ε)-approximate search. Exact and unbounded, it is as fast as the
 //! `kdtree` crate it replaced (kiddo 5 and 6 were no faster). Its layout:
-//! - leaves are buckets of up to [`BUCKET`] points stored contiguously, each
+//! - leaves are buckets of up to `BUCKET` (32) points stored contiguously, each
 //!   with the bounding box of the points it holds. The learner's samples lie
 //!   along trajectories in a 15-D space, so a leaf's box is far smaller than
 //!   its cell, and many leaves are skipped on the box alone;
