@@ -64,6 +64,20 @@ fn learning_only(config: Config) -> (f64, u64) {
     time_run(config, Vec::new())
 }
 
+/// `BABBLE_BENCH_MAX`: the longest run a section makes (default: all of them).
+fn bench_max() -> u64 {
+    std::env::var("BABBLE_BENCH_MAX").ok().and_then(|v| v.parse().ok()).unwrap_or(u64::MAX)
+}
+
+/// Ids of 50 runs of 40 consecutive samples of an `n`-sample memory, spread
+/// over it: stored trajectories, followed as the controller follows them.
+fn trajectory_runs(n: usize) -> impl Iterator<Item = usize> {
+    (0..50).flat_map(move |r| {
+        let start = (r * 7919) % (n - 40);
+        start..start + 40
+    })
+}
+
 /// A SAGG-RIAC learner driven for `steps` micro-actions, without evaluations.
 fn learned_arm(dofs: usize, steps: u64) -> ArmLearner {
     let c = config("sagg-riac", dofs, steps, "kd-tree", 0, "arm");
@@ -128,10 +142,7 @@ fn index_section() {
             for i in 0..n {
                 mem.push(memory.key(i), &[0.0], &[0.0]);
             }
-            let path: Vec<usize> = (0..50).flat_map(|r| {
-                let start = (r * 7919) % (n - 40);
-                start..start + 40
-            }).collect();
+            let path: Vec<usize> = trajectory_runs(n).collect();
             let t = Instant::now();
             for &j in &path {
                 mem.nearest(mem.key(j), 20, &mut out);
@@ -172,7 +183,7 @@ fn scaling_section() {
     println!("\n## Cost per micro-action, preset arm15-sagg-riac, learning only (no evaluations)\n");
     println!("| reaching.approximation | reaching.max_leaves | steps | seconds | micro-actions/s | µs per micro-action | peak RSS so far (MiB) |");
     println!("|---|---|---|---|---|---|---|");
-    let max: u64 = std::env::var("BABBLE_BENCH_MAX").ok().and_then(|v| v.parse().ok()).unwrap_or(u64::MAX);
+    let max = bench_max();
     let default = preset("arm15-sagg-riac", 0).reaching;
     // The defaults, then an uncapped and an exact search (those two only up
     // to 200 000 steps: they are the slow ones).
@@ -204,7 +215,7 @@ fn scaling_section() {
 /// how much the last micro-actions cost).
 fn growth_section() {
     println!("\n## Marginal cost per micro-action as the memory grows, preset arm15-sagg-riac, learning only\n");
-    let max: u64 = std::env::var("BABBLE_BENCH_MAX").ok().and_then(|v| v.parse().ok()).unwrap_or(2_000_000);
+    let max = bench_max();
     let marks: Vec<u64> = [20_000, 50_000, 100_000, 200_000, 500_000, 1_000_000, 2_000_000].into_iter().filter(|&m| m <= max).collect();
     let default = preset("arm15-sagg-riac", 0);
     let (order, leaves, capacity) = (default.reaching.search, default.reaching.max_leaves, default.memory.capacity);
@@ -310,17 +321,13 @@ fn search_section() {
     println!("20th returned over the exact 20th (mean).\n");
     println!("| samples | reaching.search | reaching.max_leaves | µs per query | recall | k-th ratio |");
     println!("|---|---|---|---|---|---|");
-    let max: u64 = std::env::var("BABBLE_BENCH_MAX").ok().and_then(|v| v.parse().ok()).unwrap_or(2_000_000);
+    let max = bench_max();
     for steps in [20_000u64, 200_000, 2_000_000].into_iter().filter(|&s| s <= max) {
         let learner = learned_arm(15, steps);
         let memory = learner.memory();
         let n = memory.len();
         let mut rng = Rng::seed_from_u64(5);
-        let queries: Vec<Vec<f64>> = (0..50)
-            .flat_map(|r| {
-                let start = (r * 7919) % (n - 40);
-                start..start + 40
-            })
+        let queries: Vec<Vec<f64>> = trajectory_runs(n)
             .map(|j| memory.key(j).iter().map(|k| k + rng.random_range(-0.005..0.005)).collect())
             .collect();
         let mut exact = Vec::new();
