@@ -273,12 +273,10 @@ fn visit(d2: f64, out: &[Neighbour], k: usize, bound: f64) -> bool {
 }
 
 impl Leaf {
-    /// Squared distance from `q` to this leaf's box (∞ when empty).
+    /// Squared distance from `q` to this leaf's box; the leaf holds points
+    /// (an empty one has no box, and both searches skip it before asking).
     #[inline]
     fn box_distance2(&self, q: &[f64]) -> f64 {
-        if self.ids.is_empty() {
-            return f64::INFINITY;
-        }
         let (lo, hi) = self.bounds.split_at(q.len());
         let mut to_box = 0.0;
         for ((x, l), h) in q.iter().zip(lo).zip(hi) {
