@@ -6,6 +6,8 @@
 //! (cost of evaluations), `episodic` (goals/s of the episodic arm),
 //! `maturation` (McSAGG-RIAC's clock and constraints against SAGG-RIAC). No
 //! section runs them all. Results print as Markdown tables (docs/benchmarks.md keeps them).
+//! `BABBLE_BENCH_MAX` caps the longest run; `BABBLE_BENCH_ROWS=1,4` runs only
+//! those rows of the `growth` table.
 
 use std::time::Instant;
 
@@ -213,24 +215,55 @@ fn scaling_section() {
 /// The cost of a micro-action as the memory grows, within one run: the
 /// average over each interval between two marks (a whole-run average hides
 /// how much the last micro-actions cost).
+/// The neighbour search of the arm's Jacobian: the `reaching` fields a
+/// section varies.
+#[derive(Clone, Copy)]
+struct Search {
+    order: SearchOrder,
+    epsilon: f64,
+    max_leaves: usize,
+    bounded: bool,
+}
+
+impl Search {
+    fn apply(self, r: &mut ReachingParams) {
+        (r.search, r.approximation, r.max_leaves, r.bound_by_previous) = (self.order, self.epsilon, self.max_leaves, self.bounded);
+    }
+}
+
 fn growth_section() {
     println!("\n## Marginal cost per micro-action as the memory grows, preset arm15-sagg-riac, learning only\n");
     let max = bench_max();
     let marks: Vec<u64> = [20_000, 50_000, 100_000, 200_000, 500_000, 1_000_000, 2_000_000].into_iter().filter(|&m| m <= max).collect();
     let default = preset("arm15-sagg-riac", 0);
-    let (order, leaves, capacity) = (default.reaching.search, default.reaching.max_leaves, default.memory.capacity);
-    // The preset; without its leaf cap; with the other search order; and
-    // with (or without) a bounded memory.
+    let r = &default.reaching;
+    let preset_search = Search { order: r.search, epsilon: r.approximation, max_leaves: r.max_leaves, bounded: r.bound_by_previous };
+    let capacity = default.memory.capacity;
+    // The preset; without its leaf cap; with the other search order; the
+    // search whose work the cap bounds (best first, exact within 64 leaves,
+    // not bounded by the previous answer); and with (or without) a bounded
+    // memory.
     let other_capacity = if capacity == 0 { 200_000 } else { 0 };
-    let other_order = if order == SearchOrder::DepthFirst { SearchOrder::BestFirst } else { SearchOrder::DepthFirst };
-    let variants = [(order, leaves, capacity), (order, 0, capacity), (other_order, leaves, capacity), (order, leaves, other_capacity)];
+    let other_order = if r.search == SearchOrder::DepthFirst { SearchOrder::BestFirst } else { SearchOrder::DepthFirst };
+    let budgeted = Search { order: SearchOrder::BestFirst, epsilon: 0.0, max_leaves: 64, bounded: false };
+    let variants = [
+        (preset_search, capacity),
+        (Search { max_leaves: 0, ..preset_search }, capacity),
+        (Search { order: other_order, ..preset_search }, capacity),
+        (budgeted, capacity),
+        (preset_search, other_capacity),
+    ];
     let header: Vec<String> = marks.iter().map(|m| format!("≤ {m}")).collect();
-    println!("| reaching.search | reaching.max_leaves | memory.capacity | µs per micro-action over steps {} |", header.join(" | "));
-    println!("|---|---|---|{}", "---|".repeat(marks.len()));
-    for (order, cap, capacity) in variants {
+    println!("| reaching.search | approximation | max_leaves | bound_by_previous | memory.capacity | µs per micro-action over steps {} |", header.join(" | "));
+    println!("|---|---|---|---|---|{}", "---|".repeat(marks.len()));
+    // `BABBLE_BENCH_ROWS=1,4`: only those rows (each is a whole run).
+    let rows: Option<Vec<usize>> = std::env::var("BABBLE_BENCH_ROWS").ok().map(|v| v.split(',').filter_map(|r| r.trim().parse().ok()).collect());
+    for (row, (search, capacity)) in variants.into_iter().enumerate() {
+        if rows.as_ref().is_some_and(|r| !r.contains(&(row + 1))) {
+            continue;
+        }
         let mut c = preset("arm15-sagg-riac", *marks.last().expect("a mark"));
-        c.reaching.search = order;
-        c.reaching.max_leaves = cap;
+        search.apply(&mut c.reaching);
         c.memory.capacity = capacity;
         let mut run = Run::new(c, Vec::new()).expect("valid");
         let (mut cells, mut next) = (Vec::new(), 0);
@@ -243,7 +276,8 @@ fn growth_section() {
                 next += 1;
             }
         }
-        println!("| {order:?} | {cap} | {capacity} | {} |", cells.join(" | "));
+        let Search { order, epsilon, max_leaves, bounded } = search;
+        println!("| {order:?} | {epsilon} | {max_leaves} | {bounded} | {capacity} | {} |", cells.join(" | "));
     }
 }
 
@@ -314,13 +348,13 @@ fn maturation_section() {
 /// The learner's neighbour search, as the search order and leaf cap vary:
 /// time, and how near its answer is to the exact one, on a real memory.
 fn search_section() {
-    println!("\n## Neighbour search orders (15 DOF, k = 20, ε = 1, memory of a SAGG-RIAC run with the engine's defaults)\n");
+    println!("\n## Neighbour searches (15 DOF, k = 20, memory of a SAGG-RIAC run with the engine's defaults)\n");
     println!("2 000 queries along stored trajectories (50 runs of 40 consecutive postures, each");
-    println!("moved by ±0.005 rad), each bounded by the previous answer, as the controller");
-    println!("asks. Recall: share of the exact 20 nearest found; k-th ratio: distance of the");
-    println!("20th returned over the exact 20th (mean).\n");
-    println!("| samples | reaching.search | reaching.max_leaves | µs per query | recall | k-th ratio |");
-    println!("|---|---|---|---|---|---|");
+    println!("moved by ±0.005 rad), bounded by the previous answer where bound_by_previous is");
+    println!("true, as the controller asks. Recall: share of the exact 20 nearest found; k-th");
+    println!("ratio: distance of the 20th returned over the exact 20th (mean).\n");
+    println!("| samples | reaching.search | approximation | max_leaves | bound_by_previous | µs per query | recall | k-th ratio |");
+    println!("|---|---|---|---|---|---|---|---|");
     let max = bench_max();
     for steps in [20_000u64, 200_000, 2_000_000].into_iter().filter(|&s| s <= max) {
         let learner = learned_arm(15, steps);
@@ -338,15 +372,28 @@ fn search_section() {
                 exact.clone()
             })
             .collect();
-        let variants = [(SearchOrder::DepthFirst, 32), (SearchOrder::DepthFirst, 0), (SearchOrder::BestFirst, 8), (SearchOrder::BestFirst, 32), (SearchOrder::BestFirst, 0)];
-        for (order, cap) in variants {
-            let search = Approximation { epsilon: 1.0, max_leaves: if cap == 0 { usize::MAX } else { cap }, order };
+        let s = |order, epsilon, max_leaves, bounded| Search { order, epsilon, max_leaves, bounded };
+        let (depth, best) = (SearchOrder::DepthFirst, SearchOrder::BestFirst);
+        let variants = [
+            s(depth, 1.0, 32, true),
+            s(depth, 1.0, 0, true),
+            s(best, 1.0, 8, true),
+            s(best, 1.0, 32, true),
+            s(best, 1.0, 0, true),
+            s(best, 0.0, 32, false),
+            s(best, 0.0, 64, false),
+        ];
+        for variant in variants {
+            let mut r = ReachingParams::default();
+            variant.apply(&mut r);
+            let search = r.search();
             let (mut previous, mut out) = (Vec::new(), Vec::new());
             let (mut found, mut ratio) = (0, 0.0);
             let mut answers = Vec::with_capacity(queries.len());
             let t = Instant::now();
             for q in &queries {
-                memory.nearest_hinted(q, 20, search, &previous, &mut out);
+                let hints = if variant.bounded { previous.as_slice() } else { &[] };
+                memory.nearest_hinted(q, 20, search, hints, &mut out);
                 answers.push(out.clone());
                 std::mem::swap(&mut previous, &mut out);
             }
@@ -356,7 +403,8 @@ fn search_section() {
                 ratio += (got[19].dist2 / want[19].dist2.max(f64::MIN_POSITIVE)).sqrt();
             }
             let q = queries.len() as f64;
-            println!("| {n} | {order:?} | {cap} | {us:.2} | {:.3} | {:.3} |", found as f64 / (20.0 * q), ratio / q);
+            let Search { order, epsilon, max_leaves, bounded } = variant;
+            println!("| {n} | {order:?} | {epsilon} | {max_leaves} | {bounded} | {us:.2} | {:.3} | {:.3} |", found as f64 / (20.0 * q), ratio / q);
         }
     }
 }

@@ -51,14 +51,16 @@ impl LocalJacobian {
     /// minimising Σ‖J Δθ_i − Δx_i‖², the minimum-norm solution when the samples
     /// do not determine J (fewer than n of them: q = 20 explorations of a
     /// 30-joint arm), so that J stays within the span that was explored.
-    /// The neighbours may be approximate (see [`Approximation`]).
+    /// The neighbours may be approximate (see [`Approximation`]); with
+    /// `bounded`, the previous estimate's neighbours bound the search.
     /// Returns false when the memory holds fewer than `min_samples` samples.
-    pub fn estimate(&mut self, memory: &Memory, key: &[f64], k: usize, approximation: Approximation, min_samples: usize) -> bool {
+    pub fn estimate(&mut self, memory: &Memory, key: &[f64], k: usize, approximation: Approximation, bounded: bool, min_samples: usize) -> bool {
         if memory.len() < min_samples.max(1) {
             return false;
         }
         std::mem::swap(&mut self.previous, &mut self.neighbours);
-        memory.nearest_hinted(key, k, approximation, &self.previous, &mut self.neighbours);
+        let hints = if bounded { self.previous.as_slice() } else { &[] };
+        memory.nearest_hinted(key, k, approximation, hints, &mut self.neighbours);
         let (m, n) = self.j.shape();
         let rows = self.neighbours.len();
         self.a.resize_mut(rows, n, 0.0);
@@ -157,7 +159,7 @@ mod tests {
             memory.push(&[0.0, 0.0, 0.0], &dt, dx.as_slice());
         }
         let mut jac = LocalJacobian::new(3, 2);
-        assert!(jac.estimate(&memory, &[0.0; 3], 20, Approximation::EXACT, 5));
+        assert!(jac.estimate(&memory, &[0.0; 3], 20, Approximation::EXACT, true, 5));
         assert!((jac.matrix() - &truth).abs().max() < 1e-5);
         let mut dtheta = [0.0; 3];
         jac.command(&[0.3, -0.4], &mut dtheta);
@@ -180,7 +182,7 @@ mod tests {
             samples.push((dt, dx));
         }
         let mut jac = LocalJacobian::new(6, 2);
-        assert!(jac.estimate(&memory, &[0.0; 6], 20, Approximation::EXACT, 1));
+        assert!(jac.estimate(&memory, &[0.0; 6], 20, Approximation::EXACT, true, 1));
         let mut dx = [0.0; 2];
         for (dt, want) in &samples {
             jac.predict(dt, &mut dx);
@@ -191,6 +193,6 @@ mod tests {
     #[test]
     fn empty_memory_gives_no_estimate() {
         let memory = Memory::new(IndexKind::KdTree, 3, 3, 2);
-        assert!(!LocalJacobian::new(3, 2).estimate(&memory, &[0.0; 3], 20, Approximation::EXACT, 1));
+        assert!(!LocalJacobian::new(3, 2).estimate(&memory, &[0.0; 3], 20, Approximation::EXACT, true, 1));
     }
 }

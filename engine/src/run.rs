@@ -295,6 +295,24 @@ mod tests {
         assert!(toml::from_str::<Config>("[reaching]\nsearch = \"sideways\"\n").is_err());
     }
 
+    /// `reaching.bound_by_previous` is read: when the search is exact the
+    /// bound only saves work (the same run without it); with a leaf cap it
+    /// decides which leaves the cap counts (a different run).
+    #[test]
+    fn the_previous_answers_bound_is_a_config_field() {
+        let with = |extra: &str| -> Vec<Event> {
+            let text = format!("strategy = \"sagg-riac\"\nsteps = 6000\nseed = 2\n[arm]\ndofs = 15\n[reaching]\n{extra}[evaluation]\nevery = 2000\n");
+            Run::new(toml::from_str(&text).unwrap(), goals()).unwrap().collect()
+        };
+        let exact = "approximation = 0.0\nmax_leaves = 0\n";
+        assert_eq!(with(&format!("{exact}bound_by_previous = false\n")), with(exact));
+        let budgeted = "search = \"best-first\"\napproximation = 0.0\nmax_leaves = 2\n";
+        let unbounded = with(&format!("{budgeted}bound_by_previous = false\n"));
+        assert_eq!(unbounded, with(&format!("{budgeted}bound_by_previous = false\n")));
+        assert_ne!(unbounded, with(budgeted));
+        assert!(toml::from_str::<Config>("[reaching]\nbound_by_previous = 3\n").is_err());
+    }
+
     /// With every constraint off, McSAGG-RIAC is SAGG-RIAC plus a clock: the
     /// same goals, attempts and splits, and one clock event per attempt.
     #[test]

@@ -54,6 +54,13 @@ pub struct ReachingParams {
     pub max_leaves: usize,
     /// The order in which the k-d tree walks its cells (see [`SearchOrder`]).
     pub search: SearchOrder,
+    /// Whether the previous search's neighbours bound the next one (θ moves
+    /// little between two): the same answer, faster, when the search is
+    /// exact. With a leaf cap, the leaves read before `neighbours` samples
+    /// within that bound are held are not capped, so the work still grows
+    /// with the memory; `false` lets the cap bound all of it
+    /// (docs/benchmarks.md, "A search whose work is bounded").
+    pub bound_by_previous: bool,
     /// Largest joint move of one micro-action (rad): the arm's speed limit.
     /// Larger commands are scaled down, keeping their direction.
     pub max_joint_step: f64,
@@ -78,6 +85,7 @@ impl Default for ReachingParams {
             approximation: APPROXIMATION,
             max_leaves: 32,
             search: SearchOrder::DepthFirst,
+            bound_by_previous: true,
             max_joint_step: 0.1,
             babble_rest_every: 200,
         }
@@ -378,7 +386,7 @@ fn plan(
     if d <= tolerance {
         return Plan::Reached;
     }
-    if !jacobian.estimate(memory, theta, params.neighbours, params.search(), min_samples) {
+    if !jacobian.estimate(memory, theta, params.neighbours, params.search(), params.bound_by_previous, min_samples) {
         return Plan::NoModel;
     }
     let speed = params.velocity.min(d / f64::from(horizon)) / d;
@@ -460,7 +468,7 @@ impl Learner for ArmLearner {
         }
         self.babbles_since_rest += 1;
         let mut predicted = [0.0; 2];
-        if predict && self.jacobian.estimate(&self.memory, &self.theta, self.params.neighbours, self.params.search(), 1) {
+        if predict && self.jacobian.estimate(&self.memory, &self.theta, self.params.neighbours, self.params.search(), self.params.bound_by_previous, 1) {
             self.jacobian.predict(command, &mut predicted);
         }
         self.command.copy_from_slice(command);

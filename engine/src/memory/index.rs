@@ -47,10 +47,9 @@ impl Approximation {
 }
 
 /// How babble's k-d tree walks its cells. Both follow the same rules (the
-/// caller's bound, ε, and the cap on leaves read once k are held), are exact without a cap, and keep the ε guarantee; with a cap they
-/// read different leaves. Measured on the 15-DOF arm (docs/benchmarks.md):
-/// best first finds more of the exact neighbours and costs less as the
-/// memory grows, but learns worse, so depth first is the default.
+/// caller's bound, ε, and the cap on leaves read once k are held), are exact
+/// without a cap, and keep the ε guarantee; with a cap they read different
+/// leaves (measured on the 15-DOF arm: docs/benchmarks.md).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum SearchOrder {
@@ -58,9 +57,10 @@ pub enum SearchOrder {
     /// near the query's own leaf in the tree.
     #[default]
     DepthFirst,
-    /// Nearest cell first over the whole tree, from a priority queue (Beis &
-    /// Lowe's best-bin-first): a capped search reads the leaves nearest in
-    /// space.
+    /// Nearest cell first over the whole tree, from a priority queue keyed
+    /// by a lower bound of each cell's distance that uses its bounding box
+    /// (Beis & Lowe's best-bin-first, with boxes): a capped search reads the
+    /// leaves nearest in space.
     BestFirst,
 }
 

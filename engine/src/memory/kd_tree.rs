@@ -30,11 +30,12 @@
 //! still grow (about n^0.5 tree nodes a search; docs/benchmarks.md, where a
 //! search that bounds them all is measured to learn worse).
 //!
-//! A search can instead walk the cells best first ([`SearchOrder::BestFirst`]):
-//! a priority queue hands out the nearest cell of the whole tree, under the
-//! same rules. With the same cap it finds more of the exact neighbours and
-//! its cost grows more slowly with the memory; the learner learned worse
-//! with it, so depth first stays the default (docs/benchmarks.md).
+//! A search can instead walk the tree best first ([`SearchOrder::BestFirst`]):
+//! a priority queue hands out the nearest cell of the whole tree, keyed
+//! with the cell's bounding box (each split keeps the box of all it holds),
+//! under the same rules. Without the caller's bound, exact, and capped, it
+//! is the search whose work the cap bounds (`reaching.bound_by_previous =
+//! false`; docs/benchmarks.md).
 //!
 //! A bounded memory moves its oldest point to the newest sample's place
 //! ([`NeighbourIndex::replace`]): the point leaves its bucket, whose box
@@ -60,8 +61,10 @@ const STACK_DIMS: usize = 64;
 
 #[derive(Clone, Copy, Debug)]
 enum Node {
-    /// Points with `p[axis] < value` are under `below`, the others under `above`.
-    Split { axis: u32, value: f64, below: u32, above: u32 },
+    /// Points with `p[axis] < value` are under `below`, the others under
+    /// `above`; `bbox` numbers the bounding box of every point ever stored
+    /// below this node, in [`KdTree::boxes`].
+    Split { axis: u32, value: f64, below: u32, above: u32, bbox: u32 },
     Leaf(u32),
 }
 
@@ -82,6 +85,11 @@ pub struct KdTree {
     /// `nodes[0]` is the root.
     nodes: Vec<Node>,
     leaves: Vec<Leaf>,
+    /// The boxes of the split nodes, `dims` minima then `dims` maxima each,
+    /// which key the best-first search's queue. A box only grows (a moved
+    /// point leaves it as large), so it stays a lower bound of the distance
+    /// to what its subtree holds.
+    boxes: Vec<f64>,
     /// The best-first search's queue of (squared distance bits, node),
     /// kept so that a search allocates nothing once it has grown.
     queue: Mutex<BinaryHeap<Reverse<(u64, u32)>>>,
@@ -90,14 +98,14 @@ pub struct KdTree {
 impl KdTree {
     pub fn new(dims: usize) -> Self {
         assert!(dims > 0, "a k-d tree needs at least one dimension");
-        Self { dims, len: 0, nodes: vec![Node::Leaf(0)], leaves: vec![Leaf::default()], queue: Mutex::default() }
+        Self { dims, len: 0, nodes: vec![Node::Leaf(0)], leaves: vec![Leaf::default()], boxes: Vec::new(), queue: Mutex::default() }
     }
 
     fn leaf_of(&self, point: &[f64]) -> (usize, u32) {
         let mut at = 0;
         loop {
             match self.nodes[at] {
-                Node::Split { axis, value, below, above } => {
+                Node::Split { axis, value, below, above, .. } => {
                     at = if point[axis as usize] < value { below } else { above } as usize;
                 }
                 Node::Leaf(leaf) => return (at, leaf),
@@ -108,8 +116,19 @@ impl KdTree {
     fn insert_with_id(&mut self, id: u32, point: &[f64]) {
         assert_eq!(point.len(), self.dims, "point of the index's dimension");
         assert!(point.iter().all(|x| x.is_finite()), "finite point");
-        let (at, leaf) = self.leaf_of(point);
-        self.leaves[leaf as usize].push(id, point, self.dims);
+        // Down to the point's leaf, growing the box of each split passed.
+        let dims = self.dims;
+        let mut at = 0;
+        let leaf = loop {
+            match self.nodes[at] {
+                Node::Split { axis, value, below, above, bbox } => {
+                    grow(&mut self.boxes[bbox as usize * 2 * dims..(bbox as usize + 1) * 2 * dims], point);
+                    at = if point[axis as usize] < value { below } else { above } as usize;
+                }
+                Node::Leaf(leaf) => break leaf,
+            }
+        };
+        self.leaves[leaf as usize].push(id, point, dims);
         self.len += 1;
         if self.leaves[leaf as usize].ids.len() > BUCKET {
             self.split(at, leaf);
@@ -146,7 +165,10 @@ impl KdTree {
         let below_node = self.nodes.len() as u32;
         self.nodes.push(Node::Leaf(leaf));
         self.nodes.push(Node::Leaf(above_leaf));
-        self.nodes[at] = Node::Split { axis: axis as u32, value, below: below_node, above: below_node + 1 };
+        // The new split's box is the old leaf's: what both halves hold.
+        let bbox = u32::try_from(self.boxes.len() / (2 * dims)).expect("fewer than 2³² splits");
+        self.boxes.extend_from_slice(&old.bounds);
+        self.nodes[at] = Node::Split { axis: axis as u32, value, below: below_node, above: below_node + 1, bbox };
     }
 
     /// [`NeighbourIndex::nearest_within`], returning the number of leaves it
@@ -174,10 +196,13 @@ impl KdTree {
 
     /// Best first: cells come out of a priority queue nearest first, each
     /// followed down to a leaf, the farther child of every split on the way
-    /// queued. A cell's key is a lower bound of its distance to the query,
-    /// the larger of its parent's and of the distance to the cut (the exact
-    /// distance needs each cell's offsets, too costly to queue); a leaf is
-    /// then judged on its box. The queue is scratch space kept in the tree.
+    /// queued. A cell's key is a lower bound of its distance to the query:
+    /// the larger of its parent's, of the distance to the cut, and of the
+    /// distance to its box (a split's box holds its whole subtree). The box
+    /// is what makes the key tight in 15-D, where the cut alone says little;
+    /// keying every node by its box alone and queueing both children was
+    /// measured 2.6× slower (docs/benchmarks.md). The queue is scratch space
+    /// kept in the tree.
     fn search_best_first(&self, q: &[f64], k: usize, b: Bounds, out: &mut Vec<Neighbour>) -> usize {
         let mut queue = self.queue.lock().unwrap_or_else(std::sync::PoisonError::into_inner);
         queue.clear();
@@ -189,17 +214,20 @@ impl KdTree {
             if !visit_cell(rd, out, k, b, read) {
                 break; // every cell still queued is as far or farther
             }
-            let mut at = node as usize;
+            let mut at = node;
             loop {
-                match self.nodes[at] {
-                    Node::Split { axis, value, below, above } => {
+                match self.nodes[at as usize] {
+                    Node::Split { axis, value, below, above, .. } => {
                         let diff = q[axis as usize] - value;
                         let (near, far) = if diff < 0.0 { (below, above) } else { (above, below) };
                         let far_rd = rd.max(diff * diff);
-                        if visit_cell(far_rd, out, k, b, read) {
-                            queue.push(Reverse((far_rd.to_bits(), far)));
+                        if visit_cell(far_rd, out, k, b, read)
+                            && let Some(d2) = self.box_distance2(far, q)
+                            && visit_cell(far_rd.max(d2), out, k, b, read)
+                        {
+                            queue.push(Reverse((far_rd.max(d2).to_bits(), far)));
                         }
-                        at = near as usize;
+                        at = near;
                     }
                     Node::Leaf(leaf) => {
                         let leaf = &self.leaves[leaf as usize];
@@ -215,6 +243,22 @@ impl KdTree {
         read
     }
 
+    /// Squared distance from `q` to the box of node `at`, `None` for an
+    /// empty leaf (which has no box).
+    #[inline]
+    fn box_distance2(&self, at: u32, q: &[f64]) -> Option<f64> {
+        match self.nodes[at as usize] {
+            Node::Split { bbox, .. } => {
+                let w = 2 * self.dims;
+                Some(box_distance2(&self.boxes[bbox as usize * w..(bbox as usize + 1) * w], q))
+            }
+            Node::Leaf(leaf) => {
+                let leaf = &self.leaves[leaf as usize];
+                (!leaf.ids.is_empty()).then(|| leaf.box_distance2(q))
+            }
+        }
+    }
+
     /// Depth first, nearer child first. `rd` is the squared distance from the
     /// query to this node's cell, `off[a]` its part along axis a; a cell or box
     /// is skipped when `rd · shrink` could not beat the k-th found
@@ -223,7 +267,7 @@ impl KdTree {
     #[allow(clippy::too_many_arguments)]
     fn search(&self, at: usize, q: &[f64], k: usize, b: Bounds, rd: f64, off: &mut [f64], read: &mut usize, out: &mut Vec<Neighbour>) {
         match self.nodes[at] {
-            Node::Split { axis, value, below, above } => {
+            Node::Split { axis, value, below, above, .. } => {
                 let axis = axis as usize;
                 let diff = q[axis] - value;
                 let (near, far) = if diff < 0.0 { (below, above) } else { (above, below) };
@@ -272,18 +316,34 @@ fn visit(d2: f64, out: &[Neighbour], k: usize, bound: f64) -> bool {
     if out.len() == k { d2 < out[k - 1].dist2 } else { d2 <= bound }
 }
 
+/// Squared distance from `q` to the box `bounds` (minima, then maxima).
+#[inline]
+fn box_distance2(bounds: &[f64], q: &[f64]) -> f64 {
+    let (lo, hi) = bounds.split_at(q.len());
+    let mut to_box = 0.0;
+    for ((x, l), h) in q.iter().zip(lo).zip(hi) {
+        let e = if x < l { l - x } else if x > h { x - h } else { 0.0 };
+        to_box += e * e;
+    }
+    to_box
+}
+
+/// Grows the box `bounds` (minima, then maxima) to hold `p`.
+#[inline]
+fn grow(bounds: &mut [f64], p: &[f64]) {
+    let (lo, hi) = bounds.split_at_mut(p.len());
+    for ((x, l), h) in p.iter().zip(lo).zip(hi) {
+        *l = l.min(*x);
+        *h = h.max(*x);
+    }
+}
+
 impl Leaf {
     /// Squared distance from `q` to this leaf's box; the leaf holds points
     /// (an empty one has no box, and both searches skip it before asking).
     #[inline]
     fn box_distance2(&self, q: &[f64]) -> f64 {
-        let (lo, hi) = self.bounds.split_at(q.len());
-        let mut to_box = 0.0;
-        for ((x, l), h) in q.iter().zip(lo).zip(hi) {
-            let e = if x < l { l - x } else if x > h { x - h } else { 0.0 };
-            to_box += e * e;
-        }
-        to_box
+        box_distance2(&self.bounds, q)
     }
 
     /// Offers this leaf's points to `out`, the k best so far.
@@ -315,26 +375,19 @@ impl Leaf {
         let Some(first) = points.next() else { return };
         self.bounds.extend_from_slice(first);
         self.bounds.extend_from_slice(first);
-        let (lo, hi) = self.bounds.split_at_mut(dims);
         for p in points {
-            for ((x, l), h) in p.iter().zip(lo.iter_mut()).zip(hi.iter_mut()) {
-                *l = l.min(*x);
-                *h = h.max(*x);
-            }
+            grow(&mut self.bounds, p);
         }
     }
 
     fn push(&mut self, id: u32, p: &[f64], dims: usize) {
+        debug_assert_eq!(p.len(), dims);
         if self.ids.is_empty() {
             self.bounds.clear();
             self.bounds.extend_from_slice(p);
             self.bounds.extend_from_slice(p);
         } else {
-            let (lo, hi) = self.bounds.split_at_mut(dims);
-            for ((x, l), h) in p.iter().zip(lo).zip(hi) {
-                *l = l.min(*x);
-                *h = h.max(*x);
-            }
+            grow(&mut self.bounds, p);
         }
         self.ids.push(id);
         self.points.extend_from_slice(p);
@@ -382,7 +435,7 @@ impl NeighbourIndex for KdTree {
             .iter()
             .map(|l| 4 * l.ids.capacity() + 8 * (l.points.capacity() + l.bounds.capacity()) + size_of::<Leaf>())
             .sum();
-        leaves + self.nodes.capacity() * size_of::<Node>()
+        leaves + self.nodes.capacity() * size_of::<Node>() + 8 * self.boxes.capacity()
     }
 }
 
@@ -570,6 +623,39 @@ mod tests {
             }
         }
         assert!(found[1] > found[0], "exact neighbours found, depth first {} against best first {}", found[0], found[1]);
+    }
+
+    /// Every split's box holds every point below it, after insertions and
+    /// after points were moved (as a bounded memory moves them): the
+    /// best-first search's keys are lower bounds.
+    #[test]
+    fn split_boxes_hold_their_subtrees() {
+        fn check(tree: &KdTree, at: usize, inside: &[&[f64]]) -> usize {
+            let w = 2 * tree.dims;
+            let holds = |p: &[f64]| inside.iter().all(|b| p.iter().enumerate().all(|(d, x)| b[d] <= *x && *x <= b[tree.dims + d]));
+            match tree.nodes[at] {
+                Node::Split { below, above, bbox, .. } => {
+                    let mut boxes = inside.to_vec();
+                    boxes.push(&tree.boxes[bbox as usize * w..(bbox as usize + 1) * w]);
+                    check(tree, below as usize, &boxes) + check(tree, above as usize, &boxes)
+                }
+                Node::Leaf(leaf) => {
+                    let leaf = &tree.leaves[leaf as usize];
+                    assert!(leaf.points.chunks_exact(tree.dims).all(holds), "a point outside a box above it");
+                    leaf.ids.len()
+                }
+            }
+        }
+        let dims = 7;
+        let mut rng = crate::Rng::seed_from_u64(9);
+        let (mut tree, _, points) = walks_from_rest(dims, &mut rng);
+        assert_eq!(check(&tree, 0, &[]), points.len());
+        assert!(tree.boxes.len() > 100 * 2 * dims, "the tree has splits");
+        for id in (0..points.len()).step_by(7) {
+            let to: Vec<f64> = points[id].iter().map(|x| x + rng.random_range(-0.3..0.3)).collect();
+            tree.replace(id, &points[id], &to);
+        }
+        assert_eq!(check(&tree, 0, &[]), points.len());
     }
 
     /// A bucket of equal points is not split, and still answers.
