@@ -58,8 +58,9 @@ pub struct ReachingParams {
     /// little between two): the same answer, faster, when the search is
     /// exact. With a leaf cap, the leaves read before `neighbours` samples
     /// within that bound are held are not capped, so the work still grows
-    /// with the memory; `false` lets the cap bound all of it
-    /// (docs/benchmarks.md, "A search whose work is bounded").
+    /// with the memory; with `false` the search holds them after a leaf or
+    /// two and the cap bounds the leaves it reads (docs/benchmarks.md, "A
+    /// search whose work the cap bounds").
     pub bound_by_previous: bool,
     /// Largest joint move of one micro-action (rad): the arm's speed limit.
     /// Larger commands are scaled down, keeping their direction.
