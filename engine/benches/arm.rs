@@ -212,9 +212,6 @@ fn scaling_section() {
     }
 }
 
-/// The cost of a micro-action as the memory grows, within one run: the
-/// average over each interval between two marks (a whole-run average hides
-/// how much the last micro-actions cost).
 /// The neighbour search of the arm's Jacobian: the `reaching` fields a
 /// section varies.
 #[derive(Clone, Copy)]
@@ -231,6 +228,9 @@ impl Search {
     }
 }
 
+/// The cost of a micro-action as the memory grows, within one run: the
+/// average over each interval between two marks (a whole-run average hides
+/// how much the last micro-actions cost).
 fn growth_section() {
     println!("\n## Marginal cost per micro-action as the memory grows, preset arm15-sagg-riac, learning only\n");
     let max = bench_max();

@@ -122,7 +122,7 @@ impl KdTree {
         let leaf = loop {
             match self.nodes[at] {
                 Node::Split { axis, value, below, above, bbox } => {
-                    grow(&mut self.boxes[bbox as usize * 2 * dims..(bbox as usize + 1) * 2 * dims], point);
+                    grow(&mut self.boxes[box_span(bbox, dims)], point);
                     at = if point[axis as usize] < value { below } else { above } as usize;
                 }
                 Node::Leaf(leaf) => break leaf,
@@ -221,11 +221,13 @@ impl KdTree {
                         let diff = q[axis as usize] - value;
                         let (near, far) = if diff < 0.0 { (below, above) } else { (above, below) };
                         let far_rd = rd.max(diff * diff);
+                        // The cut alone first: it is cheaper than the box.
                         if visit_cell(far_rd, out, k, b, read)
                             && let Some(d2) = self.box_distance2(far, q)
-                            && visit_cell(far_rd.max(d2), out, k, b, read)
+                            && let far_key = far_rd.max(d2)
+                            && visit_cell(far_key, out, k, b, read)
                         {
-                            queue.push(Reverse((far_rd.max(d2).to_bits(), far)));
+                            queue.push(Reverse((far_key.to_bits(), far)));
                         }
                         at = near;
                     }
@@ -248,10 +250,7 @@ impl KdTree {
     #[inline]
     fn box_distance2(&self, at: u32, q: &[f64]) -> Option<f64> {
         match self.nodes[at as usize] {
-            Node::Split { bbox, .. } => {
-                let w = 2 * self.dims;
-                Some(box_distance2(&self.boxes[bbox as usize * w..(bbox as usize + 1) * w], q))
-            }
+            Node::Split { bbox, .. } => Some(box_distance2(&self.boxes[box_span(bbox, self.dims)], q)),
             Node::Leaf(leaf) => {
                 let leaf = &self.leaves[leaf as usize];
                 (!leaf.ids.is_empty()).then(|| leaf.box_distance2(q))
@@ -314,6 +313,13 @@ fn visit_cell(rd: f64, out: &[Neighbour], k: usize, b: Bounds, read: usize) -> b
 #[inline]
 fn visit(d2: f64, out: &[Neighbour], k: usize, bound: f64) -> bool {
     if out.len() == k { d2 < out[k - 1].dist2 } else { d2 <= bound }
+}
+
+/// Where the box of split `bbox` lies in [`KdTree::boxes`].
+#[inline]
+fn box_span(bbox: u32, dims: usize) -> std::ops::Range<usize> {
+    let w = 2 * dims;
+    bbox as usize * w..(bbox as usize + 1) * w
 }
 
 /// Squared distance from `q` to the box `bounds` (minima, then maxima).
@@ -631,12 +637,11 @@ mod tests {
     #[test]
     fn split_boxes_hold_their_subtrees() {
         fn check(tree: &KdTree, at: usize, inside: &[&[f64]]) -> usize {
-            let w = 2 * tree.dims;
             let holds = |p: &[f64]| inside.iter().all(|b| p.iter().enumerate().all(|(d, x)| b[d] <= *x && *x <= b[tree.dims + d]));
             match tree.nodes[at] {
                 Node::Split { below, above, bbox, .. } => {
                     let mut boxes = inside.to_vec();
-                    boxes.push(&tree.boxes[bbox as usize * w..(bbox as usize + 1) * w]);
+                    boxes.push(&tree.boxes[box_span(bbox, tree.dims)]);
                     check(tree, below as usize, &boxes) + check(tree, above as usize, &boxes)
                 }
                 Node::Leaf(leaf) => {
