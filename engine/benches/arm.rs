@@ -6,8 +6,9 @@
 //! (cost of evaluations), `episodic` (goals/s of the episodic arm),
 //! `maturation` (McSAGG-RIAC's clock and constraints against SAGG-RIAC). No
 //! section runs them all. Results print as Markdown tables (docs/benchmarks.md keeps them).
-//! `BABBLE_BENCH_MAX` caps the longest run; `BABBLE_BENCH_ROWS=1,4` runs only
-//! those rows of the `growth` table.
+//! `BABBLE_BENCH_MAX` caps the longest run (and lets `growth` go past its
+//! default 2 000 000 steps, to 4 000 000 or 8 000 000); `BABBLE_BENCH_ROWS=1,4`
+//! runs only those rows of the `growth` table.
 
 use std::time::Instant;
 
@@ -230,11 +231,15 @@ impl Search {
 
 /// The cost of a micro-action as the memory grows, within one run: the
 /// average over each interval between two marks (a whole-run average hides
-/// how much the last micro-actions cost).
+/// how much the last micro-actions cost), then the work of a neighbour search
+/// over the same intervals, which does not depend on the machine's load.
 fn growth_section() {
     println!("\n## Marginal cost per micro-action as the memory grows, preset arm15-sagg-riac, learning only\n");
-    let max = bench_max();
-    let marks: Vec<u64> = [20_000, 50_000, 100_000, 200_000, 500_000, 1_000_000, 2_000_000].into_iter().filter(|&m| m <= max).collect();
+    let max = std::env::var("BABBLE_BENCH_MAX").ok().and_then(|v| v.parse().ok()).unwrap_or(2_000_000);
+    let marks: Vec<u64> = [20_000, 50_000, 100_000, 200_000, 500_000, 1_000_000, 2_000_000, 4_000_000, 8_000_000]
+        .into_iter()
+        .filter(|&m| m <= max)
+        .collect();
     let default = preset("arm15-sagg-riac", 0);
     let r = &default.reaching;
     let preset_search = Search { order: r.search, epsilon: r.approximation, max_leaves: r.max_leaves, bounded: r.bound_by_previous };
@@ -258,6 +263,7 @@ fn growth_section() {
     println!("|---|---|---|---|---|{}", "---|".repeat(marks.len()));
     // `BABBLE_BENCH_ROWS=1,4`: only those rows (each is a whole run).
     let rows: Option<Vec<usize>> = std::env::var("BABBLE_BENCH_ROWS").ok().map(|v| v.split(',').filter_map(|r| r.trim().parse().ok()).collect());
+    let mut work_rows = Vec::new();
     for (row, (search, capacity)) in variants.into_iter().enumerate() {
         if rows.as_ref().is_some_and(|r| !r.contains(&(row + 1))) {
             continue;
@@ -266,18 +272,30 @@ fn growth_section() {
         search.apply(&mut c.reaching);
         c.memory.capacity = capacity;
         let mut run = Run::new(c, Vec::new()).expect("valid");
-        let (mut cells, mut next) = (Vec::new(), 0);
-        let (mut t0, mut s0) = (Instant::now(), 0);
+        let (mut cells, mut work, mut next) = (Vec::new(), Vec::new(), 0);
+        let (mut t0, mut s0, mut w0) = (Instant::now(), 0, run.learner().search_work());
         while next < marks.len() {
             if run.next().is_none() || run.steps() >= marks[next] {
                 let done = run.steps();
                 cells.push(format!("{:.1}", t0.elapsed().as_secs_f64() * 1e6 / (done - s0).max(1) as f64));
-                (t0, s0) = (Instant::now(), done);
+                let w = run.learner().search_work();
+                let d = w - w0;
+                let per = |x: u64| x as f64 / d.searches.max(1) as f64;
+                work.push(format!("{:.0} / {:.1}", per(d.nodes), per(d.leaves_read)));
+                (t0, s0, w0) = (Instant::now(), done, w);
                 next += 1;
             }
         }
         let Search { order, epsilon, max_leaves, bounded } = search;
-        println!("| {order:?} | {epsilon} | {max_leaves} | {bounded} | {capacity} | {} |", cells.join(" | "));
+        let setting = format!("| {order:?} | {epsilon} | {max_leaves} | {bounded} | {capacity} |");
+        println!("{setting} {} |", cells.join(" | "));
+        work_rows.push(format!("{setting} {} |", work.join(" | ")));
+    }
+    // Counted in the same runs: nodes entered / leaves read per search.
+    println!("\n| reaching.search | approximation | max_leaves | bound_by_previous | memory.capacity | tree nodes / leaves read per search over steps {} |", header.join(" | "));
+    println!("|---|---|---|---|---|{}", "---|".repeat(marks.len()));
+    for row in work_rows {
+        println!("{row}");
     }
 }
 

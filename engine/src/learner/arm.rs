@@ -13,7 +13,7 @@ use crate::competence::{CompetenceParams, competence};
 use crate::evaluation::{EvaluationConfig, EvaluationPoint, Schedule, summarize};
 use crate::jacobian::LocalJacobian;
 use crate::config::MemoryConfig;
-use crate::memory::{Approximation, Memory, SearchOrder};
+use crate::memory::{Approximation, Memory, SearchOrder, SearchWork};
 use crate::space::{Bounds, distance};
 
 /// The lower level's parameters (defaults: the chapter's where it gives them).
@@ -491,6 +491,10 @@ impl Learner for ArmLearner {
 
     fn memory_len(&self) -> usize {
         self.memory.len()
+    }
+
+    fn search_work(&self) -> SearchWork {
+        self.memory.search_work()
     }
 
     fn set_motor_constraints(&mut self, c: &MotorConstraints) -> bool {

@@ -17,6 +17,7 @@ pub mod synergy;
 use crate::Rng;
 use crate::body::quadruped::Gait;
 use crate::evaluation::EvaluationPoint;
+use crate::memory::SearchWork;
 use crate::space::Bounds;
 
 /// One reaching attempt (a sub-goal or the goal itself) and its result.
@@ -94,6 +95,11 @@ pub trait Learner: Send {
     fn posture(&self) -> Vec<[f64; 2]>;
     /// Samples in memory.
     fn memory_len(&self) -> usize;
+    /// The work of the memory's neighbour searches so far (zeros for learners
+    /// whose index does not count it): what the `growth` bench reports.
+    fn search_work(&self) -> SearchWork {
+        SearchWork::default()
+    }
     /// Applies maturational constraints to learning from now on (evaluations
     /// stay unconstrained: the yardstick does not mature). Returns false, and
     /// changes nothing, for a body without a control space to constrain.

@@ -95,6 +95,38 @@ pub trait NeighbourIndex: Send + Sync {
         self.nearest(query, k, out);
     }
     fn heap_bytes(&self) -> usize;
+    /// The work of every search so far, for indexes that count it (babble's
+    /// k-d tree); zeros for the others.
+    fn work(&self) -> SearchWork {
+        SearchWork::default()
+    }
+}
+
+/// What the searches of an index have cost so far, counted as work rather
+/// than time, so that it does not depend on the machine or its load: how the
+/// cost of a search grows with the memory (docs/benchmarks.md) is read here.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct SearchWork {
+    /// Searches answered.
+    pub searches: u64,
+    /// Tree nodes (splits and leaves) the searches entered.
+    pub nodes: u64,
+    /// Leaves whose points were read.
+    pub leaves_read: u64,
+}
+
+impl std::ops::Add for SearchWork {
+    type Output = Self;
+    fn add(self, o: Self) -> Self {
+        Self { searches: self.searches + o.searches, nodes: self.nodes + o.nodes, leaves_read: self.leaves_read + o.leaves_read }
+    }
+}
+
+impl std::ops::Sub for SearchWork {
+    type Output = Self;
+    fn sub(self, o: Self) -> Self {
+        Self { searches: self.searches - o.searches, nodes: self.nodes - o.nodes, leaves_read: self.leaves_read - o.leaves_read }
+    }
 }
 
 pub fn build(kind: IndexKind, dims: usize) -> Box<dyn NeighbourIndex> {

@@ -50,8 +50,9 @@
 use std::cmp::Reverse;
 use std::collections::BinaryHeap;
 use std::sync::Mutex;
+use std::sync::atomic::{AtomicU64, Ordering};
 
-use super::index::{Approximation, Neighbour, NeighbourIndex, SearchOrder, offer};
+use super::index::{Approximation, Neighbour, NeighbourIndex, SearchOrder, SearchWork, offer};
 
 /// Points per leaf before it is split (not tuned).
 const BUCKET: usize = 32;
@@ -93,12 +94,15 @@ pub struct KdTree {
     /// The best-first search's queue of (squared distance bits, node),
     /// kept so that a search allocates nothing once it has grown.
     queue: Mutex<BinaryHeap<Reverse<(u64, u32)>>>,
+    /// [`SearchWork`]'s searches, nodes and leaves read, added once per
+    /// search (searches may run in parallel, as evaluations do).
+    work: [AtomicU64; 3],
 }
 
 impl KdTree {
     pub fn new(dims: usize) -> Self {
         assert!(dims > 0, "a k-d tree needs at least one dimension");
-        Self { dims, len: 0, nodes: vec![Node::Leaf(0)], leaves: vec![Leaf::default()], boxes: Vec::new(), queue: Mutex::default() }
+        Self { dims, len: 0, nodes: vec![Node::Leaf(0)], leaves: vec![Leaf::default()], boxes: Vec::new(), queue: Mutex::default(), work: Default::default() }
     }
 
     fn leaf_of(&self, point: &[f64]) -> (usize, u32) {
@@ -181,17 +185,19 @@ impl KdTree {
         assert_eq!(query.len(), self.dims, "query of the index's dimension");
         let e = approximation.epsilon;
         let b = Bounds { bound, shrink: (1.0 + e) * (1.0 + e), max_leaves: approximation.max_leaves };
+        let mut tally = Tally::default();
         if approximation.order == SearchOrder::BestFirst {
-            return self.search_best_first(query, k, b, out);
-        }
-        let mut read = 0;
-        if self.dims <= STACK_DIMS {
+            self.search_best_first(query, k, b, &mut tally, out);
+        } else if self.dims <= STACK_DIMS {
             let mut off = [0.0; STACK_DIMS];
-            self.search(0, query, k, b, 0.0, &mut off[..self.dims], &mut read, out);
+            self.search(0, query, k, b, 0.0, &mut off[..self.dims], &mut tally, out);
         } else {
-            self.search(0, query, k, b, 0.0, &mut vec![0.0; self.dims], &mut read, out);
+            self.search(0, query, k, b, 0.0, &mut vec![0.0; self.dims], &mut tally, out);
         }
-        read
+        for (counter, n) in self.work.iter().zip([1, tally.nodes, tally.read as u64]) {
+            counter.fetch_add(n, Ordering::Relaxed);
+        }
+        tally.read
     }
 
     /// Best first: cells come out of a priority queue nearest first, each
@@ -203,11 +209,11 @@ impl KdTree {
     /// keying every node by its box alone and queueing both children was
     /// measured 2.6× slower (docs/benchmarks.md). The queue is scratch space
     /// kept in the tree.
-    fn search_best_first(&self, q: &[f64], k: usize, b: Bounds, out: &mut Vec<Neighbour>) -> usize {
+    fn search_best_first(&self, q: &[f64], k: usize, b: Bounds, tally: &mut Tally, out: &mut Vec<Neighbour>) {
         let mut queue = self.queue.lock().unwrap_or_else(std::sync::PoisonError::into_inner);
         queue.clear();
         queue.push(Reverse((0.0f64.to_bits(), 0)));
-        let mut read = 0;
+        let Tally { mut read, mut nodes } = *tally;
         // Keys are squared distances ≥ 0, whose bit patterns sort as the numbers.
         while let Some(Reverse((key, node))) = queue.pop() {
             let rd = f64::from_bits(key);
@@ -216,6 +222,7 @@ impl KdTree {
             }
             let mut at = node;
             loop {
+                nodes += 1;
                 match self.nodes[at as usize] {
                     Node::Split { axis, value, below, above, .. } => {
                         let diff = q[axis as usize] - value;
@@ -242,7 +249,7 @@ impl KdTree {
                 }
             }
         }
-        read
+        *tally = Tally { read, nodes };
     }
 
     /// Squared distance from `q` to the box of node `at`, `None` for an
@@ -261,34 +268,42 @@ impl KdTree {
     /// Depth first, nearer child first. `rd` is the squared distance from the
     /// query to this node's cell, `off[a]` its part along axis a; a cell or box
     /// is skipped when `rd · shrink` could not beat the k-th found
-    /// (`shrink` = (1 + ε)², 1 when exact), or when k were found and `read`,
-    /// the leaves read so far, reached the cap.
+    /// (`shrink` = (1 + ε)², 1 when exact), or when k were found and the
+    /// leaves read so far reached the cap.
     #[allow(clippy::too_many_arguments)]
-    fn search(&self, at: usize, q: &[f64], k: usize, b: Bounds, rd: f64, off: &mut [f64], read: &mut usize, out: &mut Vec<Neighbour>) {
+    fn search(&self, at: usize, q: &[f64], k: usize, b: Bounds, rd: f64, off: &mut [f64], tally: &mut Tally, out: &mut Vec<Neighbour>) {
+        tally.nodes += 1;
         match self.nodes[at] {
             Node::Split { axis, value, below, above, .. } => {
                 let axis = axis as usize;
                 let diff = q[axis] - value;
                 let (near, far) = if diff < 0.0 { (below, above) } else { (above, below) };
-                self.search(near as usize, q, k, b, rd, off, read, out);
+                self.search(near as usize, q, k, b, rd, off, tally, out);
                 let old = off[axis];
                 let far_rd = rd - old * old + diff * diff;
-                if visit_cell(far_rd, out, k, b, *read) {
+                if visit_cell(far_rd, out, k, b, tally.read) {
                     off[axis] = diff;
-                    self.search(far as usize, q, k, b, far_rd, off, read, out);
+                    self.search(far as usize, q, k, b, far_rd, off, tally, out);
                     off[axis] = old;
                 }
             }
             Node::Leaf(leaf) => {
                 let leaf = &self.leaves[leaf as usize];
-                if leaf.ids.is_empty() || !visit_cell(leaf.box_distance2(q), out, k, b, *read) {
+                if leaf.ids.is_empty() || !visit_cell(leaf.box_distance2(q), out, k, b, tally.read) {
                     return;
                 }
-                *read += 1;
+                tally.read += 1;
                 leaf.offer_points(q, k, b.bound, out);
             }
         }
     }
+}
+
+/// A search's work so far: leaves read (which the cap counts) and nodes entered.
+#[derive(Clone, Copy, Default)]
+struct Tally {
+    read: usize,
+    nodes: u64,
 }
 
 #[derive(Clone, Copy)]
@@ -442,6 +457,11 @@ impl NeighbourIndex for KdTree {
             .map(|l| 4 * l.ids.capacity() + 8 * (l.points.capacity() + l.bounds.capacity()) + size_of::<Leaf>())
             .sum();
         leaves + self.nodes.capacity() * size_of::<Node>() + 8 * self.boxes.capacity()
+    }
+
+    fn work(&self) -> SearchWork {
+        let [searches, nodes, leaves_read] = self.work.each_ref().map(|c| c.load(Ordering::Relaxed));
+        SearchWork { searches, nodes, leaves_read }
     }
 }
 
@@ -691,5 +711,28 @@ mod tests {
         tree.nearest(&[0.0, 0.0], 0, &mut out);
         assert!(out.is_empty());
     }
-}
 
+    /// The work counters add up what each search did: one search, the leaves
+    /// `nearest_counted` says it read, and at least one node per leaf read;
+    /// a tree that is one leaf costs one node a search.
+    #[test]
+    fn work_counts_every_search() {
+        let mut tree = KdTree::new(2);
+        for i in 0..10 {
+            tree.insert(&[f64::from(i), 0.0]);
+        }
+        let mut out = Vec::new();
+        tree.nearest(&[3.0, 0.0], 2, &mut out);
+        assert_eq!(tree.work(), SearchWork { searches: 1, nodes: 1, leaves_read: 1 });
+        let (dims, mut rng) = (15, crate::Rng::seed_from_u64(5));
+        let (tree, _, points) = walks_from_rest(dims, &mut rng);
+        let mut read = 0;
+        for (i, order) in (0..50).zip(ORDERS.iter().cycle()) {
+            let exact = Approximation { order: *order, ..Approximation::EXACT };
+            read += tree.nearest_counted(&points[i * 37], 20, f64::INFINITY, exact, &mut out);
+        }
+        let work = tree.work();
+        assert_eq!((work.searches, work.leaves_read), (50, read as u64));
+        assert!(read >= 50 && work.nodes > work.leaves_read, "{work:?}");
+    }
+}

@@ -11,7 +11,7 @@ pub mod kd_tree;
 mod cursor;
 
 pub use cursor::NeighbourCursor;
-pub use index::{Approximation, IndexKind, Neighbour, NeighbourIndex, SearchOrder};
+pub use index::{Approximation, IndexKind, Neighbour, NeighbourIndex, SearchOrder, SearchWork};
 
 /// Sample store with a nearest-neighbour index over the keys. It keeps every
 /// sample, or with a capacity the latest `capacity`: once full, each new
@@ -30,6 +30,8 @@ pub struct Memory {
     keys: Vec<f64>,
     commands: Vec<f64>,
     outcomes: Vec<f64>,
+    /// The work of the indexes that [`Self::rebuild_index`] let go.
+    past_work: SearchWork,
 }
 
 impl std::fmt::Debug for Memory {
@@ -62,6 +64,7 @@ impl Memory {
             keys: Vec::new(),
             commands: Vec::new(),
             outcomes: Vec::new(),
+            past_work: SearchWork::default(),
         }
     }
 
@@ -116,10 +119,16 @@ impl Memory {
     /// long gone, and its searches then slow as they visit them (measured:
     /// docs/benchmarks.md). It costs one insertion per sample stored.
     fn rebuild_index(&mut self) {
+        self.past_work = self.past_work + self.index.work();
         self.index = index::build(self.kind, self.key_dims);
         for key in self.keys.chunks_exact(self.key_dims) {
             self.index.insert(key);
         }
+    }
+
+    /// The work of every search of this memory so far ([`NeighbourIndex::work`]).
+    pub fn search_work(&self) -> SearchWork {
+        self.past_work + self.index.work()
     }
 
     /// The k samples whose keys are nearest to `key`, nearest first.
