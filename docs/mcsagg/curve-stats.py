@@ -18,13 +18,20 @@ def curve(strategy, seed):
     r = list(csv.DictReader(open(f'{d[0]}/evaluation.csv')))
     return {int(x['step']): float(x['mean_error']) for x in r if int(x['step']) > 0}
 seeds = sorted({int(r['seed']) for r in csv.DictReader(open(f'{root}/runs.csv'))})
-C = {s: {seed: curve(s, seed) for seed in seeds} for s in ['mcsagg-riac', 'mcsagg-goal', 'sagg-riac']}
+# The McSAGG variants the comparison ran (mcsagg-goal may be left out).
+ran = {r['strategy'] for r in csv.DictReader(open(f'{root}/runs.csv'))}
+variants = [v for v in ['mcsagg-riac', 'mcsagg-goal'] if v in ran]
+C = {s: {seed: curve(s, seed) for seed in seeds} for s in variants + ['sagg-riac']}
 steps = sorted(C['sagg-riac'][seeds[0]])
-print('step | mcsagg-riac | mcsagg-goal | sagg-riac | p riac | lower riac | p goal | lower goal')
+print(' | '.join(['step'] + variants + ['sagg-riac'] + [f'{c} {v}' for v in variants for c in ('p', 'lower')]))
 for t in steps:
-    a = [C['mcsagg-riac'][s][t] for s in seeds]; g = [C['mcsagg-goal'][s][t] for s in seeds]; b = [C['sagg-riac'][s][t] for s in seeds]
-    print(f"{t} | {st.mean(a):.2f} ± {st.stdev(a):.2f} | {st.mean(g):.2f} ± {st.stdev(g):.2f} | {st.mean(b):.2f} ± {st.stdev(b):.2f} | {ttest_ind(a,b,equal_var=False).pvalue:.3f} | {sum(x<y for x,y in zip(a,b))}/{len(seeds)} | {ttest_ind(g,b,equal_var=False).pvalue:.3f} | {sum(x<y for x,y in zip(g,b))}/{len(seeds)}")
-for v in ['mcsagg-riac', 'mcsagg-goal']:
+    err = {v: [C[v][s][t] for s in seeds] for v in C}
+    cells = [f"{st.mean(err[v]):.2f} ± {st.stdev(err[v]):.2f}" for v in variants + ['sagg-riac']]
+    b = err['sagg-riac']
+    for v in variants:
+        cells += [f"{ttest_ind(err[v], b, equal_var=False).pvalue:.3f}", f"{sum(x < y for x, y in zip(err[v], b))}/{len(seeds)}"]
+    print(' | '.join([str(t)] + cells))
+for v in variants:
     m = [st.mean(C[v][s].values()) for s in seeds]; b = [st.mean(C['sagg-riac'][s].values()) for s in seeds]
     lower = sum(x < y for x, y in zip(m, b))
     print(f"{v}: mean over the curve {st.mean(m):.2f} vs {st.mean(b):.2f}; lower on {lower}/{len(seeds)} (sign p {binomtest(lower, len(seeds)).pvalue:.4f}); paired t p {ttest_rel(m, b).pvalue:.4f}")

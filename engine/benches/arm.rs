@@ -8,7 +8,8 @@
 //! section runs them all. Results print as Markdown tables (docs/benchmarks.md keeps them).
 //! `BABBLE_BENCH_MAX` caps the longest run (and lets `growth` go past its
 //! default 2 000 000 steps, to 4 000 000 or 8 000 000); `BABBLE_BENCH_ROWS=1,4`
-//! runs only those rows of the `growth` table.
+//! runs only those rows of the `growth` table (1: the preset, 2: its search
+//! uncapped, 3: the default search until session 11, 4: a bounded memory).
 
 use std::time::Instant;
 
@@ -244,18 +245,16 @@ fn growth_section() {
     let r = &default.reaching;
     let preset_search = Search { order: r.search, epsilon: r.approximation, max_leaves: r.max_leaves, bounded: r.bound_by_previous };
     let capacity = default.memory.capacity;
-    // The preset; without its leaf cap; with the other search order; the
-    // search whose work the cap bounds (best first, exact within 64 leaves,
-    // not bounded by the previous answer); and with (or without) a bounded
-    // memory.
+    // The preset; without its leaf cap (exact); the engine's default search
+    // until session 11 (depth first, ε = 1, 32 leaves, bounded by the
+    // previous answer), whose work grows as about n^0.5; and with (or
+    // without) a bounded memory.
     let other_capacity = if capacity == 0 { 200_000 } else { 0 };
-    let other_order = if r.search == SearchOrder::DepthFirst { SearchOrder::BestFirst } else { SearchOrder::DepthFirst };
-    let budgeted = Search { order: SearchOrder::BestFirst, epsilon: 0.0, max_leaves: 64, bounded: false };
+    let previous_default = Search { order: SearchOrder::DepthFirst, epsilon: 1.0, max_leaves: 32, bounded: true };
     let variants = [
         (preset_search, capacity),
         (Search { max_leaves: 0, ..preset_search }, capacity),
-        (Search { order: other_order, ..preset_search }, capacity),
-        (budgeted, capacity),
+        (previous_default, capacity),
         (preset_search, other_capacity),
     ];
     let header: Vec<String> = marks.iter().map(|m| format!("≤ {m}")).collect();
@@ -263,7 +262,13 @@ fn growth_section() {
     println!("|---|---|---|---|---|{}", "---|".repeat(marks.len()));
     // `BABBLE_BENCH_ROWS=1,4`: only those rows (each is a whole run).
     let rows: Option<Vec<usize>> = std::env::var("BABBLE_BENCH_ROWS").ok().map(|v| v.split(',').filter_map(|r| r.trim().parse().ok()).collect());
-    let mut work_rows = Vec::new();
+    let (mut work_rows, mut fit_rows) = (Vec::new(), Vec::new());
+    // The memory's mean size over each interval, the x of the fits below.
+    let sizes: Vec<f64> = marks.iter().scan(0.0, |prev, &m| {
+        let mid = (*prev + m as f64) / 2.0;
+        *prev = m as f64;
+        Some(mid)
+    }).collect();
     for (row, (search, capacity)) in variants.into_iter().enumerate() {
         if rows.as_ref().is_some_and(|r| !r.contains(&(row + 1))) {
             continue;
@@ -272,7 +277,7 @@ fn growth_section() {
         search.apply(&mut c.reaching);
         c.memory.capacity = capacity;
         let mut run = Run::new(c, Vec::new()).expect("valid");
-        let (mut cells, mut work, mut next) = (Vec::new(), Vec::new(), 0);
+        let (mut cells, mut work, mut nodes, mut next) = (Vec::new(), Vec::new(), Vec::new(), 0);
         let (mut t0, mut s0, mut w0) = (Instant::now(), 0, run.learner().search_work());
         while next < marks.len() {
             if run.next().is_none() || run.steps() >= marks[next] {
@@ -282,6 +287,7 @@ fn growth_section() {
                 let d = w - w0;
                 let per = |x: u64| x as f64 / d.searches.max(1) as f64;
                 work.push(format!("{:.0} / {:.1}", per(d.nodes), per(d.leaves_read)));
+                nodes.push(per(d.nodes));
                 (t0, s0, w0) = (Instant::now(), done, w);
                 next += 1;
             }
@@ -290,6 +296,18 @@ fn growth_section() {
         let setting = format!("| {order:?} | {epsilon} | {max_leaves} | {bounded} | {capacity} |");
         println!("{setting} {} |", cells.join(" | "));
         work_rows.push(format!("{setting} {} |", work.join(" | ")));
+        // The first interval is the tree's warm-up; fit the others.
+        if nodes.len() >= 4 {
+            let log_n: Vec<f64> = sizes[1..nodes.len()].iter().map(|s| s.log2()).collect();
+            let (slope, _, log_rms) = least_squares(&log_n, &nodes[1..]);
+            let ln_y: Vec<f64> = nodes[1..].iter().map(|y| y.ln()).collect();
+            let ln_n: Vec<f64> = log_n.iter().map(|x| x * std::f64::consts::LN_2).collect();
+            let (exponent, c, _) = least_squares(&ln_n, &ln_y);
+            let power: Vec<f64> = ln_n.iter().map(|x| (c + exponent * x).exp()).collect();
+            let power_rms = (nodes[1..].iter().zip(&power).map(|(y, p)| (y - p).powi(2)).sum::<f64>() / power.len() as f64).sqrt();
+            let closer = if log_rms < power_rms { "a + b·log n" } else { "c·n^α" };
+            fit_rows.push(format!("{setting} {slope:.0} | {log_rms:.1} | {exponent:.2} | {power_rms:.1} | {closer} |"));
+        }
     }
     // Counted in the same runs: nodes entered / leaves read per search.
     println!("\n| reaching.search | approximation | max_leaves | bound_by_previous | memory.capacity | tree nodes / leaves read per search over steps {} |", header.join(" | "));
@@ -297,6 +315,27 @@ fn growth_section() {
     for row in work_rows {
         println!("{row}");
     }
+    if !fit_rows.is_empty() {
+        println!("\nTree nodes per search against the memory's mean size n over each interval after the first, fitted");
+        println!("as a + b·log₂ n and as c·n^α (least squares; the exponent's fit in log–log): which is closer.\n");
+        println!("| reaching.search | approximation | max_leaves | bound_by_previous | memory.capacity | b: nodes per doubling | rms | α | rms | closer fit |");
+        println!("|---|---|---|---|---|---|---|---|---|---|");
+        for row in fit_rows {
+            println!("{row}");
+        }
+    }
+}
+
+/// Least-squares line y ≈ a + b·x: (b, a, rms of the residuals).
+fn least_squares(x: &[f64], y: &[f64]) -> (f64, f64, f64) {
+    let n = x.len() as f64;
+    let (mx, my) = (x.iter().sum::<f64>() / n, y.iter().sum::<f64>() / n);
+    let sxy: f64 = x.iter().zip(y).map(|(a, b)| (a - mx) * (b - my)).sum();
+    let sxx: f64 = x.iter().map(|a| (a - mx).powi(2)).sum();
+    let b = sxy / sxx;
+    let a = my - b * mx;
+    let rms = (x.iter().zip(y).map(|(u, v)| (v - a - b * u).powi(2)).sum::<f64>() / n).sqrt();
+    (b, a, rms)
 }
 
 fn eval_section() {

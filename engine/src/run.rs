@@ -287,9 +287,10 @@ mod tests {
             let text = format!("strategy = \"sagg-riac\"\nsteps = 6000\nseed = 2\n[arm]\ndofs = 15\n[reaching]\nsearch = \"{order}\"\n{extra}[evaluation]\nevery = 2000\n");
             Run::new(toml::from_str(&text).unwrap(), goals()).unwrap().collect()
         };
-        let best = with("best-first", "");
-        assert_eq!(best, with("best-first", ""));
-        assert_ne!(best, with("depth-first", ""));
+        let capped = "approximation = 1.0\nmax_leaves = 32\nbound_by_previous = true\n";
+        let best = with("best-first", capped);
+        assert_eq!(best, with("best-first", capped));
+        assert_ne!(best, with("depth-first", capped));
         let exact = "approximation = 0.0\nmax_leaves = 0\n";
         assert_eq!(with("best-first", exact), with("depth-first", exact));
         assert!(toml::from_str::<Config>("[reaching]\nsearch = \"sideways\"\n").is_err());
@@ -308,8 +309,8 @@ mod tests {
         assert_eq!(with(&format!("{exact}bound_by_previous = false\n")), with(exact));
         let budgeted = "search = \"best-first\"\napproximation = 0.0\nmax_leaves = 2\n";
         let unbounded = with(&format!("{budgeted}bound_by_previous = false\n"));
-        assert_eq!(unbounded, with(&format!("{budgeted}bound_by_previous = false\n")));
-        assert_ne!(unbounded, with(budgeted));
+        assert_eq!(unbounded, with(budgeted), "unbounded is the default");
+        assert_ne!(unbounded, with(&format!("{budgeted}bound_by_previous = true\n")));
         assert!(toml::from_str::<Config>("[reaching]\nbound_by_previous = 3\n").is_err());
     }
 

@@ -42,25 +42,27 @@ pub struct ReachingParams {
     pub neighbours: usize,
     /// ε of the neighbour search: with the k-d tree, each of the `neighbours`
     /// may be up to 1 + ε times as far from θ as the exact one of its rank
-    /// (0: exact). In 15-D an exact search costs most of a micro-action.
+    /// (0, the default: exact within the leaf cap). Without the previous
+    /// answer's bound, ε = 1 was measured to learn worse (docs/benchmarks.md).
     pub approximation: f64,
     /// With the k-d tree, the neighbour search reads at most this many of its
-    /// leaves (buckets of up to 32 samples) once it holds `neighbours`, which
-    /// slows, but does not stop, the growth of a micro-action's cost with the
-    /// memory (0: no limit). Default 32:
-    /// at 200 000 steps of the 15-DOF arm an uncapped search reads 22 on
-    /// average, so the cap changes little there (docs/benchmarks.md). In
-    /// 30-D it binds far more and costs accuracy: the arm30 presets set 0.
+    /// leaves (buckets of up to 32 samples) once it holds `neighbours`
+    /// (0: no limit). Default 64: an exact search at 200 000 steps of the
+    /// 15-DOF arm stops by itself after about 30, so the cap seldom binds
+    /// but bounds the rare search that would read far more; 16 or 32 bind
+    /// more and learn worse (docs/benchmarks.md).
     pub max_leaves: usize,
-    /// The order in which the k-d tree walks its cells (see [`SearchOrder`]).
+    /// The order in which the k-d tree walks its cells (see [`SearchOrder`]);
+    /// best first by default.
     pub search: SearchOrder,
     /// Whether the previous search's neighbours bound the next one (θ moves
-    /// little between two): the same answer, faster, when the search is
-    /// exact. With a leaf cap, the leaves read before `neighbours` samples
-    /// within that bound are held are not capped, so the work still grows
-    /// with the memory; with `false` the search holds them after a leaf or
-    /// two and the cap bounds the leaves it reads (docs/benchmarks.md, "A
-    /// search whose work the cap bounds").
+    /// little between two). Off by default: with a leaf cap, the leaves read
+    /// before `neighbours` samples within that bound are held are not
+    /// capped, and those are what made the previous default's work grow as
+    /// about n^0.5. Without it a search holds them after a leaf or two and
+    /// its work grows as log n (docs/benchmarks.md, "The default search
+    /// since session 11"). The arm30 presets keep the bound (and ε = 1,
+    /// depth first, no cap), the search their results were measured with.
     pub bound_by_previous: bool,
     /// Largest joint move of one micro-action (rad): the arm's speed limit.
     /// Larger commands are scaled down, keeping their direction.
@@ -83,10 +85,10 @@ impl Default for ReachingParams {
             tolerance: 0.1,
             rest_every: 2,
             neighbours: 20,
-            approximation: APPROXIMATION,
-            max_leaves: 32,
-            search: SearchOrder::DepthFirst,
-            bound_by_previous: true,
+            approximation: 0.0,
+            max_leaves: 64,
+            search: SearchOrder::BestFirst,
+            bound_by_previous: false,
             max_joint_step: 0.1,
             babble_rest_every: 200,
         }
@@ -100,9 +102,6 @@ impl ReachingParams {
         Approximation { epsilon: self.approximation, max_leaves, order: self.search }
     }
 }
-
-/// Default ε of the neighbour search (see docs/benchmarks.md for the choice).
-const APPROXIMATION: f64 = 1.0;
 
 /// Δθ smaller than this everywhere (the arm pushed against a stop) teaches
 /// nothing and is not stored.

@@ -33,9 +33,9 @@
 //! A search can instead walk the tree best first ([`SearchOrder::BestFirst`]):
 //! a priority queue hands out the nearest cell of the whole tree, keyed
 //! with the cell's bounding box (each split keeps the box of all it holds),
-//! under the same rules. Without the caller's bound, exact, and capped, it
-//! is the search whose work the cap bounds (`reaching.bound_by_previous =
-//! false`; docs/benchmarks.md).
+//! under the same rules. Without the caller's bound, exact, and capped at
+//! 64 leaves, it is the arm's default search: its work grows as log n with
+//! the memory (counted by [`NeighbourIndex::work`]; docs/benchmarks.md).
 //!
 //! A bounded memory moves its oldest point to the newest sample's place
 //! ([`NeighbourIndex::replace`]): the point leaves its bucket, whose box
