@@ -47,9 +47,9 @@
 //! rebalanced: rebuilding it balanced at doubling sizes was measured to make
 //! the learner's searches visit more leaves, not fewer.
 
+use std::cell::RefCell;
 use std::cmp::Reverse;
 use std::collections::BinaryHeap;
-use std::sync::Mutex;
 use std::sync::atomic::{AtomicU64, Ordering};
 
 use super::index::{Approximation, Neighbour, NeighbourIndex, SearchOrder, SearchWork, offer};
@@ -91,9 +91,6 @@ pub struct KdTree {
     /// point leaves it as large), so it stays a lower bound of the distance
     /// to what its subtree holds.
     boxes: Vec<f64>,
-    /// The best-first search's queue of (squared distance bits, node),
-    /// kept so that a search allocates nothing once it has grown.
-    queue: Mutex<BinaryHeap<Reverse<(u64, u32)>>>,
     /// [`SearchWork`]'s searches, nodes and leaves read, added once per
     /// search (searches may run in parallel, as evaluations do).
     work: [AtomicU64; 3],
@@ -102,7 +99,7 @@ pub struct KdTree {
 impl KdTree {
     pub fn new(dims: usize) -> Self {
         assert!(dims > 0, "a k-d tree needs at least one dimension");
-        Self { dims, len: 0, nodes: vec![Node::Leaf(0)], leaves: vec![Leaf::default()], boxes: Vec::new(), queue: Mutex::default(), work: Default::default() }
+        Self { dims, len: 0, nodes: vec![Node::Leaf(0)], leaves: vec![Leaf::default()], boxes: Vec::new(), work: Default::default() }
     }
 
     fn leaf_of(&self, point: &[f64]) -> (usize, u32) {
@@ -207,10 +204,12 @@ impl KdTree {
     /// distance to its box (a split's box holds its whole subtree). The box
     /// is what makes the key tight in 15-D, where the cut alone says little;
     /// keying every node by its box alone and queueing both children was
-    /// measured 2.6× slower (docs/benchmarks.md). The queue is scratch space
-    /// kept in the tree.
+    /// measured 2.6× slower (docs/benchmarks.md).
     fn search_best_first(&self, q: &[f64], k: usize, b: Bounds, tally: &mut Tally, out: &mut Vec<Neighbour>) {
-        let mut queue = self.queue.lock().unwrap_or_else(std::sync::PoisonError::into_inner);
+        QUEUE.with_borrow_mut(|queue| self.best_first_with(queue, q, k, b, tally, out));
+    }
+
+    fn best_first_with(&self, queue: &mut Queue, q: &[f64], k: usize, b: Bounds, tally: &mut Tally, out: &mut Vec<Neighbour>) {
         queue.clear();
         queue.push(Reverse((0.0f64.to_bits(), 0)));
         let Tally { mut read, mut nodes } = *tally;
@@ -297,6 +296,16 @@ impl KdTree {
             }
         }
     }
+}
+
+/// The best-first search's queue of (squared distance bits, node).
+type Queue = BinaryHeap<Reverse<(u64, u32)>>;
+
+thread_local! {
+    /// Scratch for best-first searches, one per thread: a search allocates
+    /// nothing once it has grown, and searches on other threads (the
+    /// evaluations run in parallel) do not wait for it.
+    static QUEUE: RefCell<Queue> = RefCell::default();
 }
 
 /// A search's work so far: leaves read (which the cap counts) and nodes entered.
