@@ -70,7 +70,12 @@ fn learning_only(config: Config) -> (f64, u64) {
 
 /// `BABBLE_BENCH_MAX`: the longest run a section makes (default: all of them).
 fn bench_max() -> u64 {
-    std::env::var("BABBLE_BENCH_MAX").ok().and_then(|v| v.parse().ok()).unwrap_or(u64::MAX)
+    bench_max_or(u64::MAX)
+}
+
+/// `BABBLE_BENCH_MAX`, or `default` when it is not set.
+fn bench_max_or(default: u64) -> u64 {
+    std::env::var("BABBLE_BENCH_MAX").ok().and_then(|v| v.parse().ok()).unwrap_or(default)
 }
 
 /// Ids of 50 runs of 40 consecutive samples of an `n`-sample memory, spread
@@ -236,7 +241,7 @@ impl Search {
 /// over the same intervals, which does not depend on the machine's load.
 fn growth_section() {
     println!("\n## Marginal cost per micro-action as the memory grows, preset arm15-sagg-riac, learning only\n");
-    let max = std::env::var("BABBLE_BENCH_MAX").ok().and_then(|v| v.parse().ok()).unwrap_or(2_000_000);
+    let max = bench_max_or(2_000_000);
     let marks: Vec<u64> = [20_000, 50_000, 100_000, 200_000, 500_000, 1_000_000, 2_000_000, 4_000_000, 8_000_000]
         .into_iter()
         .filter(|&m| m <= max)
