@@ -4,7 +4,8 @@
 //! `scaling` (cost per micro-action from 20 000 to 2 000 000 steps), `growth`
 //! (the same within one run, interval by interval), `eval`
 //! (cost of evaluations), `episodic` (goals/s of the episodic arm),
-//! `maturation` (McSAGG-RIAC's clock and constraints against SAGG-RIAC). No
+//! `maturation` (McSAGG-RIAC's clock and constraints against SAGG-RIAC),
+//! `snapshot` (size and time of a run's snapshot and restore). No
 //! section runs them all. Results print as Markdown tables (docs/benchmarks.md keeps them).
 //! `BABBLE_BENCH_MAX` caps the longest run (and lets `growth` go past its
 //! default 2 000 000 steps, to 4 000 000 or 8 000 000); `BABBLE_BENCH_ROWS=1,4`
@@ -407,6 +408,36 @@ fn maturation_section() {
     }
 }
 
+/// A run's snapshot at the end of the preset arm15-sagg-riac, 200 000 and
+/// 2 000 000 steps: its size, and the time to take it and to restore it.
+fn snapshot_section() {
+    println!("\n## Snapshots, preset arm15-sagg-riac, at the end of the run\n");
+    println!("| steps | samples in memory | bytes | bytes per sample | snapshot ms | restore ms |");
+    println!("|---|---|---|---|---|---|");
+    for steps in [200_000, 2_000_000] {
+        if steps > bench_max() {
+            continue;
+        }
+        let mut run = Run::new(preset("arm15-sagg-riac", steps), test_goals()).expect("valid");
+        for _ in run.by_ref() {}
+        let start = Instant::now();
+        let bytes = run.snapshot();
+        let saved = start.elapsed().as_secs_f64();
+        let start = Instant::now();
+        let restored = Run::restore(&bytes, test_goals()).expect("its own snapshot");
+        let read = start.elapsed().as_secs_f64();
+        assert_eq!(restored.steps(), run.steps());
+        let samples = run.learner().memory_len();
+        println!(
+            "| {steps} | {samples} | {} | {:.0} | {:.0} | {:.0} |",
+            bytes.len(),
+            bytes.len() as f64 / samples as f64,
+            saved * 1e3,
+            read * 1e3
+        );
+    }
+}
+
 /// The learner's neighbour search, as the search order and leaf cap vary:
 /// time, and how near its answer is to the exact one, on a real memory.
 fn search_section() {
@@ -495,5 +526,8 @@ fn main() {
     }
     if want("maturation") {
         maturation_section();
+    }
+    if want("snapshot") {
+        snapshot_section();
     }
 }

@@ -39,7 +39,7 @@ impl Default for EvaluationConfig {
 
 /// When evaluations fall due: at step 0, every `every` steps (0: never in
 /// between) and at the last step of the budget — each step at most once.
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct Schedule {
     every: u64,
     budget: u64,

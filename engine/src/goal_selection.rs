@@ -127,7 +127,7 @@ pub struct GoalChoice {
 
 /// The goal generator of SAGG-RIAC; holds only scratch buffers besides the modes,
 /// so choosing a goal does not allocate.
-#[derive(Clone, Debug, Default)]
+#[derive(Clone, Debug, Default, Serialize, Deserialize)]
 pub struct GoalSelector {
     pub modes: ModeProbabilities,
     interests: Vec<f64>,

@@ -4,6 +4,7 @@
 //! joint command.
 
 use nalgebra::DMatrix;
+use serde::{Deserialize, Deserializer, Serialize, Serializer};
 
 use crate::memory::{Approximation, Memory, Neighbour};
 
@@ -128,6 +129,47 @@ impl LocalJacobian {
 
     pub fn matrix(&self) -> &DMatrix<f64> {
         &self.j
+    }
+}
+
+/// What a [`LocalJacobian`] carries from one estimate to the next: the
+/// neighbours (which may bound the next search) and the last J and J⁺, as
+/// shapes and column-major values; the rest is rewritten by every estimate.
+#[derive(Serialize, Deserialize)]
+struct Saved {
+    neighbours: Vec<Neighbour>,
+    previous: Vec<Neighbour>,
+    shape: (usize, usize),
+    j: Vec<f64>,
+    j_pinv: Vec<f64>,
+}
+
+impl Serialize for LocalJacobian {
+    fn serialize<S: Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        Saved {
+            neighbours: self.neighbours.clone(),
+            previous: self.previous.clone(),
+            shape: self.j.shape(),
+            j: self.j.as_slice().to_vec(),
+            j_pinv: self.j_pinv.as_slice().to_vec(),
+        }
+        .serialize(s)
+    }
+}
+
+impl<'de> Deserialize<'de> for LocalJacobian {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        let saved = Saved::deserialize(d)?;
+        let (m, n) = saved.shape;
+        if saved.j.len() != m * n || saved.j_pinv.len() != m * n {
+            return Err(serde::de::Error::custom("a Jacobian's values do not fill its shape"));
+        }
+        let mut jacobian = Self::new(n, m);
+        jacobian.neighbours = saved.neighbours;
+        jacobian.previous = saved.previous;
+        jacobian.j = DMatrix::from_vec(m, n, saved.j);
+        jacobian.j_pinv = DMatrix::from_vec(n, m, saved.j_pinv);
+        Ok(jacobian)
     }
 }
 

@@ -389,6 +389,52 @@ impl RegionTree {
     }
 }
 
+/// The whole tree for a run's snapshot, with what its `Serialize` view
+/// skips (each region's values and points, the leaves in their order); for
+/// `#[serde(with = "crate::region_tree::whole")]`.
+pub(crate) mod whole {
+    use serde::{Deserialize, Deserializer, Serialize, Serializer};
+
+    use super::{Region, RegionId, RegionParams, RegionTree, Split};
+    use crate::space::Bounds;
+
+    /// A region's fields, in declaration order.
+    type Saved = (RegionId, Option<RegionId>, u32, Bounds, u64, Option<Split>, Vec<f64>, Vec<f64>, f64, f64);
+
+    pub fn serialize<S: Serializer>(tree: &RegionTree, s: S) -> Result<S::Ok, S::Error> {
+        let regions: Vec<_> = tree
+            .regions
+            .iter()
+            .map(|r| (r.id, r.parent, r.depth, &r.bounds, r.created_at, r.split, &r.values, &r.points, r.interest, r.sum))
+            .collect();
+        (&tree.space, tree.params, regions, &tree.leaves).serialize(s)
+    }
+
+    pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<RegionTree, D::Error> {
+        let (space, params, regions, leaves) = <(Bounds, RegionParams, Vec<Saved>, Vec<RegionId>)>::deserialize(d)?;
+        let regions: Vec<Region> = regions
+            .into_iter()
+            .map(|(id, parent, depth, bounds, created_at, split, values, points, interest, sum)| Region {
+                id,
+                parent,
+                depth,
+                bounds,
+                created_at,
+                split,
+                values,
+                points,
+                interest,
+                sum,
+            })
+            .collect();
+        let bad = |id: RegionId| id >= regions.len();
+        if regions.is_empty() || leaves.iter().any(|&l| bad(l)) || regions.iter().any(|r| r.split.is_some_and(|s| s.children.into_iter().any(bad))) {
+            return Err(serde::de::Error::custom("a region tree's ids point outside it"));
+        }
+        Ok(RegionTree { space, params, regions, leaves })
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -4,19 +4,20 @@
 use std::collections::VecDeque;
 
 use rand::SeedableRng;
+use serde::{Deserialize, Serialize};
 
 use crate::Rng;
 use crate::config::{BodyKind, Config, ConfigError};
 use crate::event::Event;
 use crate::goal_selection::ModeProbabilities;
-use crate::learner::Learner;
 use crate::learner::arm::ArmLearner;
+use crate::learner::{AnyLearner, Learner};
 use crate::body::Quadruped;
 use crate::learner::episodic_arm::EpisodicArmLearner;
 use crate::learner::synergy::SynergyLearner;
 use crate::region_tree::RegionParams;
 use crate::space::Bounds;
-use crate::strategy::{self, Strategy, Unsupported};
+use crate::strategy::{AnyStrategy, Strategy, Unsupported};
 
 /// A goal from outside the learner that cannot be attempted.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
@@ -46,8 +47,9 @@ pub fn check_goal(space: &Bounds, goal: &[f64]) -> Result<(), GoalError> {
 
 pub struct Run {
     config: Config,
-    learner: Box<dyn Learner>,
-    strategy: Box<dyn Strategy>,
+    test_goals: Vec<Vec<f64>>,
+    learner: AnyLearner,
+    strategy: AnyStrategy,
     rng: Rng,
     pending: VecDeque<Event>,
     social: VecDeque<Vec<f64>>,
@@ -68,8 +70,8 @@ impl Run {
             return Err(ConfigError { field: "evaluation.test_goals".into(), message });
         }
         let planar = || test_goals.iter().map(|g| [g[0], g[1]]).collect::<Vec<_>>();
-        let learner: Box<dyn Learner> = match config.body {
-            BodyKind::Arm => Box::new(ArmLearner::new(
+        let learner = match config.body {
+            BodyKind::Arm => AnyLearner::Arm(Box::new(ArmLearner::new(
                 &config.arm,
                 config.reaching.clone(),
                 config.competence,
@@ -77,8 +79,8 @@ impl Run {
                 config.steps,
                 planar(),
                 &config.evaluation,
-            )),
-            BodyKind::EpisodicArm => Box::new(EpisodicArmLearner::new(
+            ))),
+            BodyKind::EpisodicArm => AnyLearner::EpisodicArm(Box::new(EpisodicArmLearner::new(
                 &config.arm,
                 config.episodic.clone(),
                 config.competence,
@@ -86,22 +88,23 @@ impl Run {
                 config.steps,
                 planar(),
                 &config.evaluation,
-            )),
-            BodyKind::Quadruped => Box::new(SynergyLearner::new(
+            ))),
+            BodyKind::Quadruped => AnyLearner::Quadruped(Box::new(SynergyLearner::new(
                 Quadruped::new(config.quadruped.clone()),
                 config.quadruped.goal_space.clone(),
                 config.synergy.clone(),
                 config.competence,
                 config.memory.index,
                 config.steps,
-                test_goals,
+                test_goals.clone(),
                 &config.evaluation,
-            )),
+            ))),
         };
-        let strategy = strategy::build(&config, learner.as_ref());
+        let strategy = AnyStrategy::new(&config, learner.get());
         let rng = Rng::seed_from_u64(config.seed);
         Ok(Self {
             config,
+            test_goals,
             learner,
             strategy,
             rng,
@@ -119,15 +122,15 @@ impl Run {
     }
 
     pub fn learner(&self) -> &dyn Learner {
-        self.learner.as_ref()
+        self.learner.get()
     }
 
     pub fn strategy(&self) -> &dyn Strategy {
-        self.strategy.as_ref()
+        self.strategy.get()
     }
 
     pub fn steps(&self) -> u64 {
-        self.learner.steps()
+        self.learner().steps()
     }
 
     /// Rounds of exploration started so far: one goal (with its sub-goals) or one
@@ -145,21 +148,21 @@ impl Run {
     /// Queues a social-guidance goal: it is attempted next, ahead of the
     /// strategy's own goals (§4, §7 of SPEC).
     pub fn inject_goal(&mut self, goal: Vec<f64>) -> Result<(), GoalError> {
-        check_goal(self.learner.goal_space(), &goal)?;
+        check_goal(self.learner().goal_space(), &goal)?;
         self.social.push_back(goal);
         Ok(())
     }
 
     /// Changes p1/p2/p3 from now on.
     pub fn set_modes(&mut self, modes: ModeProbabilities) -> Result<(), Unsupported> {
-        self.strategy.set_modes(modes)?;
+        self.strategy.get_mut().set_modes(modes)?;
         self.config.modes = modes;
         Ok(())
     }
 
     /// Changes g_max and ζ from now on.
     pub fn set_region_params(&mut self, params: RegionParams) -> Result<(), Unsupported> {
-        self.strategy.set_region_params(params)?;
+        self.strategy.get_mut().set_region_params(params)?;
         self.config.regions = params;
         Ok(())
     }
@@ -183,17 +186,17 @@ impl Run {
         if self.finished {
             return false;
         }
-        if self.learner.exhausted() {
+        if self.learner().exhausted() {
             self.finished = true;
             self.flush_evaluations();
             return !self.pending.is_empty();
         }
         self.scratch.clear();
         self.rounds += 1;
-        let learner = self.learner.as_mut();
+        let (learner, strategy) = (self.learner.get_mut(), self.strategy.get_mut());
         match self.social.pop_front() {
-            Some(goal) => self.strategy.pursue(learner, &goal, &mut self.rng, &mut self.scratch),
-            None => self.strategy.explore(learner, &mut self.rng, &mut self.scratch),
+            Some(goal) => strategy.pursue(learner, &goal, &mut self.rng, &mut self.scratch),
+            None => strategy.explore(learner, &mut self.rng, &mut self.scratch),
         }
         self.pending.extend(self.scratch.drain(..));
         self.flush_evaluations();
@@ -201,9 +204,165 @@ impl Run {
     }
 
     fn flush_evaluations(&mut self) {
-        self.learner.drain_evaluations(&mut self.evals);
+        self.learner.get_mut().drain_evaluations(&mut self.evals);
         self.pending.extend(self.evals.drain(..).map(Event::Evaluation));
     }
+
+    /// The run's whole state between two rounds, as compact bytes: the
+    /// config (as TOML), the test goals, the learner with its memory, the
+    /// strategy, the random stream, the queued social goals and the round
+    /// count. [`Self::restore`] gives back a run that goes on exactly as
+    /// this one would.
+    ///
+    /// # Panics
+    /// When events of the round in progress are still to be yielded (an
+    /// iterator stopped in the middle of a round): take snapshots between
+    /// calls of [`Self::round`].
+    pub fn snapshot(&self) -> Vec<u8> {
+        assert!(self.pending.is_empty(), "a snapshot is taken between two rounds, with every event yielded");
+        // The seed apart: TOML integers stop at i64::MAX.
+        let mut config = self.config.clone();
+        config.seed = 0;
+        let saved = SavedRef {
+            config: toml::to_string(&config).expect("a validated config is TOML"),
+            seed: self.config.seed,
+            test_goals: &self.test_goals,
+            learner: &self.learner,
+            strategy: &self.strategy,
+            rng: &self.rng,
+            social: &self.social,
+            rounds: self.rounds,
+            finished: self.finished,
+        };
+        let mut bytes = Vec::from(SNAPSHOT_MAGIC);
+        bytes.extend_from_slice(&SNAPSHOT_VERSION.to_le_bytes());
+        bytes.extend_from_slice(&[0; 16]); // payload length and checksum, below
+        let header = bytes.len();
+        let mut bytes = postcard::to_extend(&saved, bytes).expect("postcard writes any run");
+        let payload = (bytes.len() - header) as u64;
+        let sum = checksum(&bytes[header..]);
+        bytes[header - 16..header - 8].copy_from_slice(&payload.to_le_bytes());
+        bytes[header - 8..header].copy_from_slice(&sum.to_le_bytes());
+        bytes
+    }
+
+    /// The run that [`Self::snapshot`] saved. `test_goals` are those given to
+    /// [`Self::new`]: they must be the snapshot's, value for value (they are
+    /// the yardstick of the evaluations still to come).
+    pub fn restore(bytes: &[u8], test_goals: Vec<Vec<f64>>) -> Result<Run, SnapshotError> {
+        let header = SNAPSHOT_MAGIC.len() + 4 + 16;
+        if !bytes.starts_with(SNAPSHOT_MAGIC) {
+            return Err(SnapshotError::NotASnapshot);
+        }
+        if bytes.len() < header {
+            return Err(SnapshotError::Corrupt("truncated header".into()));
+        }
+        let word = |at: usize| u64::from_le_bytes(bytes[at..at + 8].try_into().expect("8 bytes"));
+        let version = u32::from_le_bytes(bytes[SNAPSHOT_MAGIC.len()..SNAPSHOT_MAGIC.len() + 4].try_into().expect("4 bytes"));
+        if version != SNAPSHOT_VERSION {
+            return Err(SnapshotError::Version { found: version, supported: SNAPSHOT_VERSION });
+        }
+        let (length, sum) = (word(header - 16), word(header - 8));
+        let payload = &bytes[header..];
+        if payload.len() as u64 != length {
+            return Err(SnapshotError::Corrupt(format!("{} bytes of data, the header says {length}", payload.len())));
+        }
+        if checksum(payload) != sum {
+            return Err(SnapshotError::Corrupt("checksum mismatch".into()));
+        }
+        let saved: Saved = postcard::from_bytes(payload).map_err(|e| SnapshotError::Corrupt(e.to_string()))?;
+        let mut config: Config = toml::from_str(&saved.config).map_err(|e| SnapshotError::Corrupt(format!("config: {e}")))?;
+        config.seed = saved.seed;
+        config.validate().map_err(SnapshotError::Config)?;
+        let body = match saved.learner {
+            AnyLearner::Arm(_) => BodyKind::Arm,
+            AnyLearner::EpisodicArm(_) => BodyKind::EpisodicArm,
+            AnyLearner::Quadruped(_) => BodyKind::Quadruped,
+        };
+        if body != config.body || saved.strategy.get().kind() != config.strategy {
+            return Err(SnapshotError::Corrupt("the learner or strategy is not the config's".into()));
+        }
+        if test_goals != saved.test_goals {
+            return Err(SnapshotError::TestGoals { given: test_goals.len(), saved: saved.test_goals.len() });
+        }
+        Ok(Self {
+            config,
+            test_goals,
+            learner: saved.learner,
+            strategy: saved.strategy,
+            rng: saved.rng,
+            pending: VecDeque::new(),
+            social: saved.social,
+            scratch: Vec::new(),
+            evals: Vec::new(),
+            rounds: saved.rounds,
+            finished: saved.finished,
+        })
+    }
+}
+
+/// What [`Run::snapshot`] bytes begin with, before the format's version.
+const SNAPSHOT_MAGIC: &[u8] = b"BABBLESNAP";
+/// Changes with anything that changes the bytes of a snapshot.
+const SNAPSHOT_VERSION: u32 = 1;
+
+/// Why bytes are not a run [`Run::restore`] can give back.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum SnapshotError {
+    #[error("not a babble run snapshot (it does not begin with BABBLESNAP)")]
+    NotASnapshot,
+    #[error("snapshot format version {found}; this build reads version {supported}")]
+    Version { found: u32, supported: u32 },
+    #[error("corrupt or truncated snapshot: {0}")]
+    Corrupt(String),
+    #[error("the test goals given ({given}) are not the snapshot's ({saved}), value for value")]
+    TestGoals { given: usize, saved: usize },
+    #[error("the snapshot's config is no longer valid: {0}")]
+    Config(ConfigError),
+}
+
+/// The run's state as [`Run::snapshot`] writes it ...
+#[derive(Serialize)]
+struct SavedRef<'a> {
+    config: String,
+    seed: u64,
+    test_goals: &'a [Vec<f64>],
+    learner: &'a AnyLearner,
+    strategy: &'a AnyStrategy,
+    rng: &'a Rng,
+    social: &'a VecDeque<Vec<f64>>,
+    rounds: u64,
+    finished: bool,
+}
+
+/// ... and as [`Run::restore`] reads it back: the same fields, in the same order.
+#[derive(Deserialize)]
+struct Saved {
+    config: String,
+    seed: u64,
+    test_goals: Vec<Vec<f64>>,
+    learner: AnyLearner,
+    strategy: AnyStrategy,
+    rng: Rng,
+    social: VecDeque<Vec<f64>>,
+    rounds: u64,
+    finished: bool,
+}
+
+/// A 64-bit FNV-1a-style hash over little-endian words: not cryptographic,
+/// it only tells a damaged snapshot from an intact one, fast.
+fn checksum(bytes: &[u8]) -> u64 {
+    const PRIME: u64 = 0x0000_0100_0000_01b3;
+    let mut h: u64 = 0xcbf2_9ce4_8422_2325 ^ bytes.len() as u64;
+    let mut words = bytes.chunks_exact(8);
+    for w in &mut words {
+        h = (h ^ u64::from_le_bytes(w.try_into().expect("8 bytes"))).wrapping_mul(PRIME);
+        h ^= h >> 29;
+    }
+    for &b in words.remainder() {
+        h = (h ^ u64::from(b)).wrapping_mul(PRIME);
+    }
+    h
 }
 
 impl Iterator for Run {
@@ -225,6 +384,7 @@ impl Iterator for Run {
 mod tests {
     use super::*;
     use crate::goal_selection::Mode;
+    use crate::strategy::StrategyKind;
 
     fn config(strategy: &str, steps: u64, seed: u64) -> Config {
         let text = format!("strategy = \"{strategy}\"\nsteps = {steps}\nseed = {seed}\n[arm]\ndofs = 7\n[evaluation]\nevery = 1000\n");
@@ -416,5 +576,122 @@ mod tests {
         assert_eq!(run.strategy().modes(), Some(m));
         let mut random = Run::new(config("sagg-random", 100, 1), goals()).unwrap();
         assert!(random.set_modes(m).unwrap_err().to_string().contains("sagg-random"));
+    }
+
+    /// Drives `config` by rounds to the end, calling `change` before each
+    /// round; at each round number in `at` the run is snapshotted (after
+    /// `change`) and replaced by its restored copy, which must save the same
+    /// bytes again. Returns the events and the rounds run.
+    fn by_rounds(config: &Config, goals: &[Vec<f64>], at: &[u64], change: &dyn Fn(u64, &mut Run)) -> (Vec<Event>, u64) {
+        let mut run = Run::new(config.clone(), goals.to_vec()).unwrap();
+        let mut events = Vec::new();
+        loop {
+            change(run.rounds(), &mut run);
+            if at.contains(&run.rounds()) {
+                let bytes = run.snapshot();
+                run = Run::restore(&bytes, goals.to_vec()).unwrap();
+                assert_eq!(run.snapshot(), bytes, "round {}: restored, the run saves other bytes", run.rounds());
+            }
+            run.round(&mut events);
+            if run.is_finished() {
+                return (events, run.rounds());
+            }
+        }
+    }
+
+    /// Social guidance and new parameters before round 30 (strategies that
+    /// have no modes or tree refuse those).
+    fn guided(round: u64, run: &mut Run) {
+        if round == 30 {
+            for at in [[0.2, 0.45, 0.5], [0.15, 0.55, 0.6]] {
+                let goal = run.learner().goal_space().intervals().iter().zip(at).map(|([lo, hi], f)| lo + f * (hi - lo)).collect();
+                run.inject_goal(goal).unwrap();
+            }
+            let _ = run.set_modes(ModeProbabilities { p1: 0.2, p2: 0.5, p3: 0.3 });
+            let _ = run.set_region_params(RegionParams { g_max: 20, zeta: 10, candidate_cuts: 3, mean_weight: 1.0 });
+        }
+    }
+
+    /// A restored run goes on as the run it was saved from would have, event
+    /// for event, for each strategy on the arm, with a bounded memory, on
+    /// the episodic arm and on the quadruped; snapshots are taken at the
+    /// start, mid-run (social goals queued, modes and tree parameters
+    /// changed just before) and near the end.
+    #[test]
+    fn a_restored_run_goes_on_as_the_original() {
+        let mut cases: Vec<(String, Config, Vec<Vec<f64>>)> = Vec::new();
+        for s in StrategyKind::ALL {
+            let mut c = config(s.as_str(), 3000, 4);
+            // Short attempts, so that the run has many rounds.
+            c.reaching.timeout = 10;
+            c.evaluation.every = 500;
+            cases.push((s.as_str().into(), c, goals()));
+        }
+        let mut bounded = config("sagg-riac", 4000, 4);
+        bounded.reaching.timeout = 10;
+        bounded.memory.capacity = 1000;
+        cases.push(("bounded memory".into(), bounded, goals()));
+        let episodic = "strategy = \"sagg-riac\"\nsteps = 600\nseed = 3\nbody = \"episodic-arm\"\n[arm]\ndofs = 7\n[evaluation]\nevery = 100\n";
+        cases.push(("episodic arm".into(), toml::from_str(episodic).unwrap(), goals()));
+        let quadruped = "strategy = \"sagg-riac\"\nsteps = 60\nseed = 3\nbody = \"quadruped\"\n[evaluation]\nevery = 10\n";
+        let legs = vec![vec![5.0, 0.0, 0.0], vec![-3.0, 2.0, 0.5]];
+        cases.push(("quadruped".into(), toml::from_str(quadruped).unwrap(), legs));
+        for (name, c, goals) in &cases {
+            let (straight, rounds) = by_rounds(c, goals, &[], &guided);
+            assert!(rounds > 31, "{name}: {rounds} rounds");
+            let at = [0, 1, 17, 30, rounds / 2, rounds - 1];
+            assert_eq!(by_rounds(c, goals, &at, &guided), (straight.clone(), rounds), "{name}");
+            assert!(straight.iter().any(|e| matches!(e, Event::Evaluation(p) if p.step > 0 && p.step < c.steps)), "{name}: no evaluation mid-run");
+        }
+    }
+
+    #[test]
+    fn a_snapshot_restores_only_what_it_was() {
+        let mut run = Run::new(config("mcsagg-riac", 2000, 1), goals()).unwrap();
+        let mut events = Vec::new();
+        for _ in 0..10 {
+            run.round(&mut events);
+        }
+        let bytes = run.snapshot();
+        let restored = Run::restore(&bytes, goals()).unwrap();
+        assert_eq!((restored.rounds(), restored.steps(), restored.config()), (run.rounds(), run.steps(), run.config()));
+        // Every prefix is a truncated snapshot; a flipped byte is a damaged one.
+        for len in (0..bytes.len()).step_by(bytes.len() / 97 + 1).chain([bytes.len() - 1]) {
+            assert!(Run::restore(&bytes[..len], goals()).is_err(), "{len} bytes");
+        }
+        for at in (0..bytes.len()).step_by(bytes.len() / 31 + 1) {
+            let mut bad = bytes.clone();
+            bad[at] ^= 0x40;
+            assert!(Run::restore(&bad, goals()).is_err(), "byte {at} flipped");
+        }
+        assert_eq!(Run::restore(b"not a snapshot at all", goals()).err(), Some(SnapshotError::NotASnapshot));
+        let mut later = bytes.clone();
+        later[SNAPSHOT_MAGIC.len()] = 9;
+        assert!(matches!(Run::restore(&later, goals()), Err(SnapshotError::Version { found: 9, .. })));
+        // Random bytes behind a valid header: the checksum, or else the
+        // decoder, refuses them.
+        let mut rng = Rng::seed_from_u64(3);
+        let mut noise = bytes[..SNAPSHOT_MAGIC.len() + 4].to_vec();
+        noise.extend((0..4000).map(|_| rand::Rng::random::<u8>(&mut rng)));
+        assert!(matches!(Run::restore(&noise, goals()), Err(SnapshotError::Corrupt(_))));
+        let mut other = goals();
+        other[2][1] += 1e-9;
+        assert!(matches!(Run::restore(&bytes, other), Err(SnapshotError::TestGoals { .. })));
+        assert!(matches!(Run::restore(&bytes, goals()[..3].to_vec()), Err(SnapshotError::TestGoals { given: 3, saved: 4 })));
+    }
+
+    /// A config's TOML text reads back as the same config, for every preset
+    /// (the snapshot keeps its config so).
+    #[test]
+    fn presets_survive_toml() {
+        let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/../assets/presets");
+        let mut n = 0;
+        for entry in std::fs::read_dir(dir).unwrap() {
+            let text = std::fs::read_to_string(entry.unwrap().path()).unwrap();
+            let c: Config = toml::from_str(&text).unwrap();
+            assert_eq!(toml::from_str::<Config>(&toml::to_string(&c).unwrap()).unwrap(), c);
+            n += 1;
+        }
+        assert!(n > 10);
     }
 }

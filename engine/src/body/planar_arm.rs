@@ -61,7 +61,7 @@ impl Default for ArmConfig {
 pub const MAX_DOFS: usize = 64;
 
 /// The simulated arm: geometry and its mechanical stops.
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct PlanarArm {
     lengths: Vec<f64>,
     limits: [f64; 2],

@@ -234,6 +234,8 @@ pub struct Gait {
     pub frames: Vec<Frame>,
 }
 
+/// Its config is all its state: each experimentation builds its own world.
+#[derive(Serialize, Deserialize)]
 pub struct Quadruped {
     config: QuadrupedConfig,
 }

@@ -108,6 +108,7 @@ impl ReachingParams {
 const STILL: f64 = 1e-12;
 
 /// The arm, its memory of micro-actions and the reaching controller.
+#[derive(Serialize, Deserialize)]
 pub struct ArmLearner {
     body: PlanarArm,
     goal_space: Bounds,

@@ -15,7 +15,7 @@ use crate::Rng;
 use crate::body::{ArmConfig, PlanarArm};
 use crate::competence::{CompetenceParams, competence};
 use crate::evaluation::{EvaluationConfig, EvaluationPoint, Schedule, summarize};
-use crate::memory::{IndexKind, Memory, Neighbour, NeighbourIndex, index};
+use crate::memory::{AnyIndex, IndexKind, Memory, Neighbour, NeighbourIndex};
 use crate::space::{Bounds, distance};
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -33,6 +33,7 @@ impl Default for EpisodicParams {
     }
 }
 
+#[derive(Serialize, Deserialize)]
 pub struct EpisodicArmLearner {
     body: PlanarArm,
     goal_space: Bounds,
@@ -42,7 +43,7 @@ pub struct EpisodicArmLearner {
     /// Keyed by outcome (hand position): the inverse model's memory.
     inverse: Memory,
     /// Keyed by posture, same ids: the forward model ACTUATOR-RIAC predicts with.
-    forward: Box<dyn NeighbourIndex>,
+    forward: AnyIndex,
     rest_hand: [f64; 2],
     theta: Vec<f64>,
     hand: [f64; 2],
@@ -72,7 +73,7 @@ impl EpisodicArmLearner {
             goal_space: arm.goal_space.clone(),
             motor_space: MotorSpace { bounds: body.joint_space(), context_dims: 0 },
             inverse: Memory::new(index_kind, 2, n, 2),
-            forward: index::build(index_kind, n),
+            forward: AnyIndex::new(index_kind, n),
             rest_hand: hand,
             theta,
             hand,

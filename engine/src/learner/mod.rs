@@ -14,6 +14,8 @@ pub mod episodic_arm;
 pub mod quadruped;
 pub mod synergy;
 
+use serde::{Deserialize, Serialize};
+
 use crate::Rng;
 use crate::body::quadruped::Gait;
 use crate::evaluation::EvaluationPoint;
@@ -21,7 +23,7 @@ use crate::memory::SearchWork;
 use crate::space::Bounds;
 
 /// One reaching attempt (a sub-goal or the goal itself) and its result.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Attempt {
     pub goal: Vec<f64>,
     pub start: Vec<f64>,
@@ -37,7 +39,7 @@ pub struct Attempt {
 /// The space a motor-babbling strategy explores: `context` leading coordinates
 /// that the learner's state fixes (the current θ for the arm) followed by the
 /// coordinates of the command it chooses (Δθ).
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct MotorSpace {
     pub bounds: Bounds,
     pub context_dims: usize,
@@ -63,6 +65,33 @@ pub struct MotorConstraints<'a> {
 impl Default for MotorConstraints<'_> {
     fn default() -> Self {
         Self { period: 1, tolerance: None, ranges: None, window: None }
+    }
+}
+
+/// The learners a config can name, as one type, which a run holds so that
+/// its state can be saved (see [`crate::run::Run::snapshot`]).
+#[derive(Serialize, Deserialize)]
+pub enum AnyLearner {
+    Arm(Box<arm::ArmLearner>),
+    EpisodicArm(Box<episodic_arm::EpisodicArmLearner>),
+    Quadruped(Box<synergy::SynergyLearner<crate::body::Quadruped>>),
+}
+
+impl AnyLearner {
+    pub fn get(&self) -> &dyn Learner {
+        match self {
+            Self::Arm(l) => l.as_ref(),
+            Self::EpisodicArm(l) => l.as_ref(),
+            Self::Quadruped(l) => l.as_ref(),
+        }
+    }
+
+    pub fn get_mut(&mut self) -> &mut dyn Learner {
+        match self {
+            Self::Arm(l) => l.as_mut(),
+            Self::EpisodicArm(l) => l.as_mut(),
+            Self::Quadruped(l) => l.as_mut(),
+        }
     }
 }
 

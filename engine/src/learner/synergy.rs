@@ -25,7 +25,7 @@ use crate::Rng;
 use crate::body::quadruped::Gait;
 use crate::competence::{CompetenceParams, competence};
 use crate::evaluation::{EvaluationConfig, EvaluationPoint, Schedule, summarize};
-use crate::memory::{IndexKind, Memory, Neighbour, NeighbourIndex, index};
+use crate::memory::{AnyIndex, IndexKind, Memory, Neighbour, NeighbourIndex};
 use crate::space::{Bounds, distance};
 
 /// A body commanded one whole motor command per experimentation.
@@ -86,7 +86,7 @@ impl SynergyParams {
 }
 
 /// Rescaling of a box to [0, 1] per dimension.
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, Serialize, Deserialize)]
 struct Unit {
     lo: Vec<f64>,
     width: Vec<f64>,
@@ -110,6 +110,7 @@ impl Unit {
     }
 }
 
+#[derive(Serialize, Deserialize)]
 pub struct SynergyLearner<B: EpisodicBody> {
     body: B,
     goal_space: Bounds,
@@ -123,7 +124,7 @@ pub struct SynergyLearner<B: EpisodicBody> {
     /// Keyed by rescaled outcome; commands and outcomes stored raw.
     memory: Memory,
     /// Keyed by rescaled command, same ids.
-    commands: Box<dyn NeighbourIndex>,
+    commands: AnyIndex,
     rest: Vec<f64>,
     rest_unit: Vec<f64>,
     last_command: Option<Vec<f64>>,
@@ -162,7 +163,7 @@ impl<B: EpisodicBody> SynergyLearner<B> {
             command_unit: Unit::new(&space),
             goal_unit,
             memory: Memory::new(outcome_index, d, n, d),
-            commands: index::build(params.command_index, n),
+            commands: AnyIndex::new(params.command_index, n),
             last_outcome: rest.clone(),
             rest,
             rest_unit,

@@ -57,7 +57,7 @@ pub fn competence_progress(values: &[f64]) -> f64 {
 }
 
 /// ψ(t) and the competences it is computed from.
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct Clock {
     params: ClockParams,
     psi: f64,

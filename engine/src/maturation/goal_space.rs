@@ -38,7 +38,7 @@ impl Default for GoalSpaceParams {
 }
 
 /// A centre of exploration.
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Seed {
     pub point: Vec<f64>,
     /// ψ when the seed was planted.
@@ -46,7 +46,7 @@ pub struct Seed {
 }
 
 /// The explorable part of S': spheres around the seeds, at the current ψ.
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct GoalSpheres {
     params: GoalSpaceParams,
     seeds: Vec<Seed>,

@@ -126,7 +126,7 @@ impl MaturationConfig {
 }
 
 /// The clock with its constraints, as a strategy holds them.
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct Maturation {
     config: MaturationConfig,
     clock: Clock,

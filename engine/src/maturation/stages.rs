@@ -43,7 +43,7 @@ pub enum StageKind {
 }
 
 /// A stage that began.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct StageChange {
     /// 0 for the first stage (A), 1 for B, …
     pub index: u32,
@@ -57,7 +57,7 @@ pub struct StageChange {
 }
 
 /// Online stage detector fed (step, ψ) after every clock update.
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct StageDetector {
     window: u64,
     enter: f64,

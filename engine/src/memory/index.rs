@@ -20,7 +20,7 @@ use serde::{Deserialize, Serialize};
 use crate::space::distance2;
 
 /// One neighbour: sample id (insertion order) and squared distance.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Neighbour {
     pub id: usize,
     pub dist2: f64,
@@ -105,7 +105,7 @@ pub trait NeighbourIndex: Send + Sync {
 /// What the searches of an index have cost so far, counted as work rather
 /// than time, so that it does not depend on the machine or its load: how the
 /// cost of a search grows with the memory (docs/benchmarks.md) is read here.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
 pub struct SearchWork {
     /// Searches answered.
     pub searches: u64,
@@ -130,10 +130,75 @@ impl std::ops::Sub for SearchWork {
 }
 
 pub fn build(kind: IndexKind, dims: usize) -> Box<dyn NeighbourIndex> {
-    match kind {
-        IndexKind::BruteForce => Box::new(BruteForce::new(dims)),
-        IndexKind::KdTree => Box::new(super::kd_tree::KdTree::new(dims)),
-        IndexKind::KdtreeCrate => Box::new(DynKdTree::new(dims)),
+    match AnyIndex::new(kind, dims) {
+        AnyIndex::BruteForce(i) => Box::new(i),
+        AnyIndex::KdTree(i) => Box::new(i),
+        AnyIndex::KdtreeCrate(i) => Box::new(i),
+    }
+}
+
+/// An index of any kind as one type, which learners hold so that their
+/// state can be saved (see [`crate::run::Run::snapshot`]).
+#[derive(Debug, Serialize, Deserialize)]
+pub enum AnyIndex {
+    KdTree(super::kd_tree::KdTree),
+    KdtreeCrate(DynKdTree),
+    BruteForce(BruteForce),
+}
+
+impl AnyIndex {
+    pub fn new(kind: IndexKind, dims: usize) -> Self {
+        match kind {
+            IndexKind::BruteForce => Self::BruteForce(BruteForce::new(dims)),
+            IndexKind::KdTree => Self::KdTree(super::kd_tree::KdTree::new(dims)),
+            IndexKind::KdtreeCrate => Self::KdtreeCrate(DynKdTree::new(dims)),
+        }
+    }
+
+    fn get(&self) -> &dyn NeighbourIndex {
+        match self {
+            Self::KdTree(i) => i,
+            Self::KdtreeCrate(i) => i,
+            Self::BruteForce(i) => i,
+        }
+    }
+
+    fn get_mut(&mut self) -> &mut dyn NeighbourIndex {
+        match self {
+            Self::KdTree(i) => i,
+            Self::KdtreeCrate(i) => i,
+            Self::BruteForce(i) => i,
+        }
+    }
+}
+
+impl NeighbourIndex for AnyIndex {
+    fn len(&self) -> usize {
+        self.get().len()
+    }
+
+    fn insert(&mut self, point: &[f64]) {
+        self.get_mut().insert(point);
+    }
+
+    fn replace(&mut self, id: usize, old: &[f64], new: &[f64]) {
+        self.get_mut().replace(id, old, new);
+    }
+
+    fn nearest(&self, query: &[f64], k: usize, out: &mut Vec<Neighbour>) {
+        self.get().nearest(query, k, out);
+    }
+
+    fn nearest_within(&self, query: &[f64], k: usize, bound: f64, approximation: Approximation, out: &mut Vec<Neighbour>) {
+        self.get().nearest_within(query, k, bound, approximation, out);
+    }
+
+    fn heap_bytes(&self) -> usize {
+        self.get().heap_bytes()
+    }
+
+    fn work(&self) -> SearchWork {
+        self.get().work()
     }
 }
 
@@ -151,6 +216,7 @@ pub(crate) fn offer(out: &mut Vec<Neighbour>, k: usize, id: usize, dist2: f64) {
 }
 
 /// Linear scan over a flat array.
+#[derive(Debug, Serialize, Deserialize)]
 pub struct BruteForce {
     dims: usize,
     points: Vec<f64>,
@@ -191,6 +257,7 @@ impl NeighbourIndex for BruteForce {
 }
 
 /// The `kdtree` crate's tree; dimension chosen at run time.
+#[derive(Debug, Serialize, Deserialize)]
 pub struct DynKdTree {
     dims: usize,
     tree: kdtree::KdTree<f64, u32, Vec<f64>>,

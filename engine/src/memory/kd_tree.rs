@@ -52,6 +52,8 @@ use std::cmp::Reverse;
 use std::collections::BinaryHeap;
 use std::sync::atomic::{AtomicU64, Ordering};
 
+use serde::{Deserialize, Serialize};
+
 use super::index::{Approximation, Neighbour, NeighbourIndex, SearchOrder, SearchWork, offer};
 
 /// Points per leaf before it is split (not tuned).
@@ -60,7 +62,7 @@ const BUCKET: usize = 32;
 /// Dimensions whose search state fits on the stack; larger ones use the heap.
 const STACK_DIMS: usize = 64;
 
-#[derive(Clone, Copy, Debug)]
+#[derive(Clone, Copy, Debug, Serialize, Deserialize)]
 enum Node {
     /// Points with `p[axis] < value` are under `below`, the others under
     /// `above`; `bbox` numbers the bounding box of every point ever stored
@@ -69,7 +71,7 @@ enum Node {
     Leaf(u32),
 }
 
-#[derive(Debug, Default)]
+#[derive(Debug, Default, Serialize, Deserialize)]
 struct Leaf {
     ids: Vec<u32>,
     /// `ids.len()` points of `dims` coordinates, in the order of `ids`.
@@ -79,7 +81,7 @@ struct Leaf {
 }
 
 /// See the module documentation.
-#[derive(Debug)]
+#[derive(Debug, Serialize, Deserialize)]
 pub struct KdTree {
     dims: usize,
     len: usize,

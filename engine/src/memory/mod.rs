@@ -10,18 +10,21 @@ pub mod kd_tree;
 
 mod cursor;
 
+use serde::{Deserialize, Serialize};
+
 pub use cursor::NeighbourCursor;
-pub use index::{Approximation, IndexKind, Neighbour, NeighbourIndex, SearchOrder, SearchWork};
+pub use index::{AnyIndex, Approximation, IndexKind, Neighbour, NeighbourIndex, SearchOrder, SearchWork};
 
 /// Sample store with a nearest-neighbour index over the keys. It keeps every
 /// sample, or with a capacity the latest `capacity`: once full, each new
 /// sample takes the slot of the oldest, so sample ids are slots and stay
 /// below the capacity.
+#[derive(Serialize, Deserialize)]
 pub struct Memory {
     key_dims: usize,
     command_dims: usize,
     outcome_dims: usize,
-    index: Box<dyn NeighbourIndex>,
+    index: AnyIndex,
     kind: IndexKind,
     /// Most samples held (`usize::MAX`: no limit).
     capacity: usize,
@@ -57,7 +60,7 @@ impl Memory {
             key_dims,
             command_dims,
             outcome_dims,
-            index: index::build(kind, key_dims),
+            index: AnyIndex::new(kind, key_dims),
             kind,
             capacity: if capacity == 0 { usize::MAX } else { capacity },
             stored: 0,
@@ -120,7 +123,7 @@ impl Memory {
     /// docs/benchmarks.md). It costs one insertion per sample stored.
     fn rebuild_index(&mut self) {
         self.past_work = self.past_work + self.index.work();
-        self.index = index::build(self.kind, self.key_dims);
+        self.index = AnyIndex::new(self.kind, self.key_dims);
         for key in self.keys.chunks_exact(self.key_dims) {
             self.index.insert(key);
         }
@@ -156,7 +159,7 @@ impl Memory {
     }
 
     pub(crate) fn index(&self) -> &dyn NeighbourIndex {
-        self.index.as_ref()
+        &self.index
     }
 
     pub fn key(&self, i: usize) -> &[f64] {

@@ -1,11 +1,14 @@
 //! ACTUATOR-Random (§2.4.3): small random motor commands.
 
+use serde::{Deserialize, Serialize};
+
 use super::{Strategy, StrategyKind};
 use crate::Rng;
 use crate::event::Event;
 use crate::learner::{Learner, MotorSpace};
 use crate::space::uniform;
 
+#[derive(Serialize, Deserialize)]
 pub struct ActuatorRandom {
     space: MotorSpace,
     command: Vec<f64>,

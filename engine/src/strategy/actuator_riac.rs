@@ -9,6 +9,7 @@
 //! so that "lowest mean value" means "worst predicted" as it does for competence.
 
 use rand::Rng as _;
+use serde::{Deserialize, Serialize};
 
 use super::{Strategy, StrategyKind, Unsupported};
 use crate::Rng;
@@ -18,8 +19,10 @@ use crate::learner::{Learner, MotorSpace};
 use crate::region_tree::{RegionId, RegionParams, RegionTree};
 use crate::space::uniform;
 
+#[derive(Serialize, Deserialize)]
 pub struct ActuatorRiac {
     context_dims: usize,
+    #[serde(with = "crate::region_tree::whole")]
     tree: RegionTree,
     modes: ModeProbabilities,
     point: Vec<f64>,

@@ -9,6 +9,8 @@
 //! ψ moves after each attempt; the learner's constraints change between goals
 //! (a goal with its sub-goals runs under one setting).
 
+use serde::{Deserialize, Serialize};
+
 use super::{Strategy, StrategyKind, Unsupported, attempt_goal};
 use crate::Rng;
 use crate::event::{Event, TreeSpace};
@@ -18,7 +20,9 @@ use crate::maturation::{Maturation, MaturationConfig};
 use crate::region_tree::{RegionParams, RegionTree};
 use crate::space::Bounds;
 
+#[derive(Serialize, Deserialize)]
 pub struct McSaggRiac {
+    #[serde(with = "crate::region_tree::whole")]
     tree: RegionTree,
     selector: GoalSelector,
     maturation: Maturation,

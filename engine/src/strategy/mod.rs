@@ -138,20 +138,64 @@ pub(crate) fn attempt_goal(
 /// Builds the strategy `config` names, sized for `learner` (which must be
 /// fresh: McSAGG-RIAC takes its current outcome as the rest position's).
 pub fn build(config: &Config, learner: &dyn Learner) -> Box<dyn Strategy> {
-    let (modes, regions) = (config.modes, config.regions);
-    match config.strategy {
-        StrategyKind::SaggRiac => Box::new(SaggRiac::new(learner.goal_space().clone(), modes, regions)),
-        StrategyKind::SaggRandom => Box::new(SaggRandom::new(learner.goal_space().clone())),
-        StrategyKind::ActuatorRandom => Box::new(ActuatorRandom::new(learner.motor_space().clone())),
-        StrategyKind::ActuatorRiac => Box::new(ActuatorRiac::new(learner.motor_space().clone(), modes, regions)),
-        StrategyKind::McsaggRiac => Box::new(McSaggRiac::new(
-            learner.goal_space().clone(),
-            modes,
-            regions,
-            config.maturation.clone(),
-            config.arm.dofs,
-            learner.outcome(),
-            learner.budget(),
-        )),
+    match AnyStrategy::new(config, learner) {
+        AnyStrategy::SaggRiac(s) => s,
+        AnyStrategy::SaggRandom(s) => s,
+        AnyStrategy::ActuatorRandom(s) => s,
+        AnyStrategy::ActuatorRiac(s) => s,
+        AnyStrategy::McsaggRiac(s) => s,
+    }
+}
+
+/// Any of the strategies as one type, which a run holds so that its state
+/// can be saved (see [`crate::run::Run::snapshot`]).
+#[derive(Serialize, Deserialize)]
+pub enum AnyStrategy {
+    SaggRiac(Box<SaggRiac>),
+    SaggRandom(Box<SaggRandom>),
+    ActuatorRandom(Box<ActuatorRandom>),
+    ActuatorRiac(Box<ActuatorRiac>),
+    McsaggRiac(Box<McSaggRiac>),
+}
+
+impl AnyStrategy {
+    /// See [`build`].
+    pub fn new(config: &Config, learner: &dyn Learner) -> Self {
+        let (modes, regions) = (config.modes, config.regions);
+        match config.strategy {
+            StrategyKind::SaggRiac => Self::SaggRiac(Box::new(SaggRiac::new(learner.goal_space().clone(), modes, regions))),
+            StrategyKind::SaggRandom => Self::SaggRandom(Box::new(SaggRandom::new(learner.goal_space().clone()))),
+            StrategyKind::ActuatorRandom => Self::ActuatorRandom(Box::new(ActuatorRandom::new(learner.motor_space().clone()))),
+            StrategyKind::ActuatorRiac => Self::ActuatorRiac(Box::new(ActuatorRiac::new(learner.motor_space().clone(), modes, regions))),
+            StrategyKind::McsaggRiac => Self::McsaggRiac(Box::new(McSaggRiac::new(
+                learner.goal_space().clone(),
+                modes,
+                regions,
+                config.maturation.clone(),
+                config.arm.dofs,
+                learner.outcome(),
+                learner.budget(),
+            ))),
+        }
+    }
+
+    pub fn get(&self) -> &dyn Strategy {
+        match self {
+            Self::SaggRiac(s) => s.as_ref(),
+            Self::SaggRandom(s) => s.as_ref(),
+            Self::ActuatorRandom(s) => s.as_ref(),
+            Self::ActuatorRiac(s) => s.as_ref(),
+            Self::McsaggRiac(s) => s.as_ref(),
+        }
+    }
+
+    pub fn get_mut(&mut self) -> &mut dyn Strategy {
+        match self {
+            Self::SaggRiac(s) => s.as_mut(),
+            Self::SaggRandom(s) => s.as_mut(),
+            Self::ActuatorRandom(s) => s.as_mut(),
+            Self::ActuatorRiac(s) => s.as_mut(),
+            Self::McsaggRiac(s) => s.as_mut(),
+        }
     }
 }

@@ -1,5 +1,7 @@
 //! SAGG-Random (§2.4.3): goals uniform in S', the same lower level as SAGG-RIAC.
 
+use serde::{Deserialize, Serialize};
+
 use super::{Strategy, StrategyKind, attempt_goal};
 use crate::Rng;
 use crate::event::Event;
@@ -7,6 +9,7 @@ use crate::goal_selection::Mode;
 use crate::learner::{Attempt, Learner};
 use crate::space::Bounds;
 
+#[derive(Serialize, Deserialize)]
 pub struct SaggRandom {
     goal_space: Bounds,
     goal: Vec<f64>,

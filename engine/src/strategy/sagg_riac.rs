@@ -1,5 +1,7 @@
 //! SAGG-RIAC (§2.2): goals where competence progresses, over a region tree of S'.
 
+use serde::{Deserialize, Serialize};
+
 use super::{Strategy, StrategyKind, Unsupported, attempt_goal};
 use crate::Rng;
 use crate::event::{Event, TreeSpace};
@@ -8,7 +10,9 @@ use crate::learner::{Attempt, Learner};
 use crate::region_tree::{RegionParams, RegionTree};
 use crate::space::Bounds;
 
+#[derive(Serialize, Deserialize)]
 pub struct SaggRiac {
+    #[serde(with = "crate::region_tree::whole")]
     tree: RegionTree,
     selector: GoalSelector,
     goal: Vec<f64>,
