@@ -167,17 +167,17 @@ impl Run {
         Ok(())
     }
 
-    /// Runs the next round and appends its events to `out`; false, with nothing
+    /// Runs the next round and appends its events to `out` (a round may have
+    /// none: a motor command of ACTUATOR-Random); false, with nothing
     /// appended, once the run is over. Callers that change the run between
     /// rounds (the server, a replay) use this rather than the iterator, so that
     /// each change lands exactly between two rounds.
     pub fn round(&mut self, out: &mut Vec<Event>) -> bool {
-        if self.pending.is_empty() {
-            self.advance();
+        if self.pending.is_empty() && !self.advance() {
+            return false;
         }
-        let any = !self.pending.is_empty();
         out.extend(self.pending.drain(..));
-        any
+        true
     }
 
     /// Runs one unit of exploration (a goal, or a motor command) and queues its
@@ -408,6 +408,23 @@ mod tests {
         assert!(goals_chosen > 3);
         assert_eq!(all, by_round);
         assert!(!run.round(&mut by_round), "a finished run stays finished");
+    }
+
+    /// `round` goes on while the run does, through rounds that report
+    /// nothing (most motor commands of the ACTUATOR strategies).
+    #[test]
+    fn rounds_without_events_do_not_end_the_run() {
+        for s in ["actuator-random", "actuator-riac"] {
+            let mut iterated = Run::new(config(s, 3000, 1), goals()).unwrap();
+            let all: Vec<Event> = iterated.by_ref().collect();
+            let mut run = Run::new(config(s, 3000, 1), goals()).unwrap();
+            let mut by_round = Vec::new();
+            while run.round(&mut by_round) {}
+            assert_eq!((run.steps(), run.rounds()), (3000, iterated.rounds()), "{s}");
+            assert!(run.is_finished());
+            assert_eq!(by_round, all, "{s}");
+            assert!(!run.round(&mut by_round), "a finished run stays finished");
+        }
     }
 
     #[test]
