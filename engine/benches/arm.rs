@@ -5,7 +5,8 @@
 //! (the same within one run, interval by interval), `eval`
 //! (cost of evaluations), `episodic` (goals/s of the episodic arm),
 //! `maturation` (McSAGG-RIAC's clock and constraints against SAGG-RIAC),
-//! `snapshot` (size and time of a run's snapshot and restore). No
+//! `snapshot` (size and time of a run's snapshot and restore), `work` (a
+//! whole run with its evaluations, and how long `Run::work` blocks). No
 //! section runs them all. Results print as Markdown tables (docs/benchmarks.md keeps them).
 //! `BABBLE_BENCH_MAX` caps the longest run (and lets `growth` go past its
 //! default 2 000 000 steps, to 4 000 000 or 8 000 000); `BABBLE_BENCH_ROWS=1,4`
@@ -14,12 +15,14 @@
 
 use std::time::Instant;
 
+use babble_engine::evaluation::EvaluationPoint;
 use babble_engine::learner::arm::{ArmLearner, ReachingParams};
 use babble_engine::learner::Learner;
 use babble_engine::memory::index::{self, IndexKind, Neighbour};
 use babble_engine::memory::{Approximation, Memory, NeighbourCursor, SearchOrder};
+use babble_engine::run::Work;
 use babble_engine::strategy;
-use babble_engine::{Config, Rng, Run};
+use babble_engine::{Config, Event, Rng, Run};
 use rand::{Rng as _, SeedableRng};
 
 fn config(strategy: &str, dofs: usize, steps: u64, index: &str, every: u64, body: &str) -> Config {
@@ -438,6 +441,54 @@ fn snapshot_section() {
     }
 }
 
+/// A whole run of the preset arm15-sagg-riac with its evaluations (every
+/// 20 000 steps, 100 test goals): driven by the iterator, and by
+/// `Run::work`, whose longest call while an evaluation is under way is how
+/// long a driver that pauses between calls may have to wait; then the same
+/// run with a memory bounded above its size, which evaluates at once rather
+/// than later on the memory's first samples (the same with an exact search;
+/// with the default, capped one the figures may move a little).
+fn work_section() {
+    let steps = bench_max_or(200_000).min(200_000);
+    println!("\n## A whole run with its evaluations, preset arm15-sagg-riac, {steps} steps, 100 test goals\n");
+    println!("| driven by | seconds | longest call while evaluating (ms) | longest round (ms) | calls while evaluating |");
+    println!("|---|---|---|---|---|");
+    let config = || {
+        let mut c = preset("arm15-sagg-riac", steps);
+        c.evaluation.every = 20_000;
+        c
+    };
+    let (secs, _) = time_run(config(), test_goals());
+    println!("| the iterator | {secs:.2} | | | |");
+    let start = Instant::now();
+    let mut run = Run::new(config(), test_goals()).expect("valid");
+    let (mut events, mut longest, mut calls) = (Vec::new(), [0.0f64; 2], 0);
+    loop {
+        let t = Instant::now();
+        let w = run.work(&mut events);
+        let ms = t.elapsed().as_secs_f64() * 1e3;
+        match w {
+            Work::Evaluating { .. } => {
+                longest[0] = longest[0].max(ms);
+                calls += 1;
+            }
+            Work::Round => longest[1] = longest[1].max(ms),
+            Work::Finished => break,
+        }
+    }
+    let secs = start.elapsed().as_secs_f64();
+    println!("| `Run::work` | {secs:.2} | {:.0} | {:.0} | {calls} |", longest[0], longest[1]);
+    let later: Vec<EvaluationPoint> = events.iter().filter_map(|e| if let Event::Evaluation(p) = e { Some(*p) } else { None }).collect();
+    let mut c = config();
+    c.memory.capacity = steps + 1;
+    let at_once: Vec<EvaluationPoint> = Run::new(c, test_goals()).expect("valid").filter_map(|e| if let Event::Evaluation(p) = e { Some(p) } else { None }).collect();
+    println!("\n| step | mean error, evaluated later (the default) | evaluated at once |");
+    println!("|---|---|---|");
+    for (a, b) in later.iter().zip(&at_once) {
+        println!("| {} | {:.6} | {:.6} |", a.step, a.mean, b.mean);
+    }
+}
+
 /// The learner's neighbour search, as the search order and leaf cap vary:
 /// time, and how near its answer is to the exact one, on a real memory.
 fn search_section() {
@@ -529,5 +580,8 @@ fn main() {
     }
     if want("snapshot") {
         snapshot_section();
+    }
+    if want("work") {
+        work_section();
     }
 }

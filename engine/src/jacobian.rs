@@ -34,6 +34,8 @@ pub struct LocalJacobian {
     j: DMatrix<f64>,
     /// n × m pseudo-inverse of `j`.
     j_pinv: DMatrix<f64>,
+    /// Estimates use the samples of ids below this only (see [`Self::among_first`]).
+    among: usize,
 }
 
 impl LocalJacobian {
@@ -45,7 +47,15 @@ impl LocalJacobian {
             b: DMatrix::zeros(0, outcome_dims),
             j: DMatrix::zeros(outcome_dims, joints),
             j_pinv: DMatrix::zeros(joints, outcome_dims),
+            among: usize::MAX,
         }
+    }
+
+    /// This estimator, seeing only the first `samples` samples of a memory
+    /// that only appends: the memory as it was when it held that many.
+    pub fn among_first(mut self, samples: usize) -> Self {
+        self.among = samples;
+        self
     }
 
     /// Estimates J at `key` from the `k` nearest samples (Δθ_i, Δx_i) of `memory`,
@@ -56,12 +66,12 @@ impl LocalJacobian {
     /// `bounded`, the previous estimate's neighbours bound the search.
     /// Returns false when the memory holds fewer than `min_samples` samples.
     pub fn estimate(&mut self, memory: &Memory, key: &[f64], k: usize, approximation: Approximation, bounded: bool, min_samples: usize) -> bool {
-        if memory.len() < min_samples.max(1) {
+        if memory.len().min(self.among) < min_samples.max(1) {
             return false;
         }
         std::mem::swap(&mut self.previous, &mut self.neighbours);
         let hints = if bounded { self.previous.as_slice() } else { &[] };
-        memory.nearest_hinted(key, k, approximation, hints, &mut self.neighbours);
+        memory.nearest_hinted_below(key, k, self.among, approximation, hints, &mut self.neighbours);
         let (m, n) = self.j.shape();
         let rows = self.neighbours.len();
         self.a.resize_mut(rows, n, 0.0);
@@ -142,6 +152,7 @@ struct Saved {
     shape: (usize, usize),
     j: Vec<f64>,
     j_pinv: Vec<f64>,
+    among: usize,
 }
 
 impl Serialize for LocalJacobian {
@@ -152,6 +163,7 @@ impl Serialize for LocalJacobian {
             shape: self.j.shape(),
             j: self.j.as_slice().to_vec(),
             j_pinv: self.j_pinv.as_slice().to_vec(),
+            among: self.among,
         }
         .serialize(s)
     }
@@ -164,7 +176,7 @@ impl<'de> Deserialize<'de> for LocalJacobian {
         if saved.j.len() != m * n || saved.j_pinv.len() != m * n {
             return Err(serde::de::Error::custom("a Jacobian's values do not fill its shape"));
         }
-        let mut jacobian = Self::new(n, m);
+        let mut jacobian = Self::new(n, m).among_first(saved.among);
         jacobian.neighbours = saved.neighbours;
         jacobian.previous = saved.previous;
         jacobian.j = DMatrix::from_vec(m, n, saved.j);

@@ -168,10 +168,12 @@ impl Run {
     }
 
     /// Runs the next round and appends its events to `out` (a round may have
-    /// none: a motor command of ACTUATOR-Random); false, with nothing
-    /// appended, once the run is over. Callers that change the run between
-    /// rounds (the server, a replay) use this rather than the iterator, so that
-    /// each change lands exactly between two rounds.
+    /// none: a motor command of ACTUATOR-Random), with the evaluations that
+    /// fell due during it, computed; false, with nothing appended, once the
+    /// run is over. Callers that change the run between rounds (a replay)
+    /// use this rather than the iterator, so that each change lands exactly
+    /// between two rounds; those that must stay responsive while an
+    /// evaluation is computed use [`Self::work`].
     pub fn round(&mut self, out: &mut Vec<Event>) -> bool {
         if self.pending.is_empty() && !self.advance() {
             return false;
@@ -180,17 +182,68 @@ impl Run {
         true
     }
 
-    /// Runs one unit of exploration (a goal, or a motor command) and queues its
-    /// events. Returns false once the budget is spent.
-    fn advance(&mut self) -> bool {
+    /// The next short piece of the run, its events appended to `out`: the
+    /// next part of an evaluation under way if there is one (an arm's
+    /// evaluation takes seconds late in a long run, and is computed a few
+    /// test goals per call), else one round. An evaluation that falls due
+    /// during a round is computed by the calls that follow it, before the
+    /// next round, and the call that completes it appends its
+    /// [`Event::Evaluation`]: the events and their order are those of
+    /// [`Self::round`], whatever the caller does between calls. Changes made
+    /// between calls (a social goal, new p1/p2/p3) take effect at the next
+    /// round; an evaluation under way measures the model of the step it fell
+    /// due at, which they do not change.
+    pub fn work(&mut self, out: &mut Vec<Event>) -> Work {
+        out.extend(self.pending.drain(..));
+        if let Some((_, total)) = self.learner().evaluating() {
+            self.learner.get_mut().evaluate_some();
+            self.flush_evaluations();
+            let done = if self.pending.is_empty() { self.learner().evaluating().map_or(total, |p| p.0) } else { total };
+            out.extend(self.pending.drain(..));
+            return Work::Evaluating { done, total };
+        }
         if self.finished {
-            return false;
+            return Work::Finished;
         }
         if self.learner().exhausted() {
             self.finished = true;
             self.flush_evaluations();
+            out.extend(self.pending.drain(..));
+            return Work::Finished;
+        }
+        self.learn();
+        out.extend(self.pending.drain(..));
+        Work::Round
+    }
+
+    /// The evaluation under way, between two calls of [`Self::work`]: test
+    /// goals reached so far, and in all.
+    pub fn evaluating(&self) -> Option<(usize, usize)> {
+        self.learner().evaluating()
+    }
+
+    /// Runs the next round with the evaluations it makes due (and any that
+    /// [`Self::work`] left under way) and queues their events. Returns false
+    /// once the budget is spent and nothing is left to report.
+    fn advance(&mut self) -> bool {
+        if self.evaluating().is_some() {
+            self.complete_evaluations();
+        }
+        if self.finished {
             return !self.pending.is_empty();
         }
+        if self.learner().exhausted() {
+            self.finished = true;
+            return !self.pending.is_empty();
+        }
+        self.learn();
+        self.complete_evaluations();
+        true
+    }
+
+    /// One unit of exploration (a goal, or a motor command); its events and
+    /// the evaluations completed during it are queued.
+    fn learn(&mut self) {
         self.scratch.clear();
         self.rounds += 1;
         let (learner, strategy) = (self.learner.get_mut(), self.strategy.get_mut());
@@ -200,7 +253,14 @@ impl Run {
         }
         self.pending.extend(self.scratch.drain(..));
         self.flush_evaluations();
-        true
+    }
+
+    /// Computes the evaluations under way to the end, and queues them.
+    fn complete_evaluations(&mut self) {
+        while self.learner().evaluating().is_some() {
+            self.learner.get_mut().evaluate_some();
+        }
+        self.flush_evaluations();
     }
 
     fn flush_evaluations(&mut self) {
@@ -214,10 +274,13 @@ impl Run {
     /// count. [`Self::restore`] gives back a run that goes on exactly as
     /// this one would.
     ///
+    /// An evaluation under way is part of the state: a snapshot taken between
+    /// two calls of [`Self::work`] goes on with it.
+    ///
     /// # Panics
     /// When events of the round in progress are still to be yielded (an
     /// iterator stopped in the middle of a round): take snapshots between
-    /// calls of [`Self::round`].
+    /// calls of [`Self::round`] or [`Self::work`].
     pub fn snapshot(&self) -> Vec<u8> {
         assert!(self.pending.is_empty(), "a snapshot is taken between two rounds, with every event yielded");
         // The seed apart: TOML integers stop at i64::MAX.
@@ -301,10 +364,22 @@ impl Run {
     }
 }
 
+/// What one call of [`Run::work`] did.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Work {
+    /// One round of exploration.
+    Round,
+    /// A part of the evaluation under way: `done` of its `total` test goals
+    /// are reached (all of them on the call that appended its event).
+    Evaluating { done: usize, total: usize },
+    /// The run is over.
+    Finished,
+}
+
 /// What [`Run::snapshot`] bytes begin with, before the format's version.
 const SNAPSHOT_MAGIC: &[u8] = b"BABBLESNAP";
 /// Changes with anything that changes the bytes of a snapshot.
-const SNAPSHOT_VERSION: u32 = 1;
+const SNAPSHOT_VERSION: u32 = 2;
 
 /// Why bytes are not a run [`Run::restore`] can give back.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
@@ -710,5 +785,114 @@ mod tests {
             n += 1;
         }
         assert!(n > 10);
+    }
+
+    /// 20 test goals: evaluations of several parts.
+    fn many_goals() -> Vec<Vec<f64>> {
+        crate::evaluation::half_disc_goals(20, 50.0, &mut Rng::seed_from_u64(7)).into_iter().map(Vec::from).collect()
+    }
+
+    /// Drives a run by [`Run::work`] to the end; `between` sees each result
+    /// and may change the run, or replace it (by a snapshot's restored copy).
+    /// On two threads, whatever the machine's: an evaluation's parts are
+    /// two chains of test goals each.
+    fn by_work(run: Run, mut between: impl FnMut(Work, Run) -> Run + Send) -> Vec<Event> {
+        let pool = rayon::ThreadPoolBuilder::new().num_threads(2).build().unwrap();
+        pool.install(move || {
+            let (mut run, mut events) = (run, Vec::new());
+            loop {
+                let w = run.work(&mut events);
+                if w == Work::Finished {
+                    assert_eq!(run.work(&mut events), Work::Finished, "a finished run stays finished");
+                    return events;
+                }
+                run = between(w, run);
+            }
+        })
+    }
+
+    /// An evaluation computed after it fell due, on the memory's samples of
+    /// then, is the one computed when it fell due, with an exact search:
+    /// a memory with room for every sample (which evaluates at once) gives
+    /// the same run, event for event, whichever index the others use.
+    #[test]
+    fn deferred_evaluations_measure_the_model_they_fell_due_on() {
+        let exact = |index: &str, capacity: u64| {
+            let text = format!(
+                "strategy = \"sagg-riac\"\nsteps = 6000\nseed = 5\n[arm]\ndofs = 7\n[reaching]\napproximation = 0.0\nmax_leaves = 0\n[memory]\nindex = \"{index}\"\ncapacity = {capacity}\n[evaluation]\nevery = 1000\n"
+            );
+            Run::new(toml::from_str(&text).unwrap(), many_goals()).unwrap()
+        };
+        let at_once: Vec<Event> = exact("kd-tree", 10_000).collect();
+        assert_eq!(at_once.iter().filter(|e| matches!(e, Event::Evaluation(_))).count(), 7);
+        for index in ["kd-tree", "brute-force", "kdtree-crate"] {
+            let run = exact(index, 0);
+            assert_eq!(run.evaluating(), None, "step 0 is evaluated at once");
+            assert_eq!(run.collect::<Vec<_>>(), at_once, "{index}");
+        }
+        let mut parts = 0;
+        let worked = by_work(exact("kd-tree", 0), |w, run| {
+            if let Work::Evaluating { done, total } = w {
+                assert!(done > 0 && done <= total && total == 20);
+                parts += 1;
+            }
+            run
+        });
+        assert_eq!(worked, at_once);
+        assert!(parts >= 12, "{parts} parts for six evaluations");
+    }
+
+    /// Driven by `work`, a run reports what the iterator reports; between
+    /// two parts of an evaluation it can be snapshotted and restored, and
+    /// goes on the same.
+    #[test]
+    fn work_gives_the_iterator_s_events_through_snapshots_mid_evaluation() {
+        let mut cases: Vec<(&str, Config, Vec<Vec<f64>>)> =
+            ["sagg-riac", "actuator-riac", "mcsagg-riac"].into_iter().map(|s| (s, config(s, 3000, 2), many_goals())).collect();
+        let quadruped = "strategy = \"sagg-riac\"\nsteps = 30\nseed = 3\nbody = \"quadruped\"\n[evaluation]\nevery = 10\n";
+        let legs = (0..5).map(|i| vec![2.0 * f64::from(i), -1.0, 0.1]).collect();
+        cases.push(("quadruped", toml::from_str(quadruped).unwrap(), legs));
+        for (name, c, goals) in cases {
+            let all: Vec<Event> = Run::new(c.clone(), goals.clone()).unwrap().collect();
+            assert_eq!(by_work(Run::new(c.clone(), goals.clone()).unwrap(), |_, run| run), all, "{name}");
+            let mut restored = 0;
+            let through = by_work(Run::new(c, goals.clone()).unwrap(), |w, run| {
+                if !matches!(w, Work::Evaluating { done, total } if done < total) {
+                    return run;
+                }
+                assert_eq!(run.evaluating().map(|p| p.1), Some(goals.len()));
+                let bytes = run.snapshot();
+                let run = Run::restore(&bytes, goals.clone()).unwrap();
+                assert_eq!(run.snapshot(), bytes);
+                restored += 1;
+                run
+            });
+            assert_eq!(through, all, "{name}");
+            assert!(restored >= 3, "{name}: {restored} snapshots mid-evaluation");
+        }
+    }
+
+    /// A social goal and new modes given while an evaluation is under way
+    /// change the rounds after it, not the evaluation.
+    #[test]
+    fn an_intervention_mid_evaluation_does_not_change_it() {
+        let evaluation = |events: &[Event], step: u64| events.iter().find(|e| matches!(e, Event::Evaluation(p) if p.step == step)).cloned();
+        let plain = by_work(Run::new(config("sagg-riac", 3000, 6), many_goals()).unwrap(), |_, run| run);
+        let mut at = None;
+        let guided = by_work(Run::new(config("sagg-riac", 3000, 6), many_goals()).unwrap(), |w, mut run| {
+            if at.is_none() && matches!(w, Work::Evaluating { done, total } if done < total) {
+                at = Some(run.steps());
+                run.inject_goal(vec![25.0, 30.0]).unwrap();
+                run.set_modes(ModeProbabilities { p1: 0.0, p2: 1.0, p3: 0.0 }).unwrap();
+            }
+            run
+        });
+        let at = at.expect("an evaluation in parts");
+        assert!(evaluation(&plain, at).is_some());
+        assert_eq!(evaluation(&guided, at), evaluation(&plain, at));
+        assert_ne!(guided, plain, "the goal was pursued");
+        let social = guided.iter().position(|e| matches!(e, Event::GoalChosen { mode: Mode::Social, .. })).unwrap();
+        let measured = guided.iter().position(|e| matches!(e, Event::Evaluation(p) if p.step == at)).unwrap();
+        assert!(measured < social, "the evaluation is reported before the next round");
     }
 }

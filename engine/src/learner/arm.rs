@@ -2,6 +2,9 @@
 //! sub-goals, the reaching phase with a local Jacobian, the ε-triggered
 //! exploration phase, timeouts and the rest position.
 
+use std::collections::VecDeque;
+use std::ops::Range;
+
 use rand::Rng as _;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
@@ -127,6 +130,9 @@ pub struct ArmLearner {
     schedule: Schedule,
     eval_timeout: u32,
     evaluations: Vec<EvaluationPoint>,
+    /// Evaluations that fell due and are still to be computed, oldest first
+    /// (see [`Learner::evaluate_some`]).
+    deferred: VecDeque<Deferred>,
     /// Maturational constraints (see [`MotorConstraints`]): time steps a
     /// command is held, the perception tolerance, and r_i when `ranged`.
     period: u32,
@@ -171,6 +177,7 @@ impl ArmLearner {
             schedule: Schedule::new(evaluation.every, budget),
             eval_timeout: evaluation.timeout,
             evaluations: Vec::new(),
+            deferred: VecDeque::new(),
             period: 1,
             perceived: None,
             ranged: false,
@@ -183,7 +190,8 @@ impl ArmLearner {
             competence,
         };
         if learner.schedule.take(0) {
-            learner.evaluate();
+            // Nothing learned yet: computed at once, and at no cost.
+            learner.evaluate_now();
         }
         learner
     }
@@ -248,7 +256,7 @@ impl ArmLearner {
         }
         self.steps += 1;
         if self.schedule.take(self.steps) {
-            self.evaluate();
+            self.fall_due();
         }
         Some(dx)
     }
@@ -314,19 +322,40 @@ impl ArmLearner {
         }
     }
 
-    /// Reaches each test goal with the learned model only (no exploration, no
-    /// learning, the arm's own state untouched) and records the errors.
-    fn evaluate(&mut self) {
+    /// An evaluation of the model as it is now falls due. A memory that keeps
+    /// every sample only grows, so the model of now is its first `len`
+    /// samples whenever the evaluation is computed: it is deferred, for the
+    /// driver to compute a few test goals at a time ([`Learner::evaluate_some`]).
+    /// A bounded memory overwrites its samples: its evaluation is computed
+    /// at once.
+    fn fall_due(&mut self) {
+        if self.memory.keeps_all() {
+            self.deferred.push_back(Deferred { step: self.steps, samples: self.memory.len(), errors: Vec::new() });
+        } else {
+            self.evaluate_now();
+        }
+    }
+
+    fn evaluate_now(&mut self) {
+        let errors = self.reach_test_goals(usize::MAX, 0..self.test_goals.len());
+        self.evaluations.push(summarize(self.steps, &errors));
+    }
+
+    /// Reaches the test goals `goals` (whole chains: the range starts at an
+    /// even index) with the model of the memory's first `samples` samples
+    /// only (no exploration, no learning, the arm's own state untouched) and
+    /// returns their errors.
+    fn reach_test_goals(&self, samples: usize, goals: Range<usize>) -> Vec<f64> {
+        debug_assert!(goals.start.is_multiple_of(2), "evaluations go by chains of two goals");
         let (body, memory, params, timeout) = (&self.body, &self.memory, &self.params, self.eval_timeout);
         // Goals come in chains of two: the first from rest, the second from
         // where the first ended ("half the time from rest"). Chains share
         // nothing but the frozen memory, so they run in parallel; the errors
         // are collected in goal order, so the result is the sequential one.
-        let errors: Vec<f64> = self
-            .test_goals
+        self.test_goals[goals]
             .par_chunks(2)
             .flat_map_iter(|chain| {
-                let mut jacobian = LocalJacobian::new(body.dofs(), 2);
+                let mut jacobian = LocalJacobian::new(body.dofs(), 2).among_first(samples);
                 let mut command = vec![0.0; body.dofs()];
                 let mut theta = body.rest();
                 chain
@@ -350,9 +379,18 @@ impl ArmLearner {
                     })
                     .collect::<Vec<f64>>()
             })
-            .collect();
-        self.evaluations.push(summarize(self.steps, &errors));
+            .collect()
     }
+}
+
+/// An evaluation that fell due at `step` and is computed later, chain by
+/// chain, on the first `samples` samples of the memory (its model at `step`).
+#[derive(Serialize, Deserialize)]
+struct Deferred {
+    step: u64,
+    samples: usize,
+    /// The errors of the test goals reached so far, in goal order.
+    errors: Vec<f64>,
 }
 
 /// What the controller decided for the next micro-action.
@@ -481,6 +519,28 @@ impl Learner for ArmLearner {
         out.append(&mut self.evaluations);
     }
 
+    fn evaluating(&self) -> Option<(usize, usize)> {
+        self.deferred.front().map(|e| (e.errors.len(), self.test_goals.len()))
+    }
+
+    /// With an exact search (`reaching.approximation = 0`,
+    /// `reaching.max_leaves = 0`) the result is the one the evaluation would
+    /// have had computed when it fell due. With a leaf cap or ε the k-d tree,
+    /// grown since, reads other leaves, and the neighbours can differ a
+    /// little (see [`NeighbourIndex::nearest_below`](crate::memory::NeighbourIndex::nearest_below)).
+    fn evaluate_some(&mut self) {
+        let Some(e) = self.deferred.front() else { return };
+        let (from, total) = (e.errors.len(), self.test_goals.len());
+        let to = (from + 2 * rayon::current_num_threads()).min(total);
+        let errors = self.reach_test_goals(e.samples, from..to);
+        let e = self.deferred.front_mut().expect("read above");
+        e.errors.extend(errors);
+        if e.errors.len() == total {
+            let e = self.deferred.pop_front().expect("read above");
+            self.evaluations.push(summarize(e.step, &e.errors));
+        }
+    }
+
     fn outcome(&self) -> Vec<f64> {
         self.hand.to_vec()
     }
@@ -553,6 +613,11 @@ mod tests {
             l.reach(&[120.0, 100.0], &mut rng, &mut attempts);
         }
         assert_eq!(l.steps(), 1_200);
+        // Those that fell due while learning wait to be computed.
+        assert_eq!(l.evaluating(), Some((0, 2)));
+        while l.evaluating().is_some() {
+            l.evaluate_some();
+        }
         let mut evals = Vec::new();
         l.drain_evaluations(&mut evals);
         let steps: Vec<u64> = evals.iter().map(|e| e.step).collect();

@@ -116,8 +116,22 @@ pub trait Learner: Send {
     /// Executes one motor command, learning from it. With `predict`, returns the
     /// error of the prediction the learner's model made beforehand.
     fn babble(&mut self, command: &[f64], predict: bool, rng: &mut Rng) -> Option<f64>;
-    /// Evaluations that fell due since the last call.
+    /// Evaluations completed since the last call, in the order they fell due.
     fn drain_evaluations(&mut self, out: &mut Vec<EvaluationPoint>);
+    /// The evaluation under way, for learners that defer theirs (the arm's
+    /// reaching of the test goals, the quadruped's experimentations): test
+    /// goals done so far, and in all. Always `None` for learners that
+    /// compute each evaluation when it falls due: the episodic arm, whose
+    /// evaluation is one neighbour search and one posture per test goal
+    /// (milliseconds), and the arm with a bounded memory.
+    fn evaluating(&self) -> Option<(usize, usize)> {
+        None
+    }
+    /// Computes the next part of the evaluation under way, about one chain
+    /// of test goals per thread (a chain: the goals that share a start),
+    /// on the model as it was when it fell due; the call that completes it
+    /// makes it drainable. Later evaluations wait their turn.
+    fn evaluate_some(&mut self) {}
     /// The hand (outcome) position now.
     fn outcome(&self) -> Vec<f64>;
     /// Points to draw the body's current posture with (base, joints, hand).

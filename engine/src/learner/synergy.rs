@@ -16,6 +16,8 @@
 //! chapter puts it, an angle error of 1/(4π) weighs as much as 1/90 of u.
 //! Competence is eq. 9: −D(x_g, x_f)/‖x_g − x_rest‖ in those coordinates.
 
+use std::collections::VecDeque;
+
 use nalgebra::DMatrix;
 use rand::Rng as _;
 use serde::{Deserialize, Serialize};
@@ -134,6 +136,8 @@ pub struct SynergyLearner<B: EpisodicBody> {
     test_goals: Vec<Vec<f64>>,
     schedule: Schedule,
     evaluations: Vec<EvaluationPoint>,
+    /// Evaluations that fell due and still have experimentations to run.
+    deferred: VecDeque<Deferred>,
     near: Vec<Neighbour>,
     set: Vec<Neighbour>,
     best: Vec<usize>,
@@ -173,6 +177,7 @@ impl<B: EpisodicBody> SynergyLearner<B> {
             test_goals,
             schedule: Schedule::new(evaluation.every, budget),
             evaluations: Vec::new(),
+            deferred: VecDeque::new(),
             near: Vec::new(),
             set: Vec::new(),
             best: Vec::new(),
@@ -182,7 +187,11 @@ impl<B: EpisodicBody> SynergyLearner<B> {
             competence,
         };
         if learner.schedule.take(0) {
-            learner.evaluate();
+            // Nothing learned yet: no experimentation to wait for.
+            learner.fall_due();
+            while learner.evaluating().is_some() {
+                learner.evaluate_some();
+            }
         }
         learner
     }
@@ -208,7 +217,7 @@ impl<B: EpisodicBody> SynergyLearner<B> {
         self.last_outcome.clone_from(&outcome);
         self.steps += 1;
         if self.schedule.take(self.steps) {
-            self.evaluate();
+            self.fall_due();
         }
         Some(outcome)
     }
@@ -325,25 +334,33 @@ impl<B: EpisodicBody> SynergyLearner<B> {
         self.window.sample(rng)
     }
 
-    fn evaluate(&mut self) {
-        let mut errors = Vec::with_capacity(self.test_goals.len());
+    /// An evaluation falls due: the inverse model's command for each test
+    /// goal is chosen now, from the model as it is; the experimentations
+    /// that measure them, the slow part (one simulation each for the
+    /// quadruped), are left to [`Learner::evaluate_some`].
+    fn fall_due(&mut self) {
+        let mut commands = Vec::with_capacity(self.test_goals.len());
         let mut command = Vec::new();
-        let mut reached = vec![0.0; self.goal_space.dims()];
         for i in 0..self.test_goals.len() {
             let goal = self.test_goals[i].clone();
             // The yardstick does not mature: evaluate over the whole of S.
             let window = std::mem::replace(&mut self.window, self.motor_space.bounds.clone());
             let ok = self.inverse(&goal, &mut command);
             self.window = window;
-            if ok {
-                self.body.execute(&command, &mut reached);
-            } else {
-                reached.clone_from(&self.rest);
-            }
-            errors.push(distance(&reached, &goal));
+            commands.push(ok.then(|| command.clone()));
         }
-        self.evaluations.push(summarize(self.steps, &errors));
+        self.deferred.push_back(Deferred { step: self.steps, commands, errors: Vec::new() });
     }
+}
+
+/// An evaluation that fell due at `step`: the command chosen for each test
+/// goal (`None`: no model yet, the outcome is the rest), and the errors of
+/// those run so far, in goal order.
+#[derive(Serialize, Deserialize)]
+struct Deferred {
+    step: u64,
+    commands: Vec<Option<Vec<f64>>>,
+    errors: Vec<f64>,
 }
 
 impl<B: EpisodicBody> Learner for SynergyLearner<B> {
@@ -406,6 +423,31 @@ impl<B: EpisodicBody> Learner for SynergyLearner<B> {
 
     fn drain_evaluations(&mut self, out: &mut Vec<EvaluationPoint>) {
         out.append(&mut self.evaluations);
+    }
+
+    fn evaluating(&self) -> Option<(usize, usize)> {
+        self.deferred.front().map(|e| (e.errors.len(), e.commands.len()))
+    }
+
+    /// Runs as many of the evaluation's experimentations as there are
+    /// threads (one after the other, as a whole evaluation ran them): the
+    /// result is the one of running them all when it fell due.
+    fn evaluate_some(&mut self) {
+        let Some(e) = self.deferred.front_mut() else { return };
+        let mut reached = vec![0.0; self.goal_space.dims()];
+        for _ in 0..rayon::current_num_threads() {
+            let i = e.errors.len();
+            let Some(command) = e.commands.get(i) else { break };
+            match command {
+                Some(c) => self.body.execute(c, &mut reached),
+                None => reached.clone_from(&self.rest),
+            }
+            e.errors.push(distance(&reached, &self.test_goals[i]));
+        }
+        if e.errors.len() == e.commands.len() {
+            let e = self.deferred.pop_front().expect("read above");
+            self.evaluations.push(summarize(e.step, &e.errors));
+        }
     }
 
     fn outcome(&self) -> Vec<f64> {

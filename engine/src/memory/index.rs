@@ -94,6 +94,10 @@ pub trait NeighbourIndex: Send + Sync {
         let _ = (bound, approximation);
         self.nearest(query, k, out);
     }
+    /// [`Self::nearest_within`] among the points of ids below `below` only:
+    /// for a memory that only appends, the index as it was when it held
+    /// `below` points (exactly that with an exact search).
+    fn nearest_below(&self, query: &[f64], k: usize, below: usize, bound: f64, approximation: Approximation, out: &mut Vec<Neighbour>);
     fn heap_bytes(&self) -> usize;
     /// The work of every search so far, for indexes that count it (babble's
     /// k-d tree); zeros for the others.
@@ -193,6 +197,10 @@ impl NeighbourIndex for AnyIndex {
         self.get().nearest_within(query, k, bound, approximation, out);
     }
 
+    fn nearest_below(&self, query: &[f64], k: usize, below: usize, bound: f64, approximation: Approximation, out: &mut Vec<Neighbour>) {
+        self.get().nearest_below(query, k, below, bound, approximation, out);
+    }
+
     fn heap_bytes(&self) -> usize {
         self.get().heap_bytes()
     }
@@ -242,11 +250,15 @@ impl NeighbourIndex for BruteForce {
     }
 
     fn nearest(&self, query: &[f64], k: usize, out: &mut Vec<Neighbour>) {
+        self.nearest_below(query, k, usize::MAX, f64::INFINITY, Approximation::EXACT, out);
+    }
+
+    fn nearest_below(&self, query: &[f64], k: usize, below: usize, _bound: f64, _approximation: Approximation, out: &mut Vec<Neighbour>) {
         out.clear();
         if k == 0 {
             return;
         }
-        for (id, p) in self.points.chunks_exact(self.dims).enumerate() {
+        for (id, p) in self.points.chunks_exact(self.dims).take(below).enumerate() {
             offer(out, k, id, distance2(p, query));
         }
     }
@@ -294,6 +306,16 @@ impl NeighbourIndex for DynKdTree {
         }
         let found = self.tree.nearest(query, k, &kdtree::distance::squared_euclidean).expect("finite query");
         out.extend(found.into_iter().map(|(d, &id)| Neighbour { id: id as usize, dist2: d }));
+    }
+
+    /// The crate's nearest-first iterator, filtered.
+    fn nearest_below(&self, query: &[f64], k: usize, below: usize, _bound: f64, _approximation: Approximation, out: &mut Vec<Neighbour>) {
+        if below >= self.tree.size() {
+            return self.nearest(query, k, out);
+        }
+        out.clear();
+        let found = self.tree.iter_nearest(query, &kdtree::distance::squared_euclidean).expect("finite query");
+        out.extend(found.filter(|&(_, &id)| (id as usize) < below).take(k).map(|(d, &id)| Neighbour { id: id as usize, dist2: d }));
     }
 
     fn heap_bytes(&self) -> usize {

@@ -177,13 +177,24 @@ impl KdTree {
     /// [`NeighbourIndex::nearest_within`], returning the number of leaves it
     /// read (the tests check the leaf cap with it).
     pub fn nearest_counted(&self, query: &[f64], k: usize, bound: f64, approximation: Approximation, out: &mut Vec<Neighbour>) -> usize {
+        self.nearest_among(query, k, usize::MAX, bound, approximation, out)
+    }
+
+    /// [`Self::nearest_counted`] among the points of ids below `below`. The
+    /// others are still in the tree's cells and boxes, which then only bound
+    /// the distances less tightly: exact, the answer is the one the tree had
+    /// when it held just those (up to the order of equidistant points); with
+    /// a leaf cap or ε it may differ, since the later points changed which
+    /// leaves there are and the cap counts leaves read.
+    #[allow(clippy::too_many_arguments)]
+    fn nearest_among(&self, query: &[f64], k: usize, below: usize, bound: f64, approximation: Approximation, out: &mut Vec<Neighbour>) -> usize {
         out.clear();
-        if k == 0 || self.len == 0 {
+        if k == 0 || self.len == 0 || below == 0 {
             return 0;
         }
         assert_eq!(query.len(), self.dims, "query of the index's dimension");
         let e = approximation.epsilon;
-        let b = Bounds { bound, shrink: (1.0 + e) * (1.0 + e), max_leaves: approximation.max_leaves };
+        let b = Bounds { bound, shrink: (1.0 + e) * (1.0 + e), max_leaves: approximation.max_leaves, below };
         let mut tally = Tally::default();
         if approximation.order == SearchOrder::BestFirst {
             self.search_best_first(query, k, b, &mut tally, out);
@@ -243,7 +254,7 @@ impl KdTree {
                         let leaf = &self.leaves[leaf as usize];
                         if !leaf.ids.is_empty() && visit_cell(leaf.box_distance2(q), out, k, b, read) {
                             read += 1;
-                            leaf.offer_points(q, k, b.bound, out);
+                            leaf.offer_points(q, k, b, out);
                         }
                         break;
                     }
@@ -294,7 +305,7 @@ impl KdTree {
                     return;
                 }
                 tally.read += 1;
-                leaf.offer_points(q, k, b.bound, out);
+                leaf.offer_points(q, k, b, out);
             }
         }
     }
@@ -322,6 +333,8 @@ struct Bounds {
     bound: f64,
     shrink: f64,
     max_leaves: usize,
+    /// Only points of ids below this are offered.
+    below: usize,
 }
 
 /// Whether a cell or box at squared distance `rd` may hold one of the k
@@ -378,10 +391,14 @@ impl Leaf {
         box_distance2(&self.bounds, q)
     }
 
-    /// Offers this leaf's points to `out`, the k best so far.
+    /// Offers this leaf's points (of ids below `b.below`) to `out`, the k best so far.
     #[inline]
-    fn offer_points(&self, q: &[f64], k: usize, bound: f64, out: &mut Vec<Neighbour>) {
+    fn offer_points(&self, q: &[f64], k: usize, b: Bounds, out: &mut Vec<Neighbour>) {
+        let bound = b.bound;
         for (id, p) in self.ids.iter().zip(self.points.chunks_exact(q.len())) {
+            if *id as usize >= b.below {
+                continue;
+            }
             let limit = if out.len() == k { out[k - 1].dist2 } else { bound };
             // Partial distance: stop summing once past the limit. Summed in
             // the same order as `distance2`, so that distances (and ties)
@@ -459,6 +476,10 @@ impl NeighbourIndex for KdTree {
 
     fn nearest_within(&self, query: &[f64], k: usize, bound: f64, approximation: Approximation, out: &mut Vec<Neighbour>) {
         self.nearest_counted(query, k, bound, approximation, out);
+    }
+
+    fn nearest_below(&self, query: &[f64], k: usize, below: usize, bound: f64, approximation: Approximation, out: &mut Vec<Neighbour>) {
+        self.nearest_among(query, k, below, bound, approximation, out);
     }
 
     fn heap_bytes(&self) -> usize {

@@ -144,12 +144,29 @@ impl Memory {
     /// `hints` holds k distinct samples near `key` (the neighbours of a nearby
     /// earlier query, say): the farthest of them bounds the search.
     pub fn nearest_hinted(&self, key: &[f64], k: usize, approximation: Approximation, hints: &[Neighbour], out: &mut Vec<Neighbour>) {
+        self.nearest_hinted_below(key, k, usize::MAX, approximation, hints, out);
+    }
+
+    /// [`Self::nearest_hinted`] among the samples of ids below `below` only
+    /// (see [`NeighbourIndex::nearest_below`]); `hints` must be among them.
+    pub fn nearest_hinted_below(&self, key: &[f64], k: usize, below: usize, approximation: Approximation, hints: &[Neighbour], out: &mut Vec<Neighbour>) {
         let bound = if k > 0 && hints.len() >= k {
             hints[..k].iter().map(|h| crate::space::distance2(self.key(h.id), key)).fold(0.0, f64::max)
         } else {
             f64::INFINITY
         };
-        self.index.nearest_within(key, k, bound, approximation, out);
+        if below >= self.len() {
+            self.index.nearest_within(key, k, bound, approximation, out);
+        } else {
+            self.index.nearest_below(key, k, below, bound, approximation, out);
+        }
+    }
+
+    /// Whether the memory keeps every sample (no capacity): then sample ids
+    /// are insertion order, and the samples of ids below n are the memory as
+    /// it was when it held n.
+    pub fn keeps_all(&self) -> bool {
+        self.capacity == usize::MAX
     }
 
     /// The same answer as [`Self::nearest`], through a caller's cursor that
