@@ -379,7 +379,7 @@ pub enum Work {
 /// What [`Run::snapshot`] bytes begin with, before the format's version.
 const SNAPSHOT_MAGIC: &[u8] = b"BABBLESNAP";
 /// Changes with anything that changes the bytes of a snapshot.
-const SNAPSHOT_VERSION: u32 = 2;
+const SNAPSHOT_VERSION: u32 = 3;
 
 /// Why bytes are not a run [`Run::restore`] can give back.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
@@ -459,6 +459,7 @@ impl Iterator for Run {
 mod tests {
     use super::*;
     use crate::goal_selection::Mode;
+    use crate::memory::IndexKind;
     use crate::strategy::StrategyKind;
 
     fn config(strategy: &str, steps: u64, seed: u64) -> Config {
@@ -722,7 +723,15 @@ mod tests {
         let mut bounded = config("sagg-riac", 4000, 4);
         bounded.reaching.timeout = 10;
         bounded.memory.capacity = 1000;
-        cases.push(("bounded memory".into(), bounded, goals()));
+        cases.push(("bounded memory".into(), bounded.clone(), goals()));
+        bounded.memory.index = IndexKind::BruteForce;
+        cases.push(("bounded memory, linear scan".into(), bounded, goals()));
+        for index in [IndexKind::BruteForce, IndexKind::KdtreeCrate] {
+            let mut c = config("sagg-riac", 3000, 4);
+            c.reaching.timeout = 10;
+            c.memory.index = index;
+            cases.push((format!("{index:?}"), c, goals()));
+        }
         let episodic = "strategy = \"sagg-riac\"\nsteps = 600\nseed = 3\nbody = \"episodic-arm\"\n[arm]\ndofs = 7\n[evaluation]\nevery = 100\n";
         cases.push(("episodic arm".into(), toml::from_str(episodic).unwrap(), goals()));
         let quadruped = "strategy = \"sagg-riac\"\nsteps = 60\nseed = 3\nbody = \"quadruped\"\n[evaluation]\nevery = 10\n";

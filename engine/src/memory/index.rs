@@ -234,6 +234,11 @@ impl BruteForce {
     pub fn new(dims: usize) -> Self {
         Self { dims, points: Vec::new() }
     }
+
+    /// The scan of `points`, flat, `dims` coordinates each, ids in order.
+    pub(crate) fn from_points(dims: usize, points: Vec<f64>) -> Self {
+        Self { dims, points }
+    }
 }
 
 impl NeighbourIndex for BruteForce {

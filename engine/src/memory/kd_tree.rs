@@ -311,6 +311,71 @@ impl KdTree {
     }
 }
 
+/// A tree as a memory saves it: its leaves hold ids only, their points are
+/// the memory's keys (see [`super::saved`]) ...
+#[derive(Serialize)]
+pub(super) struct SkeletonRef<'a> {
+    dims: usize,
+    len: usize,
+    nodes: &'a [Node],
+    leaves: Vec<&'a [u32]>,
+    boxes: &'a [f64],
+    work: [u64; 3],
+}
+
+/// ... and as it reads it back: the same fields, in the same order.
+#[derive(Deserialize)]
+pub(super) struct Skeleton {
+    dims: usize,
+    len: usize,
+    nodes: Vec<Node>,
+    leaves: Vec<Vec<u32>>,
+    boxes: Vec<f64>,
+    work: [u64; 3],
+}
+
+impl KdTree {
+    pub(super) fn skeleton(&self) -> SkeletonRef<'_> {
+        SkeletonRef {
+            dims: self.dims,
+            len: self.len,
+            nodes: &self.nodes,
+            leaves: self.leaves.iter().map(|l| l.ids.as_slice()).collect(),
+            boxes: &self.boxes,
+            work: self.work.each_ref().map(|c| c.load(Ordering::Relaxed)),
+        }
+    }
+
+    /// The tree `s` describes, its leaves' points read from `keys` (`dims`
+    /// coordinates per id) and their boxes recomputed: a leaf's box is
+    /// grown point by point in its order, as [`Leaf::recompute_bounds`]
+    /// does, so it is the one saved.
+    pub(super) fn from_skeleton(s: Skeleton, dims: usize, keys: &[f64]) -> Result<Self, String> {
+        let n = keys.len() / dims.max(1);
+        let w = 2 * dims;
+        let ok_node = |node: &Node| match *node {
+            Node::Split { axis, below, above, bbox, .. } => {
+                (axis as usize) < dims && (below as usize) < s.nodes.len() && (above as usize) < s.nodes.len() && (bbox as usize + 1) * w <= s.boxes.len()
+            }
+            Node::Leaf(leaf) => (leaf as usize) < s.leaves.len(),
+        };
+        let ids: usize = s.leaves.iter().map(Vec::len).sum();
+        if s.dims != dims || s.nodes.is_empty() || !s.nodes.iter().all(ok_node) || ids != s.len || s.leaves.iter().flatten().any(|&id| id as usize >= n) {
+            return Err("a k-d tree that does not fit its memory".into());
+        }
+        let leaves = s
+            .leaves
+            .into_iter()
+            .map(|ids| {
+                let mut leaf = Leaf { points: ids.iter().flat_map(|&id| &keys[id as usize * dims..(id as usize + 1) * dims]).copied().collect(), ids, bounds: Vec::new() };
+                leaf.recompute_bounds(dims);
+                leaf
+            })
+            .collect();
+        Ok(Self { dims, len: s.len, nodes: s.nodes, leaves, boxes: s.boxes, work: s.work.map(AtomicU64::new) })
+    }
+}
+
 /// The best-first search's queue of (squared distance bits, node).
 type Queue = BinaryHeap<Reverse<(u64, u32)>>;
 

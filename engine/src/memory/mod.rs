@@ -9,6 +9,7 @@ pub mod index;
 pub mod kd_tree;
 
 mod cursor;
+mod saved;
 
 use serde::{Deserialize, Serialize};
 
@@ -20,10 +21,12 @@ pub use index::{AnyIndex, Approximation, IndexKind, Neighbour, NeighbourIndex, S
 /// sample takes the slot of the oldest, so sample ids are slots and stay
 /// below the capacity.
 #[derive(Serialize, Deserialize)]
+#[serde(try_from = "saved::Saved")]
 pub struct Memory {
     key_dims: usize,
     command_dims: usize,
     outcome_dims: usize,
+    #[serde(serialize_with = "saved::index")]
     index: AnyIndex,
     kind: IndexKind,
     /// Most samples held (`usize::MAX`: no limit).
