@@ -821,17 +821,22 @@ mod tests {
     }
 
     /// An evaluation computed after it fell due, on the memory's samples of
-    /// then, is the one computed when it fell due, with an exact search:
-    /// a memory with room for every sample (which evaluates at once) gives
-    /// the same run, event for event, whichever index the others use.
+    /// then, is the one computed when it fell due: a memory with room for
+    /// every sample (which evaluates at once) gives the same run, event for
+    /// event, with the default search (capped: the copy of the k-d tree of
+    /// then is read) and, exact, whichever index the others use.
     #[test]
     fn deferred_evaluations_measure_the_model_they_fell_due_on() {
-        let exact = |index: &str, capacity: u64| {
+        let run = |reaching: &str, index: &str, capacity: u64| {
             let text = format!(
-                "strategy = \"sagg-riac\"\nsteps = 6000\nseed = 5\n[arm]\ndofs = 7\n[reaching]\napproximation = 0.0\nmax_leaves = 0\n[memory]\nindex = \"{index}\"\ncapacity = {capacity}\n[evaluation]\nevery = 1000\n"
+                "strategy = \"sagg-riac\"\nsteps = 6000\nseed = 5\n[arm]\ndofs = 7\n[reaching]\n{reaching}[memory]\nindex = \"{index}\"\ncapacity = {capacity}\n[evaluation]\nevery = 1000\n"
             );
             Run::new(toml::from_str(&text).unwrap(), many_goals()).unwrap()
         };
+        let capped = "max_leaves = 2\n";
+        let at_once: Vec<Event> = run(capped, "kd-tree", 10_000).collect();
+        assert_eq!(run(capped, "kd-tree", 0).collect::<Vec<_>>(), at_once);
+        let exact = |index: &str, capacity: u64| run("approximation = 0.0\nmax_leaves = 0\n", index, capacity);
         let at_once: Vec<Event> = exact("kd-tree", 10_000).collect();
         assert_eq!(at_once.iter().filter(|e| matches!(e, Event::Evaluation(_))).count(), 7);
         for index in ["kd-tree", "brute-force", "kdtree-crate"] {

@@ -325,11 +325,13 @@ impl ArmLearner {
     /// An evaluation of the model as it is now falls due. A memory that keeps
     /// every sample only grows, so the model of now is its first `len`
     /// samples whenever the evaluation is computed: it is deferred, for the
-    /// driver to compute a few test goals at a time ([`Learner::evaluate_some`]).
-    /// A bounded memory overwrites its samples: its evaluation is computed
-    /// at once.
+    /// driver to compute a few test goals at a time ([`Learner::evaluate_some`]);
+    /// the memory keeps a copy of its k-d tree until then (about 150 bytes
+    /// a sample). A bounded memory overwrites its samples: its evaluation is
+    /// computed at once.
     fn fall_due(&mut self) {
         if self.memory.keeps_all() {
+            self.memory.freeze();
             self.deferred.push_back(Deferred { step: self.steps, samples: self.memory.len(), errors: Vec::new() });
         } else {
             self.evaluate_now();
@@ -523,11 +525,11 @@ impl Learner for ArmLearner {
         self.deferred.front().map(|e| (e.errors.len(), self.test_goals.len()))
     }
 
-    /// With an exact search (`reaching.approximation = 0`,
-    /// `reaching.max_leaves = 0`) the result is the one the evaluation would
-    /// have had computed when it fell due. With a leaf cap or ε the k-d tree,
-    /// grown since, reads other leaves, and the neighbours can differ a
-    /// little (see [`NeighbourIndex::nearest_below`](crate::memory::NeighbourIndex::nearest_below)).
+    /// The result is the one the evaluation would have had computed when it
+    /// fell due, bit for bit: its searches read the samples of then, through
+    /// a copy of the k-d tree of then ([`Memory::freeze`]; the other indexes
+    /// are exact and need none), so that a capped search reads the leaves it
+    /// read then.
     fn evaluate_some(&mut self) {
         let Some(e) = self.deferred.front() else { return };
         let (from, total) = (e.errors.len(), self.test_goals.len());
@@ -537,6 +539,7 @@ impl Learner for ArmLearner {
         e.errors.extend(errors);
         if e.errors.len() == total {
             let e = self.deferred.pop_front().expect("read above");
+            self.memory.thaw(e.samples);
             self.evaluations.push(summarize(e.step, &e.errors));
         }
     }

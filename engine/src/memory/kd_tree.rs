@@ -71,7 +71,7 @@ enum Node {
     Leaf(u32),
 }
 
-#[derive(Debug, Default, Serialize, Deserialize)]
+#[derive(Clone, Debug, Default, Serialize, Deserialize)]
 struct Leaf {
     ids: Vec<u32>,
     /// `ids.len()` points of `dims` coordinates, in the order of `ids`.
@@ -99,6 +99,11 @@ pub struct KdTree {
 }
 
 impl KdTree {
+    /// A copy of the tree as it is, its work counters at zero.
+    pub fn copy(&self) -> Self {
+        Self { dims: self.dims, len: self.len, nodes: self.nodes.clone(), leaves: self.leaves.clone(), boxes: self.boxes.clone(), work: Default::default() }
+    }
+
     pub fn new(dims: usize) -> Self {
         assert!(dims > 0, "a k-d tree needs at least one dimension");
         Self { dims, len: 0, nodes: vec![Node::Leaf(0)], leaves: vec![Leaf::default()], boxes: Vec::new(), work: Default::default() }

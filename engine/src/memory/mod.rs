@@ -14,6 +14,7 @@ mod saved;
 use serde::{Deserialize, Serialize};
 
 pub use cursor::NeighbourCursor;
+use kd_tree::KdTree;
 pub use index::{AnyIndex, Approximation, IndexKind, Neighbour, NeighbourIndex, SearchOrder, SearchWork};
 
 /// Sample store with a nearest-neighbour index over the keys. It keeps every
@@ -36,8 +37,13 @@ pub struct Memory {
     keys: Vec<f64>,
     commands: Vec<f64>,
     outcomes: Vec<f64>,
-    /// The work of the indexes that [`Self::rebuild_index`] let go.
+    /// The work of the indexes that [`Self::rebuild_index`] and
+    /// [`Self::thaw`] let go.
     past_work: SearchWork,
+    /// Copies of the k-d tree as it was when the memory held `.0` samples
+    /// (see [`Self::freeze`]).
+    #[serde(serialize_with = "saved::frozen")]
+    frozen: Vec<(usize, KdTree)>,
 }
 
 impl std::fmt::Debug for Memory {
@@ -71,6 +77,7 @@ impl Memory {
             commands: Vec::new(),
             outcomes: Vec::new(),
             past_work: SearchWork::default(),
+            frozen: Vec::new(),
         }
     }
 
@@ -160,8 +167,30 @@ impl Memory {
         };
         if below >= self.len() {
             self.index.nearest_within(key, k, bound, approximation, out);
+        } else if let Some((_, tree)) = self.frozen.iter().find(|(n, _)| *n == below) {
+            tree.nearest_within(key, k, bound, approximation, out);
         } else {
             self.index.nearest_below(key, k, below, bound, approximation, out);
+        }
+    }
+
+    /// Keeps a copy of the k-d tree as it is now, for searches among the
+    /// samples held now ([`Self::nearest_hinted_below`] with `below` =
+    /// [`Self::len`]) to read the cells and leaves of now, and so give the
+    /// answer of now even when approximate; until [`Self::thaw`]. Only for
+    /// a memory that keeps every sample and uses the k-d tree: the other
+    /// indexes are exact, and answer the same among the first samples.
+    pub fn freeze(&mut self) {
+        if let (true, AnyIndex::KdTree(tree)) = (self.keeps_all(), &self.index) {
+            self.frozen.push((self.len(), tree.copy()));
+        }
+    }
+
+    /// Lets go the copy [`Self::freeze`] kept at `len` samples, if any.
+    pub fn thaw(&mut self, len: usize) {
+        if let Some(i) = self.frozen.iter().position(|(n, _)| *n == len) {
+            let (_, tree) = self.frozen.remove(i);
+            self.past_work = self.past_work + tree.work();
         }
     }
 

@@ -9,6 +9,11 @@ use super::index::{AnyIndex, BruteForce, DynKdTree, IndexKind, NeighbourIndex, S
 use super::kd_tree::{KdTree, Skeleton, SkeletonRef};
 use super::Memory;
 
+/// How [`Memory`] writes its frozen copies of the k-d tree.
+pub(super) fn frozen<S: Serializer>(frozen: &[(usize, KdTree)], s: S) -> Result<S::Ok, S::Error> {
+    s.collect_seq(frozen.iter().map(|(n, t)| (n, t.skeleton())))
+}
+
 /// How [`Memory`] writes its index.
 pub(super) fn index<S: Serializer>(index: &AnyIndex, s: S) -> Result<S::Ok, S::Error> {
     match index {
@@ -48,6 +53,7 @@ pub(super) struct Saved {
     commands: Vec<f64>,
     outcomes: Vec<f64>,
     past_work: SearchWork,
+    frozen: Vec<(usize, Skeleton)>,
 }
 
 impl TryFrom<Saved> for Memory {
@@ -70,6 +76,13 @@ impl TryFrom<Saved> for Memory {
         if index.len() != n {
             return Err(format!("a memory of {n} keys has an index of {}", index.len()));
         }
+        let mut frozen = Vec::with_capacity(m.frozen.len());
+        for (len, s) in m.frozen {
+            if len > n {
+                return Err(format!("a copy of the k-d tree at {len} samples, of {n}"));
+            }
+            frozen.push((len, KdTree::from_skeleton(s, m.key_dims, &m.keys[..len * m.key_dims])?));
+        }
         Ok(Memory {
             key_dims: m.key_dims,
             command_dims: m.command_dims,
@@ -82,6 +95,7 @@ impl TryFrom<Saved> for Memory {
             commands: m.commands,
             outcomes: m.outcomes,
             past_work: m.past_work,
+            frozen,
         })
     }
 }
