@@ -328,9 +328,9 @@ impl ArmLearner {
     /// driver to compute a few test goals at a time ([`Learner::evaluate_some`]);
     /// the memory keeps a copy of its k-d tree until then (about 150 bytes
     /// a sample). A bounded memory overwrites its samples: its evaluation is
-    /// computed at once.
+    /// computed at once (as is one without test goals, which costs nothing).
     fn fall_due(&mut self) {
-        if self.memory.keeps_all() {
+        if self.memory.keeps_all() && !self.test_goals.is_empty() {
             self.memory.freeze();
             self.deferred.push_back(Deferred { step: self.steps, samples: self.memory.len(), errors: Vec::new() });
         } else {

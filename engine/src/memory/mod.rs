@@ -13,8 +13,9 @@ mod saved;
 
 use serde::{Deserialize, Serialize};
 
-pub use cursor::NeighbourCursor;
 use kd_tree::KdTree;
+
+pub use cursor::NeighbourCursor;
 pub use index::{AnyIndex, Approximation, IndexKind, Neighbour, NeighbourIndex, SearchOrder, SearchWork};
 
 /// Sample store with a nearest-neighbour index over the keys. It keeps every
@@ -225,7 +226,8 @@ impl Memory {
 
     /// Approximate heap bytes held (samples and index), for benchmarks.
     pub fn heap_bytes(&self) -> usize {
-        8 * (self.keys.capacity() + self.commands.capacity() + self.outcomes.capacity()) + self.index.heap_bytes()
+        let frozen: usize = self.frozen.iter().map(|(_, t)| t.heap_bytes()).sum();
+        8 * (self.keys.capacity() + self.commands.capacity() + self.outcomes.capacity()) + self.index.heap_bytes() + frozen
     }
 }
 
