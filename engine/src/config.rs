@@ -102,6 +102,30 @@ fn at_least(field: &str, v: u64, min: u64) -> Result<(), ConfigError> {
     if v >= min { Ok(()) } else { Err(err(field, format!("{v} must be at least {min}"))) }
 }
 
+/// Upper bounds on the counts a config may ask for: far beyond what a run
+/// uses, low enough that no value can make a run allocate without limit or
+/// overflow a timer (a region tree's window, a run's budget).
+pub mod limits {
+    /// Steps of one run: ten times the longest the chapter runs.
+    pub const STEPS: u64 = 1_000_000_000;
+    /// Samples a region holds before it splits (g_max), and the window ζ.
+    pub const REGION_SAMPLES: usize = 100_000;
+    /// Sub-goals, exploration actions and timeouts of one reaching attempt.
+    pub const ATTEMPT: u64 = 1_000_000;
+    /// Samples of a bounded memory.
+    pub const CAPACITY: u64 = 1_000_000_000;
+    /// Magnitudes of lengths, velocities and amplitudes.
+    pub const MAGNITUDE: f64 = 1e9;
+}
+
+fn at_most(field: &str, v: u64, max: u64) -> Result<(), ConfigError> {
+    if v <= max { Ok(()) } else { Err(err(field, format!("{v} must be at most {max}"))) }
+}
+
+fn magnitude(field: &str, v: f64) -> Result<(), ConfigError> {
+    if v.abs() <= limits::MAGNITUDE { Ok(()) } else { Err(err(field, format!("{v} must be at most {:e} in size", limits::MAGNITUDE))) }
+}
+
 fn interval(field: &str, [lo, hi]: [f64; 2]) -> Result<(), ConfigError> {
     if lo.is_finite() && hi.is_finite() && lo < hi {
         Ok(())
@@ -145,11 +169,13 @@ impl Config {
     /// Checks every field a run depends on; the error names the first bad one.
     pub fn validate(&self) -> Result<(), ConfigError> {
         at_least("steps", self.steps, 1)?;
+        at_most("steps", self.steps, limits::STEPS)?;
         let a = &self.arm;
         if a.dofs == 0 || a.dofs > MAX_DOFS {
             return Err(err("arm.dofs", format!("{} must be between 1 and {MAX_DOFS}", a.dofs)));
         }
         positive("arm.length", a.length)?;
+        magnitude("arm.length", a.length)?;
         if let Segments::Lengths(l) = &a.segments {
             if l.len() != a.dofs {
                 return Err(err("arm.segments", format!("{} lengths for {} joints", l.len(), a.dofs)));
@@ -165,8 +191,32 @@ impl Config {
         for (i, iv) in a.goal_space.intervals().iter().enumerate() {
             interval(&format!("arm.goal_space[{i}]"), *iv)?;
         }
+        for (i, iv) in a.goal_space.intervals().iter().enumerate() {
+            magnitude(&format!("arm.goal_space[{i}]"), iv[0])?;
+            magnitude(&format!("arm.goal_space[{i}]"), iv[1])?;
+        }
         let r = &self.reaching;
         at_least("reaching.subgoals", r.subgoals.into(), 1)?;
+        for (field, v) in [
+            ("reaching.subgoals", u64::from(r.subgoals)),
+            ("reaching.explore_actions", r.explore_actions.into()),
+            ("reaching.timeout", r.timeout.into()),
+            ("reaching.rest_every", r.rest_every.into()),
+            ("evaluation.timeout", self.evaluation.timeout.into()),
+        ] {
+            at_most(field, v, limits::ATTEMPT)?;
+        }
+        for (field, v) in [
+            ("reaching.velocity", r.velocity),
+            ("reaching.explore_amplitude", r.explore_amplitude),
+            ("reaching.error_threshold", r.error_threshold),
+            ("reaching.tolerance", r.tolerance),
+            ("reaching.approximation", r.approximation),
+            ("reaching.max_joint_step", r.max_joint_step),
+            ("episodic.explore_amplitude", self.episodic.explore_amplitude),
+        ] {
+            magnitude(field, v)?;
+        }
         positive("reaching.velocity", r.velocity)?;
         at_least("reaching.explore_actions", r.explore_actions.into(), 1)?;
         positive("reaching.explore_amplitude", r.explore_amplitude)?;
@@ -205,10 +255,13 @@ impl Config {
             }
             // Fewer samples than a Jacobian fit needs would never give a model.
             at_least("memory.capacity", m.capacity, 1000)?;
+            at_most("memory.capacity", m.capacity, limits::CAPACITY)?;
         }
         at_least("evaluation.timeout", self.evaluation.timeout.into(), 1)?;
         at_least("regions.g_max", self.regions.g_max as u64, 2)?;
         at_least("regions.zeta", self.regions.zeta as u64, 2)?;
+        at_most("regions.g_max", self.regions.g_max as u64, limits::REGION_SAMPLES as u64)?;
+        at_most("regions.zeta", self.regions.zeta as u64, limits::REGION_SAMPLES as u64)?;
         let w = self.regions.mean_weight;
         if !(w.is_finite() && (0.0..=1000.0).contains(&w)) {
             return Err(err("regions.mean_weight", format!("{w} must be a number in [0, 1000] (0: the chapter's split)")));
@@ -293,6 +346,23 @@ mod tests {
         assert_eq!(c.validate().unwrap_err().field, "regions.candidate_cuts");
         c.regions.candidate_cuts = 1000;
         assert!(c.validate().is_ok());
+        for (zeta, ok) in [(limits::REGION_SAMPLES, true), (limits::REGION_SAMPLES + 1, false), (35_184_372_088_832, false)] {
+            let mut c = base();
+            c.regions.zeta = zeta;
+            assert_eq!(c.validate().is_ok(), ok, "zeta {zeta}");
+            if !ok {
+                assert_eq!(c.validate().unwrap_err().field, "regions.zeta");
+            }
+        }
+        let mut c = base();
+        c.regions.g_max = usize::MAX;
+        assert_eq!(c.validate().unwrap_err().field, "regions.g_max");
+        let mut c = base();
+        c.steps = u64::MAX;
+        assert_eq!(c.validate().unwrap_err().field, "steps");
+        let mut c = base();
+        c.reaching.velocity = 1e300;
+        assert_eq!(c.validate().unwrap_err().field, "reaching.velocity");
         let unknown = toml::from_str::<Config>("strategy = \"sagg-riac\"\nsteps = 1\nstepz = 3\n");
         assert!(unknown.unwrap_err().to_string().contains("stepz"));
         let negative = toml::from_str::<Config>("strategy = \"sagg-riac\"\nsteps = -5\n");
