@@ -128,6 +128,12 @@ pub fn fails(cwd: &Path, args: &[&str]) -> String {
 
 pub const RUN_FILES: [&str; 5] = ["config.toml", "goals.csv", "evaluation.csv", "regions.json", "summary.json"];
 
+/// The files of a finished run's folder, whichever driver wrote it: the data
+/// files, the intervention log (empty if nobody steered) and the recording.
+pub fn folder_files() -> BTreeSet<String> {
+    RUN_FILES.iter().chain(&["interventions.jsonl", "recording.rrd"]).map(|s| s.to_string()).collect()
+}
+
 pub fn read(p: &Path) -> Vec<u8> {
     std::fs::read(p).unwrap_or_else(|e| panic!("reading {}: {e}", p.display()))
 }

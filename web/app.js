@@ -122,7 +122,7 @@ function reset() {
 function connect() {
   const id = view.id;
   const proto = location.protocol === "https:" ? "wss" : "ws";
-  socket = new WebSocket(`${proto}://${location.host}/api/experiments/${encodeURIComponent(id)}/stream`);
+  socket = new WebSocket(`${proto}://${location.host}/api/experiments/${encodeURIComponent(id)}/stream${token ? `?token=${encodeURIComponent(token)}` : ""}`);
   socket.onmessage = (m) => apply(JSON.parse(m.data));
   socket.onclose = () => { if (view.id === id) setTimeout(() => view.id === id && connect(), 1000); };
 }
@@ -303,7 +303,7 @@ async function renderFiles() {
     const files = await api("GET", `/experiments/${view.id}/files`);
     $("files").replaceChildren(...files.map((f) => {
       const a = document.createElement("a");
-      a.href = `/api/experiments/${encodeURIComponent(view.id)}/files/${f}`;
+      a.href = `/api/experiments/${encodeURIComponent(view.id)}/files/${f}${token ? `?token=${encodeURIComponent(token)}` : ""}`;
       a.textContent = f;
       return a;
     }));
@@ -673,7 +673,7 @@ function renderOverlayChoices() {
 async function refreshOverlays() {
   for (const id of chosen) {
     try {
-      const res = await fetch(`/api/experiments/${encodeURIComponent(id)}/files/evaluation.csv`);
+      const res = await fetch(`/api/experiments/${encodeURIComponent(id)}/files/evaluation.csv`, { headers: token ? { authorization: `Bearer ${token}` } : {} });
       if (!res.ok) continue;
       const rows = (await res.text()).trim().split("\n").slice(1).map((r) => r.split(",").map(Number));
       overlays.set(id, rows.map(([step, mean]) => [step, mean]));

@@ -186,16 +186,49 @@ pub fn load_config(assets: &Path, preset: &str, overrides: &[String]) -> Result<
 /// A test-goal set: a CSV with a header and one goal per row, a column per
 /// goal-space dimension (`x,y` for the arm, `u,v,theta` for the quadruped).
 pub fn test_goals(assets: &Path, name: &str) -> Result<Vec<Vec<f64>>> {
+    let known = || test_goal_names(assets).unwrap_or_default().join(", ");
+    let plain = !name.is_empty()
+        && name.len() <= 100
+        && name.ends_with(".csv")
+        && !name.starts_with('.')
+        && name.bytes().all(|b| b.is_ascii_alphanumeric() || b"-_.".contains(&b));
+    if !plain {
+        bail!("test goals `{name}`: give the name of a set in assets/test-goals/ (known: {})", known());
+    }
     let path = assets.join("test-goals").join(name);
-    let mut reader = csv::Reader::from_path(&path).with_context(|| format!("reading {}", path.display()))?;
+    let file = match std::fs::File::open(&path) {
+        Ok(f) if f.metadata().is_ok_and(|m| m.is_file()) => f,
+        _ => bail!("no test-goal set `{name}` in assets/test-goals/ (known: {})", known()),
+    };
+    if file.metadata()?.len() > MAX_TEST_GOALS_BYTES {
+        bail!("{} is over {} bytes: a test-goal set is a few kilobytes", path.display(), MAX_TEST_GOALS_BYTES);
+    }
+    let mut reader = csv::Reader::from_reader(file);
     let mut goals = Vec::new();
     for (i, row) in reader.deserialize::<Vec<f64>>().enumerate() {
+        if i == MAX_TEST_GOALS {
+            bail!("{} holds more than {MAX_TEST_GOALS} test goals", path.display());
+        }
         goals.push(row.with_context(|| format!("{} row {}", path.display(), i + 2))?);
     }
     if goals.is_empty() {
         bail!("{} holds no test goals", path.display());
     }
     Ok(goals)
+}
+
+/// Most test goals a set may hold: each is reached at every evaluation.
+pub const MAX_TEST_GOALS: usize = 10_000;
+const MAX_TEST_GOALS_BYTES: u64 = 4 << 20;
+
+/// The test-goal sets of `assets/test-goals/`.
+pub fn test_goal_names(assets: &Path) -> Result<Vec<String>> {
+    let mut names: Vec<String> = std::fs::read_dir(assets.join("test-goals"))?
+        .filter_map(|e| e.ok()?.file_name().into_string().ok())
+        .filter(|n| n.ends_with(".csv"))
+        .collect();
+    names.sort();
+    Ok(names)
 }
 
 #[cfg(test)]

@@ -4,8 +4,8 @@
 //! The engine's [`Run`] is decided by its config and seed; changes from
 //! outside (new p1/p2/p3, a social-guidance goal) land between two rounds
 //! ([`Run::round`]). So config + seed + this log decide a run exactly, and
-//! [`drive`] can replay it: `babble replay` and a server resuming after a
-//! restart both go through it.
+//! a [`crate::session::Session`] can replay it: `babble replay` and a server
+//! resuming after a restart both go through it.
 
 use std::fs::{File, OpenOptions};
 use std::io::{BufRead, BufReader, Write};
@@ -14,7 +14,7 @@ use std::path::Path;
 use anyhow::{Context, Result, bail};
 use babble_engine::goal_selection::ModeProbabilities;
 use babble_engine::region_tree::RegionParams;
-use babble_engine::{Event, Run};
+use babble_engine::Run;
 use serde::{Deserialize, Serialize};
 
 /// The log's file name in a run folder.
@@ -72,6 +72,25 @@ impl Action {
     }
 }
 
+/// Whether `run` can take `action` now; the reason if not. [`apply`]
+/// succeeds after it, so an action can be logged before it is applied.
+pub fn check(run: &Run, action: &Action) -> Result<(), String> {
+    let strategy = run.config().strategy.as_str();
+    match action {
+        Action::Modes { modes } => {
+            if run.strategy().modes().is_none() {
+                return Err(format!("{strategy} has no p1/p2/p3"));
+            }
+            modes.validate().map_err(|e| e.to_string())
+        }
+        Action::Regions { .. } if run.strategy().regions().is_none() => Err(format!("{strategy} has no region tree")),
+        Action::Goals { goals } => goals.iter().enumerate().try_for_each(|(i, g)| {
+            babble_engine::run::check_goal(run.learner().goal_space(), g).map_err(|e| format!("goals[{i}]: {e}"))
+        }),
+        _ => Ok(()),
+    }
+}
+
 /// Applies the part of `action` that belongs to the run itself (see
 /// [`Action::shapes_the_run`]); the caller handles pause, stop and speed.
 pub fn apply(run: &mut Run, action: &Action) -> Result<()> {
@@ -114,8 +133,8 @@ pub fn read(path: &Path) -> Result<Vec<Intervention>> {
     Ok(out)
 }
 
-/// Appends to a log, one flushed line per intervention: they are rare, and
-/// each must survive a crash right after it.
+/// Appends to a log, one synced line per intervention: they are rare, and
+/// each must survive a crash right after it is acknowledged.
 pub struct LogWriter {
     file: File,
 }
@@ -132,60 +151,35 @@ impl LogWriter {
         Ok(Self { file })
     }
 
-    pub fn append(&mut self, x: &Intervention) -> Result<()> {
+    /// Goes on appending to the log at `path` (created if missing); what it
+    /// holds is kept as it is.
+    pub fn append(path: &Path) -> Result<Self> {
+        let file = OpenOptions::new().create(true).append(true).open(path).with_context(|| format!("opening {}", path.display()))?;
+        Ok(Self { file })
+    }
+
+    /// Appends `x` and syncs it to disk. On failure the log is cut back to
+    /// what it held, so that no torn line is left between two whole ones.
+    pub fn append_entry(&mut self, x: &Intervention) -> Result<()> {
         let mut line = serde_json::to_vec(x)?;
         line.push(b'\n');
-        self.file.write_all(&line)?;
-        self.file.flush()?;
+        let before = self.file.metadata().context("reading the log's length")?.len();
+        let written = self.file.write_all(&line).and_then(|()| self.file.sync_data());
+        if let Err(e) = written {
+            let _ = self.file.set_len(before);
+            return Err(e).context("appending to interventions.jsonl");
+        }
         Ok(())
     }
 }
 
-/// How [`drive`] ended.
+/// How a replay ended.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum End {
     /// The budget is spent.
     Finished,
     /// A logged stop.
     Stopped,
-    /// `until_round` was reached with the run still going.
+    /// The round asked for was reached with the run still going.
     Reached,
-}
-
-/// Runs `run` round by round, landing each logged intervention where the log
-/// says (and writing it again through `log_out`), until the budget is spent,
-/// a logged stop, or `until_round` rounds. `on_round` sees each round's events
-/// with the run as the round left it; `on_intervention` each landed entry.
-pub fn drive(
-    run: &mut Run,
-    log: &[Intervention],
-    until_round: Option<u64>,
-    log_out: &mut LogWriter,
-    mut on_round: impl FnMut(&Run, &[Event]) -> Result<()>,
-    mut on_intervention: impl FnMut(&Intervention) -> Result<()>,
-) -> Result<End> {
-    let mut next = 0;
-    let mut events = Vec::new();
-    loop {
-        while let Some(x) = log.get(next).filter(|x| x.round <= run.rounds()) {
-            if x.round < run.rounds() {
-                bail!("the log's entry at round {} comes after round {} ran", x.round, run.rounds());
-            }
-            apply(run, &x.action).with_context(|| format!("replaying {} at round {}", x.action.name(), x.round))?;
-            log_out.append(x)?;
-            on_intervention(x)?;
-            next += 1;
-            if x.action == Action::Stop {
-                return Ok(End::Stopped);
-            }
-        }
-        if until_round.is_some_and(|r| run.rounds() >= r) {
-            return Ok(End::Reached);
-        }
-        events.clear();
-        if !run.round(&mut events) {
-            return Ok(End::Finished);
-        }
-        on_round(run, &events)?;
-    }
 }

@@ -13,3 +13,4 @@ pub mod recording;
 pub mod report;
 pub mod run_folder;
 pub mod serve;
+pub mod session;

@@ -1,5 +1,10 @@
-//! Rerun recordings of hosted experiments (`runs/NAME/recording.rrd`), from
-//! the same events the dashboard draws.
+//! Rerun recordings of runs (`recording.rrd` in the run folder), from the
+//! same events the dashboard draws.
+//!
+//! The file is written by babble itself, as a sequence of Rerun streams of
+//! one recording (Rerun reads concatenated streams as one), so that a run
+//! resumed from a snapshot cuts the file back to what the snapshot saw and
+//! goes on appending to it: the recording has no gap and no duplicate.
 //!
 //! Entities, on the timelines `step` (the learner's steps) and `attempt`
 //! (rounds: goals, or motor commands):
@@ -25,14 +30,22 @@
 //!   `maturation/stages` (`TextLog`, one line per stage) and
 //!   `goal_space/seeds` (the goal-space seeds of eq. 8).
 
-use std::path::Path;
+use std::fs::File;
+use std::io::Write;
+use std::time::{Duration, Instant};
 
 use anyhow::{Context, Result};
 use babble_engine::goal_selection::Mode;
 use babble_engine::{Event, Run};
+use rerun::sink::{BinaryStreamSink, BinaryStreamStorage, LogSink};
 use rerun::{RecordingStream, RecordingStreamBuilder};
+use serde::{Deserialize, Serialize};
 
 use crate::intervention::Intervention;
+use crate::run_folder::{RunFolder, file};
+
+/// How often buffered rows are written to the file while a run goes on.
+const WRITE_EVERY: Duration = Duration::from_secs(1);
 
 /// Where recordings go besides their file.
 #[derive(Clone, Debug, Default)]
@@ -42,8 +55,21 @@ pub struct Sinks {
     pub connect: Option<String>,
 }
 
+/// What a recorder needs to go on after a restart.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct RecorderState {
+    recording_id: String,
+    /// Bytes of `recording.rrd` written so far.
+    length: u64,
+    split_seen: bool,
+}
+
 pub struct Recorder {
     rec: RecordingStream,
+    storage: BinaryStreamStorage,
+    file: File,
+    recording_id: String,
+    written: Instant,
     goal_dims: usize,
     /// Entity of the posture: `arm/pose`, or `body/pose` for other bodies.
     pose: &'static str,
@@ -59,26 +85,68 @@ fn competence_colour(c: f64) -> rerun::Color {
 }
 
 impl Recorder {
-    /// Starts `dir/recording.rrd` for `run` (and streams to `sinks.connect` if set).
-    pub fn create(dir: &Path, id: &str, run: &Run, sinks: &Sinks) -> Result<Self> {
-        let builder = RecordingStreamBuilder::new("babble").recording_name(id.to_owned());
-        let file = rerun::sink::FileSink::new(dir.join("recording.rrd")).context("creating recording.rrd")?;
-        let rec = match &sinks.connect {
-            Some(url) => {
-                let uri = url.parse().with_context(|| format!("`{url}` is not a Rerun proxy URL"))?;
-                builder.set_sinks((file, rerun::sink::GrpcSink::new(uri)))?
-            }
-            None => builder.set_sinks((file,))?,
-        };
+    /// Starts `recording.rrd` in `folder` for `run` (and streams to `sinks.connect` if set).
+    pub fn create(folder: &RunFolder, id: &str, run: &Run, sinks: &Sinks) -> Result<Self> {
+        let path = folder.path(file::RECORDING);
+        let file = File::create(&path).with_context(|| format!("creating {}", path.display()))?;
+        // Unique per recording, so that two runs opened together stay apart.
+        let nanos = std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).map_or(0, |d| d.as_nanos());
+        let recording_id = format!("{id}-{nanos:x}");
+        let mut me = Self::open(file, id, recording_id, true, run, sinks)?;
+        me.split_seen = true;
+        me.header(id, run)?;
+        me.time(run);
+        me.leaves(run)?;
+        Ok(me)
+    }
+
+    /// Goes on with the recording a recorder left in `state`: the file is cut
+    /// back to what it held then and appended to, under the same recording id.
+    pub fn reopen(folder: &RunFolder, id: &str, run: &Run, sinks: &Sinks, state: RecorderState) -> Result<Self> {
+        let path = folder.path(file::RECORDING);
+        let f = std::fs::OpenOptions::new().write(true).open(&path).with_context(|| format!("opening {}", path.display()))?;
+        if f.metadata()?.len() < state.length {
+            anyhow::bail!("{} is shorter than its snapshot saw ({} bytes)", path.display(), state.length);
+        }
+        f.set_len(state.length)?;
+        drop(f);
+        let file = std::fs::OpenOptions::new().append(true).open(&path)?;
+        let mut me = Self::open(file, id, state.recording_id, false, run, sinks)?;
+        me.split_seen = state.split_seen;
+        Ok(me)
+    }
+
+    fn open(file: File, id: &str, recording_id: String, first: bool, run: &Run, sinks: &Sinks) -> Result<Self> {
+        let rec = RecordingStreamBuilder::new("babble")
+            .recording_name(id.to_owned())
+            .recording_id(recording_id.clone())
+            .send_properties(first)
+            .buffered()?;
+        let (sink, storage) = BinaryStreamSink::new(rec.clone());
+        let mut all: Vec<Box<dyn LogSink>> = vec![Box::new(sink)];
+        if let Some(url) = &sinks.connect {
+            let uri = url.parse().with_context(|| format!("`{url}` is not a Rerun proxy URL"))?;
+            all.push(Box::new(rerun::sink::GrpcSink::new(uri)));
+        }
+        rec.set_sinks(all);
         let config = run.config();
-        let mut me = Self {
+        Ok(Self {
             rec,
+            storage,
+            file,
+            recording_id,
+            written: Instant::now(),
             goal_dims: run.learner().goal_space().dims(),
             pose: if config.body == babble_engine::config::BodyKind::Quadruped { "body/pose" } else { "arm/pose" },
             tree_in_goal_space: config.strategy.is_goal_babbling(),
-            split_seen: true,
-        };
-        me.rec.log_static(
+            split_seen: false,
+        })
+    }
+
+    /// What does not change over the run: its description and the goal space.
+    fn header(&mut self, id: &str, run: &Run) -> Result<()> {
+        let config = run.config();
+        self.rec.log_static(
             "description",
             &rerun::TextDocument::new(format!(
                 "{id}: {} on the {}-DOF {}, seed {}, {} steps",
@@ -89,9 +157,9 @@ impl Recorder {
                 config.steps
             )),
         )?;
-        if me.goal_dims == 2 {
+        if self.goal_dims == 2 {
             let [x, y] = [0, 1].map(|d| run.learner().goal_space().intervals()[d]);
-            me.rec.log_static(
+            self.rec.log_static(
                 "goal_space/bounds",
                 &rerun::Boxes2D::from_mins_and_sizes([(x[0] as f32, y[0] as f32)], [((x[1] - x[0]) as f32, (y[1] - y[0]) as f32)])
                     .with_colors([rerun::Color::from_rgb(120, 120, 120)]),
@@ -104,15 +172,30 @@ impl Recorder {
                         [(r * a.cos()) as f32, (r * a.sin()) as f32]
                     })
                     .collect();
-                me.rec.log_static(
+                self.rec.log_static(
                     "goal_space/reachable",
                     &rerun::LineStrips2D::new([arc]).with_colors([rerun::Color::from_rgb(46, 125, 50)]),
                 )?;
             }
         }
-        me.time(run);
-        me.leaves(run)?;
-        Ok(me)
+        Ok(())
+    }
+
+    /// Writes what was logged so far to the file.
+    pub fn write(&mut self) -> Result<()> {
+        self.written = Instant::now();
+        self.storage.flush(Duration::from_secs(10)).map_err(|e| anyhow::anyhow!("flushing the recording: {e}"))?;
+        if let Some(bytes) = self.storage.read() {
+            self.file.write_all(&bytes).context("writing recording.rrd")?;
+        }
+        Ok(())
+    }
+
+    /// Writes and syncs the file, and returns what [`Self::reopen`] needs.
+    pub fn state(&mut self) -> Result<RecorderState> {
+        self.write()?;
+        self.file.sync_data().context("syncing recording.rrd")?;
+        Ok(RecorderState { recording_id: self.recording_id.clone(), length: self.file.metadata()?.len(), split_seen: self.split_seen })
     }
 
     fn time(&self, run: &Run) {
@@ -122,6 +205,27 @@ impl Recorder {
 
     /// Records one round's events and the state after it.
     pub fn round(&mut self, run: &Run, events: &[Event]) -> Result<()> {
+        let gait = self.events(run, events)?;
+        self.time(run);
+        let pose: Vec<[f32; 2]> = run.learner().posture().iter().map(|&[x, y]| [x as f32, y as f32]).collect();
+        self.rec.log(self.pose, &rerun::LineStrips2D::new([pose]))?;
+        if gait || run.is_finished() {
+            self.gait(run)?;
+        }
+        if let Some(tree) = run.strategy().regions() {
+            let top = tree.leaves().iter().map(|&l| tree.region(l).interest()).fold(0.0, f64::max);
+            self.rec.log("curves/interest", &rerun::Scalars::new([top]))?;
+        }
+        self.leaves(run)?;
+        if self.written.elapsed() >= WRITE_EVERY {
+            self.write()?;
+        }
+        Ok(())
+    }
+
+    /// Records events that came between rounds (an evaluation completed
+    /// apart from its round); returns whether one was an evaluation.
+    pub fn events(&mut self, run: &Run, events: &[Event]) -> Result<bool> {
         let mut gait = false;
         for e in events {
             self.rec.set_time_sequence("step", e.step() as i64);
@@ -171,17 +275,7 @@ impl Recorder {
                 _ => {}
             }
         }
-        self.time(run);
-        let pose: Vec<[f32; 2]> = run.learner().posture().iter().map(|&[x, y]| [x as f32, y as f32]).collect();
-        self.rec.log(self.pose, &rerun::LineStrips2D::new([pose]))?;
-        if gait || run.is_finished() {
-            self.gait(run)?;
-        }
-        if let Some(tree) = run.strategy().regions() {
-            let top = tree.leaves().iter().map(|&l| tree.region(l).interest()).fold(0.0, f64::max);
-            self.rec.log("curves/interest", &rerun::Scalars::new([top]))?;
-        }
-        self.leaves(run)
+        Ok(gait)
     }
 
     /// The last experimentation's motion, part by part, on `sim_time`: a
@@ -225,9 +319,11 @@ impl Recorder {
         Ok(())
     }
 
-    /// Flushes everything to the file (and the viewer).
-    pub fn finish(self) -> Result<()> {
+    /// Writes everything to the file (and the viewer).
+    pub fn finish(mut self) -> Result<()> {
+        self.write()?;
         self.rec.flush_blocking().context("flushing the recording")?;
+        self.file.sync_data().context("syncing recording.rrd")?;
         Ok(())
     }
 }

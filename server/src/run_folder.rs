@@ -1,4 +1,5 @@
 //! A run folder: what a run leaves on disk, written as the run's events come.
+//! Every file is named once, in [`file`]; [`RunFolder`] finds them.
 //!
 //! - `config.toml`: the resolved config (seed included): enough to run it again;
 //! - `goals.csv`: one row per reaching attempt (sub-goals included);
@@ -11,10 +12,17 @@
 //!   from them when the run ends;
 //! - `experimentations.csv` (synergy bodies: the quadruped): every
 //!   experimentation's synergy and outcome (u, v, θ), written when the run
-//!   ends — the data of Fig. 14 and of `babble window-seed`.
+//!   ends — the data of Fig. 14 and of `babble window-seed`;
+//! - `interventions.jsonl`: every change a person made, with the round it
+//!   landed at (see [`crate::intervention`]);
+//! - `recording.rrd`: the Rerun recording (see [`crate::recording`]);
+//! - `checkpoint.json` and `snapshot.bin`, while a hosted run is unfinished:
+//!   where it had got to, and its whole state at a recent round (see
+//!   [`crate::session`]).
 //!
-//! Nothing in the folder depends on the clock or the machine: the same config
-//! gives byte-identical folders.
+//! Nothing in the data files depends on the clock or the machine: the same
+//! config gives byte-identical `goals.csv`, `evaluation.csv`, `regions.json`,
+//! `summary.json` and `maturation.csv`.
 
 use std::fs::File;
 use std::io::{BufWriter, Write};
@@ -30,16 +38,123 @@ use babble_engine::strategy::StrategyKind;
 use babble_engine::{Config, Event, Run};
 use serde::{Deserialize, Serialize};
 
-/// The files a run folder holds, in the order they are described above.
-pub const FILES: [&str; 5] = ["config.toml", "goals.csv", "evaluation.csv", "regions.json", "summary.json"];
+/// The name of every file a run folder may hold.
+pub mod file {
+    pub const CONFIG: &str = "config.toml";
+    pub const GOALS: &str = "goals.csv";
+    pub const EVALUATION: &str = "evaluation.csv";
+    pub const REGIONS: &str = "regions.json";
+    pub const SUMMARY: &str = "summary.json";
+    pub const MATURATION: &str = "maturation.csv";
+    pub const FIG10A_PNG: &str = "fig10a-constraints.png";
+    pub const FIG10A_SVG: &str = "fig10a-constraints.svg";
+    pub const FIG10B_PNG: &str = "fig10b-clock.png";
+    pub const FIG10B_SVG: &str = "fig10b-clock.svg";
+    pub const EXPERIMENTATIONS: &str = "experimentations.csv";
+    pub const INTERVENTIONS: &str = "interventions.jsonl";
+    pub const RECORDING: &str = "recording.rrd";
+    pub const CHECKPOINT: &str = "checkpoint.json";
+    pub const SNAPSHOT: &str = "snapshot.bin";
+}
+
+/// The files every finished run holds.
+pub const FILES: [&str; 5] = [file::CONFIG, file::GOALS, file::EVALUATION, file::REGIONS, file::SUMMARY];
 
 /// The extra files of a run with a maturational clock.
 pub const MATURATION_FILES: [&str; 5] =
-    ["maturation.csv", "fig10a-constraints.png", "fig10a-constraints.svg", "fig10b-clock.png", "fig10b-clock.svg"];
+    [file::MATURATION, file::FIG10A_PNG, file::FIG10A_SVG, file::FIG10B_PNG, file::FIG10B_SVG];
 
 /// The extra file of a run on an episodic synergy body (the quadruped): every
 /// experimentation, step by step, with its command and its outcome.
-pub const EPISODIC_FILES: [&str; 1] = ["experimentations.csv"];
+pub const EPISODIC_FILES: [&str; 1] = [file::EXPERIMENTATIONS];
+
+/// Every file a run folder may hold, in the order the module docs describe
+/// them: what can be downloaded, and what `--force` removes.
+pub const ALL: [&str; 15] = [
+    file::CONFIG,
+    file::GOALS,
+    file::EVALUATION,
+    file::REGIONS,
+    file::SUMMARY,
+    file::MATURATION,
+    file::FIG10A_PNG,
+    file::FIG10A_SVG,
+    file::FIG10B_PNG,
+    file::FIG10B_SVG,
+    file::EXPERIMENTATIONS,
+    file::INTERVENTIONS,
+    file::RECORDING,
+    file::CHECKPOINT,
+    file::SNAPSHOT,
+];
+
+/// A run folder on disk.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct RunFolder {
+    dir: PathBuf,
+}
+
+impl RunFolder {
+    pub fn new(dir: impl Into<PathBuf>) -> Self {
+        Self { dir: dir.into() }
+    }
+
+    pub fn dir(&self) -> &Path {
+        &self.dir
+    }
+
+    /// The path of `name` (one of [`file`]) in the folder.
+    pub fn path(&self, name: &str) -> PathBuf {
+        self.dir.join(name)
+    }
+
+    /// Whether the folder already holds (the start of) a run.
+    pub fn holds_run(&self) -> bool {
+        self.path(file::CONFIG).exists()
+    }
+
+    /// The files of [`ALL`] that exist now.
+    pub fn existing(&self) -> Vec<&'static str> {
+        ALL.iter().copied().filter(|f| self.path(f).is_file()).collect()
+    }
+
+    /// Creates the folder for a new run; refuses to mix a new run into an old
+    /// folder unless `overwrite`, in which case the old run's files are removed.
+    pub fn prepare(&self, overwrite: bool) -> Result<()> {
+        let dir = &self.dir;
+        if dir.exists() {
+            let used = FILES.iter().any(|f| self.path(f).exists());
+            if used && !overwrite {
+                bail!("{} already holds a run; pass --force to overwrite it", dir.display());
+            }
+            for f in ALL {
+                let p = self.path(f);
+                if p.exists() {
+                    std::fs::remove_file(&p).with_context(|| format!("removing {}", p.display()))?;
+                }
+            }
+        }
+        std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))
+    }
+
+    /// The config the run was started with.
+    pub fn read_config(&self) -> Result<Config> {
+        let path = self.path(file::CONFIG);
+        let text = std::fs::read_to_string(&path).with_context(|| format!("reading {}", path.display()))?;
+        crate::assets::to_config(text.parse().with_context(|| format!("parsing {}", path.display()))?)
+            .with_context(|| format!("{}", path.display()))
+    }
+
+    /// `summary.json`, if the run finished.
+    pub fn read_summary(&self) -> Result<Option<Summary>> {
+        let path = self.path(file::SUMMARY);
+        match std::fs::read(&path) {
+            Ok(b) => Ok(Some(serde_json::from_slice(&b).with_context(|| format!("reading {}", path.display()))?)),
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok(None),
+            Err(e) => Err(e).with_context(|| format!("reading {}", path.display())),
+        }
+    }
+}
 
 /// Final figures of a run (`summary.json`).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -97,44 +212,49 @@ pub struct SeedRecord {
     pub social: bool,
 }
 
-/// The clock's side of a run being written.
-struct MaturationWriter {
-    csv: csv::Writer<BufWriter<File>>,
-    /// Range columns r_0 … r_{dofs−1}, empty when the constraint is off.
-    dofs: usize,
-    psi: f64,
-    psi_max: f64,
-    psi_max_at: Option<u64>,
-    stages: Vec<StageRecord>,
-    seeds: Vec<SeedRecord>,
-}
-
-/// Writes a run folder as events arrive.
-pub struct RunWriter {
-    dir: PathBuf,
-    goals: csv::Writer<BufWriter<File>>,
-    evaluation: csv::Writer<BufWriter<File>>,
-    dims: usize,
-    reach: Option<f64>,
+/// What a run writer has counted so far, beside its files: with the files'
+/// lengths, enough to go on writing after a restart exactly as if there had
+/// been none.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct WriterState {
     own_goals: u64,
     own_goals_reachable: u64,
     social_goals: u64,
     attempts: u64,
     last_evaluation: Option<EvaluationPoint>,
-    maturation: Option<MaturationWriter>,
+    psi: f64,
+    psi_max_at: Option<u64>,
+    stages: Vec<StageRecord>,
+    seeds: Vec<SeedRecord>,
+    /// Bytes of each CSV file written so far (its header included), in the
+    /// order goals, evaluation, maturation.
+    lengths: Vec<u64>,
+}
+
+type CsvFile = csv::Writer<BufWriter<File>>;
+
+/// Writes a run folder as events arrive.
+pub struct RunWriter {
+    folder: RunFolder,
+    goals: CsvFile,
+    evaluation: CsvFile,
+    /// `maturation.csv`, for strategies with a clock.
+    maturation: Option<CsvFile>,
+    /// Range columns r_0 … r_{dofs−1} of `maturation.csv`, none when the constraint is off.
+    range_columns: usize,
+    psi_max: f64,
+    dims: usize,
+    reach: Option<f64>,
+    state: WriterState,
     row: Vec<String>,
 }
 
-/// Files that runs hosted by the server add: the intervention log, the last
-/// checkpoint and the Rerun recording.
-pub const LIVE_FILES: [&str; 3] = ["interventions.jsonl", "checkpoint.json", "recording.rrd"];
-
 /// `experimentations.csv` for learners that keep whole commands (step,
 /// command c_0…, outcome o_0…); nothing for the others.
-fn write_experimentations(dir: &Path, run: &Run) -> Result<()> {
+fn write_experimentations(folder: &RunFolder, run: &Run) -> Result<()> {
     let (commands, outcomes) = (run.learner().commands(), run.learner().outcomes());
     let (Some(c0), Some(o0)) = (commands.first(), outcomes.first()) else { return Ok(()) };
-    let mut w = csv::Writer::from_path(dir.join(EPISODIC_FILES[0])).context("creating experimentations.csv")?;
+    let mut w = csv::Writer::from_path(folder.path(file::EXPERIMENTATIONS)).context("creating experimentations.csv")?;
     let mut row: Vec<String> = vec!["step".into()];
     row.extend((0..c0.len()).map(|i| format!("command_{i}")));
     row.extend((0..o0.len()).map(|i| format!("outcome_{i}")));
@@ -149,82 +269,76 @@ fn write_experimentations(dir: &Path, run: &Run) -> Result<()> {
     Ok(())
 }
 
-/// Creates `dir` for a new run; refuses to mix a new run into an old folder
-/// unless `overwrite`, in which case the old run's files are removed.
-pub fn prepare(dir: &Path, overwrite: bool) -> Result<()> {
-    if dir.exists() {
-        let used = FILES.iter().any(|f| dir.join(f).exists());
-        if used && !overwrite {
-            bail!("{} already holds a run; pass --force to overwrite it", dir.display());
-        }
-        for f in FILES.iter().chain(&MATURATION_FILES).chain(&LIVE_FILES).chain(&EPISODIC_FILES) {
-            let p = dir.join(f);
-            if p.exists() {
-                std::fs::remove_file(&p).with_context(|| format!("removing {}", p.display()))?;
-            }
-        }
-    }
-    std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))
-}
-
 impl RunWriter {
-    /// Starts the folder: writes the config and the CSV headers.
-    pub fn create(dir: &Path, config: &Config) -> Result<Self> {
-        let text = toml::to_string(config).context("serialising the config")?;
-        std::fs::write(dir.join("config.toml"), text).context("writing config.toml")?;
-        let dims = config.goal_space().dims();
-        let open = |name: &str| -> Result<csv::Writer<BufWriter<File>>> {
-            let f = File::create(dir.join(name)).with_context(|| format!("creating {name}"))?;
-            Ok(csv::Writer::from_writer(BufWriter::new(f)))
-        };
-        let mut goals = open("goals.csv")?;
+    /// Starts the data files with their headers (`config.toml` is the
+    /// session's to write).
+    pub fn create(folder: &RunFolder, config: &Config) -> Result<Self> {
+        let mut w = Self::open(folder, config, None)?;
+        let dims = w.dims;
         let mut header = vec!["step".to_owned(), "subgoal".to_owned(), "mode".to_owned(), "region".to_owned()];
         for what in ["goal", "start", "reached"] {
             header.extend((0..dims).map(|d| format!("{what}_{d}")));
         }
         header.push("competence".to_owned());
-        goals.write_record(&header)?;
-        let mut evaluation = open("evaluation.csv")?;
-        evaluation.write_record(["step", "mean_error", "median_error"])?;
-        // The arm's reachable area, for reporting only (the learner never sees it).
-        let reach = config.reach();
-        let maturation = if config.strategy == StrategyKind::McsaggRiac {
-            let mut csv = open("maturation.csv")?;
+        w.goals.write_record(&header)?;
+        w.evaluation.write_record(["step", "mean_error", "median_error"])?;
+        let ranges = w.range_columns;
+        if let Some(csv) = &mut w.maturation {
             let mut header: Vec<String> = ["step", "psi", "period", "tolerance", "radius", "sigma"].map(String::from).to_vec();
-            // Joint ranges are the arm's; a synergy body has none.
-            let dofs = if config.body == BodyKind::Quadruped { 0 } else { config.arm.dofs };
-            header.extend((0..dofs).map(|i| format!("r_{i}")));
+            header.extend((0..ranges).map(|i| format!("r_{i}")));
             csv.write_record(&header)?;
-            Some(MaturationWriter {
-                csv,
-                dofs,
-                psi: 0.0,
-                psi_max: config.maturation.clock.psi_max,
-                psi_max_at: None,
-                stages: Vec::new(),
-                seeds: Vec::new(),
-            })
-        } else {
-            None
-        };
+        }
+        Ok(w)
+    }
+
+    /// Goes on writing a folder whose writer left `state`: its CSV files are
+    /// cut back to the lengths they had then (rows written after it are
+    /// dropped, to be written again) and appended to.
+    pub fn reopen(folder: &RunFolder, config: &Config, state: WriterState) -> Result<Self> {
+        Self::open(folder, config, Some(state))
+    }
+
+    fn open(folder: &RunFolder, config: &Config, state: Option<WriterState>) -> Result<Self> {
+        let mcsagg = config.strategy == StrategyKind::McsaggRiac;
+        let mut names = vec![file::GOALS, file::EVALUATION];
+        if mcsagg {
+            names.push(file::MATURATION);
+        }
+        if let Some(s) = &state
+            && s.lengths.len() != names.len()
+        {
+            bail!("the snapshot knows {} CSV files of {}, the config {}", s.lengths.len(), folder.dir().display(), names.len());
+        }
+        let mut files = Vec::new();
+        for (i, name) in names.iter().enumerate() {
+            let path = folder.path(name);
+            let f = match &state {
+                None => File::create(&path),
+                Some(s) => truncated(&path, s.lengths[i]),
+            }
+            .with_context(|| format!("opening {}", path.display()))?;
+            files.push(csv::WriterBuilder::new().has_headers(false).from_writer(BufWriter::new(f)));
+        }
+        let mut files = files.into_iter();
+        let (goals, evaluation, maturation) = (files.next().expect("goals"), files.next().expect("evaluation"), files.next());
         Ok(Self {
-            dir: dir.to_path_buf(),
+            folder: folder.clone(),
             goals,
             evaluation,
-            dims,
-            reach,
-            own_goals: 0,
-            own_goals_reachable: 0,
-            social_goals: 0,
-            attempts: 0,
-            last_evaluation: None,
             maturation,
+            // Joint ranges are the arm's; a synergy body has none.
+            range_columns: if config.body == BodyKind::Quadruped { 0 } else { config.arm.dofs },
+            psi_max: config.maturation.clock.psi_max,
+            dims: config.goal_space().dims(),
+            // The arm's reachable area, for reporting only (the learner never sees it).
+            reach: config.reach(),
+            state: state.unwrap_or_default(),
             row: Vec::new(),
         })
     }
 
     pub fn dir(&self) -> &Path {
-        &self.dir
+        self.folder.dir()
     }
 
     /// Pushes buffered rows to disk, so that a reader (or a crash) sees every
@@ -232,26 +346,42 @@ impl RunWriter {
     pub fn flush(&mut self) -> Result<()> {
         self.goals.flush()?;
         self.evaluation.flush()?;
+        if let Some(m) = &mut self.maturation {
+            m.flush()?;
+        }
         Ok(())
     }
 
+    /// Flushes, and returns what [`Self::reopen`] needs to go on from here.
+    pub fn state(&mut self) -> Result<WriterState> {
+        self.flush()?;
+        let mut lengths = Vec::new();
+        for f in [Some(&self.goals), Some(&self.evaluation), self.maturation.as_ref()].into_iter().flatten() {
+            let file = f.get_ref().get_ref();
+            file.sync_data()?;
+            lengths.push(file.metadata()?.len());
+        }
+        Ok(WriterState { lengths, ..self.state.clone() })
+    }
+
     pub fn record(&mut self, event: &Event) -> Result<()> {
+        let s = &mut self.state;
         match event {
             Event::GoalChosen { goal, mode, .. } => match mode {
-                Mode::Social => self.social_goals += 1,
+                Mode::Social => s.social_goals += 1,
                 Mode::Motor => {}
                 _ => {
-                    self.own_goals += 1;
+                    s.own_goals += 1;
                     if let Some(r) = self.reach
                         && goal[0] >= 0.0
                         && goal[0].hypot(goal[1]) <= r
                     {
-                        self.own_goals_reachable += 1;
+                        s.own_goals_reachable += 1;
                     }
                 }
             },
             Event::AttemptFinished { step, goal, start, reached, competence, subgoal, mode, region } => {
-                self.attempts += 1;
+                s.attempts += 1;
                 self.row.clear();
                 self.row.push(step.to_string());
                 self.row.push(subgoal.map(|s| s.to_string()).unwrap_or_default());
@@ -266,35 +396,37 @@ impl RunWriter {
             }
             Event::Evaluation(e) => {
                 self.evaluation.write_record([e.step.to_string(), e.mean.to_string(), e.median.to_string()])?;
-                self.last_evaluation = Some(*e);
+                s.last_evaluation = Some(*e);
             }
             Event::RegionSplit { .. } => {}
             Event::Maturation { step, psi, period, tolerance, radius, ranges, sigma } => {
-                let Some(m) = &mut self.maturation else { return Ok(()) };
+                let Some(csv) = &mut self.maturation else { return Ok(()) };
                 let cell = |v: &Option<f64>| v.map(|v| v.to_string()).unwrap_or_default();
                 self.row.clear();
                 self.row.extend([step.to_string(), psi.to_string(), cell(period), cell(tolerance), cell(radius), cell(sigma)]);
                 match ranges {
                     Some(r) => self.row.extend(r.iter().map(f64::to_string)),
-                    None => self.row.extend((0..m.dofs).map(|_| String::new())),
+                    None => self.row.extend((0..self.range_columns).map(|_| String::new())),
                 }
-                m.csv.write_record(&self.row)?;
-                m.psi = *psi;
-                if m.psi_max_at.is_none() && *psi >= m.psi_max {
-                    m.psi_max_at = Some(*step);
+                csv.write_record(&self.row)?;
+                s.psi = *psi;
+                if s.psi_max_at.is_none() && *psi >= self.psi_max {
+                    s.psi_max_at = Some(*step);
                 }
             }
             Event::Stage { step, from, index, kind, psi } => {
-                let Some(m) = &mut self.maturation else { return Ok(()) };
-                if let Some(last) = m.stages.last_mut() {
+                if self.maturation.is_none() {
+                    return Ok(());
+                }
+                if let Some(last) = s.stages.last_mut() {
                     last.to = *from;
                     last.psi_to = *psi;
                 }
-                m.stages.push(StageRecord { index: *index, kind: *kind, from: *from, to: *from, psi_from: *psi, psi_to: *psi, detected_at: *step });
+                s.stages.push(StageRecord { index: *index, kind: *kind, from: *from, to: *from, psi_from: *psi, psi_to: *psi, detected_at: *step });
             }
             Event::SeedAdded { step, point, social, .. } => {
-                if let Some(m) = &mut self.maturation {
-                    m.seeds.push(SeedRecord { step: *step, point: point.clone(), social: *social });
+                if self.maturation.is_some() {
+                    s.seeds.push(SeedRecord { step: *step, point: point.clone(), social: *social });
                 }
             }
         }
@@ -303,22 +435,19 @@ impl RunWriter {
 
     /// Writes `regions.json` and `summary.json` from the finished run.
     pub fn finish(mut self, run: &Run) -> Result<Summary> {
-        self.goals.flush()?;
-        self.evaluation.flush()?;
-        let maturation = match self.maturation.take() {
-            Some(mut m) => {
-                m.csv.flush()?;
-                if let Some(last) = m.stages.last_mut() {
-                    last.to = run.steps();
-                    last.psi_to = m.psi;
-                }
-                Some(MaturationSummary { final_psi: m.psi, psi_max: m.psi_max, psi_max_at: m.psi_max_at, stages: m.stages, seeds: m.seeds })
+        self.flush()?;
+        let s = std::mem::take(&mut self.state);
+        let maturation = self.maturation.is_some().then(|| {
+            let mut stages = s.stages;
+            if let Some(last) = stages.last_mut() {
+                last.to = run.steps();
+                last.psi_to = s.psi;
             }
-            None => None,
-        };
+            MaturationSummary { final_psi: s.psi, psi_max: self.psi_max, psi_max_at: s.psi_max_at, stages, seeds: s.seeds }
+        });
         let tree = run.strategy().regions();
-        write_json(&self.dir.join("regions.json"), &regions_json(tree))?;
-        write_experimentations(&self.dir, run)?;
+        write_json(&self.folder.path(file::REGIONS), &regions_json(tree))?;
+        write_experimentations(&self.folder, run)?;
         let config = run.config();
         let summary = Summary {
             name: config.name.clone(),
@@ -327,20 +456,33 @@ impl RunWriter {
             dofs: config.dofs(),
             seed: config.seed,
             steps: run.steps(),
-            final_evaluation: self.last_evaluation,
-            goals: self.own_goals,
-            goals_reachable_fraction: (self.reach.is_some() && self.own_goals > 0)
-                .then(|| self.own_goals_reachable as f64 / self.own_goals as f64),
-            social_goals: self.social_goals,
-            attempts: self.attempts,
+            final_evaluation: s.last_evaluation,
+            goals: s.own_goals,
+            goals_reachable_fraction: (self.reach.is_some() && s.own_goals > 0)
+                .then(|| s.own_goals_reachable as f64 / s.own_goals as f64),
+            social_goals: s.social_goals,
+            attempts: s.attempts,
             regions: tree.map_or(0, |t| t.regions().len()),
             leaves: tree.map_or(0, |t| t.leaves().len()),
             memory_samples: run.learner().memory_len(),
             maturation,
         };
-        write_json(&self.dir.join("summary.json"), &summary)?;
+        write_json(&self.folder.path(file::SUMMARY), &summary)?;
         Ok(summary)
     }
+}
+
+/// `path` cut back to `len` bytes, opened to append.
+fn truncated(path: &Path, len: u64) -> std::io::Result<File> {
+    let f = std::fs::OpenOptions::new().write(true).open(path)?;
+    let have = f.metadata()?.len();
+    if have < len {
+        return Err(std::io::Error::other(format!("{} has {have} bytes, fewer than the {len} its snapshot saw", path.display())));
+    }
+    f.set_len(len)?;
+    f.sync_data()?;
+    drop(f);
+    std::fs::OpenOptions::new().append(true).open(path)
 }
 
 fn write_json(path: &Path, value: &impl Serialize) -> Result<()> {

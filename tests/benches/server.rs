@@ -3,11 +3,16 @@
 //! 1. steps/s of a 15-DOF SAGG-RIAC run headless (`babble run`), hosted by
 //!    `babble serve` with no viewer, and with 20 viewers on its stream;
 //! 2. time from a pause request to the experiment standing still;
-//! 3. peak memory of the server process over a 1 000 000-step run.
+//! 3. peak memory of the server process over a 1 000 000-step run;
+//! 4. resuming after a restart: the snapshot's size and how long a resume
+//!    takes from it, against replaying the run from its start, at 200 000
+//!    and 2 000 000 steps (`--quick`: 200 000 only);
+//! 5. time from SIGTERM to the server's exit, at full speed.
 //!
 //! `cargo bench -p babble-tests --bench server` (add `-- --quick` for a
 //! smaller run; BABBLE_BENCH_STEPS and BABBLE_BENCH_MEMORY_STEPS override the
-//! budgets). Run it on an otherwise idle machine: it times wall clocks.
+//! budgets; `-- resume` or `-- sigterm` run one part only). Run it on an
+//! otherwise idle machine: it times wall clocks.
 
 use std::io::{BufRead, BufReader};
 use std::process::{Child, Command, Stdio};
@@ -42,6 +47,7 @@ impl Server {
     fn call(&self, method: &str, path: &str, body: Value) -> Value {
         let r = ureq::request(method, &format!("{}{path}", self.url))
             .timeout(Duration::from_secs(120))
+            .set("content-type", "application/json")
             .send_string(&body.to_string())
             .unwrap_or_else(|e| panic!("{method} {path}: {e}"));
         r.into_json().unwrap()
@@ -63,6 +69,31 @@ impl Server {
                 .map_or(f64::NAN, |kb| kb / 1024.0)
         };
         (field("VmHWM:"), field("VmRSS:"))
+    }
+}
+
+impl Server {
+    fn start_in(dir: &std::path::Path) -> Self {
+        Self::start(dir)
+    }
+
+    /// Polls the experiment until `ok`; returns it.
+    fn wait(&self, id: &str, ok: impl Fn(&Value) -> bool) -> Value {
+        loop {
+            let e = self.get(&format!("/api/experiments/{id}"));
+            if ok(&e) {
+                return e;
+            }
+            std::thread::sleep(Duration::from_millis(20));
+        }
+    }
+
+    /// SIGTERM, then the seconds until the process is gone.
+    fn terminate(mut self) -> f64 {
+        let t0 = Instant::now();
+        let _ = Command::new("kill").arg("-TERM").arg(self.child.id().to_string()).status();
+        let _ = self.child.wait();
+        t0.elapsed().as_secs_f64()
     }
 }
 
@@ -195,6 +226,55 @@ fn memory_run(steps: u64) -> (f64, f64, f64) {
     (idle, peak, rss)
 }
 
+/// A 15-DOF SAGG-RIAC run taken to `steps` at full speed, paused, and the
+/// server stopped; then resumed by a new server from its snapshot, and again
+/// with the snapshot removed (a replay from the start). Returns the
+/// snapshot's MiB and both resume times in seconds.
+fn resume(steps: u64) -> (f64, f64, f64) {
+    let tmp = TempDir::new("bench-resume");
+    let runs = tmp.join("runs");
+    let s = Server::start_in(&runs);
+    let created = s.call(
+        "POST",
+        "/api/experiments",
+        json!({"preset": "arm15-sagg-riac", "seed": 1, "overrides": {"steps": 2 * steps, "evaluation": {"every": 100_000}}}),
+    );
+    let id = created["id"].as_str().unwrap().to_owned();
+    s.wait(&id, |e| e["step"].as_u64().unwrap() >= steps);
+    s.call("POST", &format!("/api/experiments/{id}/pause"), json!(null));
+    s.terminate();
+    let dir = runs.join(&id);
+    let mib = std::fs::metadata(dir.join("snapshot.bin")).map_or(f64::NAN, |m| m.len() as f64 / (1 << 20) as f64);
+    let timed = || {
+        let s = Server::start_in(&runs);
+        let t0 = Instant::now();
+        s.call("POST", &format!("/api/experiments/{id}/resume"), json!(null));
+        s.wait(&id, |e| e["status"] == "running");
+        let secs = t0.elapsed().as_secs_f64();
+        s.call("POST", &format!("/api/experiments/{id}/pause"), json!(null));
+        secs
+    };
+    let from_snapshot = timed();
+    std::fs::remove_file(dir.join("snapshot.bin")).unwrap();
+    let from_start = timed();
+    (mib, from_snapshot, from_start)
+}
+
+/// Seconds from SIGTERM to exit for a server running a 15-DOF run at full
+/// speed, `at` steps in (so late evaluations are under way at times).
+fn sigterm(at: u64) -> f64 {
+    let tmp = TempDir::new("bench-sigterm");
+    let s = Server::start_in(&tmp.join("runs"));
+    let created = s.call(
+        "POST",
+        "/api/experiments",
+        json!({"preset": "arm15-sagg-riac", "seed": 1, "overrides": {"steps": 10 * at, "evaluation": {"every": 20_000}}}),
+    );
+    let id = created["id"].as_str().unwrap().to_owned();
+    s.wait(&id, |e| e["step"].as_u64().unwrap() >= at);
+    s.terminate()
+}
+
 fn median(v: &mut [f64]) -> f64 {
     v.sort_by(f64::total_cmp);
     v[v.len() / 2]
@@ -205,6 +285,22 @@ fn main() {
     let env = |k: &str, d: u64| std::env::var(k).ok().and_then(|v| v.parse().ok()).unwrap_or(d);
     let steps = env("BABBLE_BENCH_STEPS", if quick { 20_000 } else { 100_000 });
     let memory_steps = env("BABBLE_BENCH_MEMORY_STEPS", if quick { 100_000 } else { 1_000_000 });
+    let only = std::env::args().skip(1).find(|a| !a.starts_with('-'));
+    if only.as_deref().is_none_or(|o| o == "resume") {
+        let sizes: &[u64] = if quick { &[200_000] } else { &[200_000, 2_000_000] };
+        for &n in sizes {
+            let (mib, snap, start) = resume(n);
+            println!("resume at {n} steps: snapshot {mib:.1} MiB; from the snapshot {snap:.2} s, replayed from the start {start:.2} s");
+        }
+    }
+    if only.as_deref().is_none_or(|o| o == "sigterm") {
+        let mut t: Vec<f64> = (0..3).map(|i| sigterm(60_000 + 50_000 * i)).collect();
+        let max = t.iter().copied().fold(0.0, f64::max);
+        println!("SIGTERM → exit at full speed: median {:.2} s, max {max:.2} s over {} runs", median(&mut t), t.len());
+    }
+    if only.is_some() {
+        return;
+    }
     println!("babble server bench: arm15-sagg-riac, {steps} steps per timing, 3 repeats (median)");
 
     let mut h: Vec<f64> = (0..3).map(|_| headless(steps)).collect();

@@ -38,7 +38,7 @@ fn same_preset_and_seed_give_byte_identical_run_folders() {
     let (a, b) = (tmp.join("a"), tmp.join("b"));
     small_run(&tmp, &a, "1", &[]);
     small_run(&tmp, &b, "1", &[]);
-    assert_eq!(files_in(&a), RUN_FILES.iter().map(|s| s.to_string()).collect());
+    assert_eq!(files_in(&a), folder_files());
     assert_eq!(files_in(&a), files_in(&b));
     assert_same_run_files(&a, &b, "differs between two runs with the same seed");
 }
@@ -381,7 +381,7 @@ fn compare_writes_table_curves_and_figures() {
 
     // Each run of the grid is an ordinary run folder, the same as `babble run`.
     let one = out.join("runs/arm7-sagg-riac-s2");
-    assert_eq!(files_in(&one), RUN_FILES.iter().map(|s| s.to_string()).collect());
+    assert_eq!(files_in(&one), folder_files());
     let single = tmp.join("single");
     ok(
         &tmp.0,
@@ -433,7 +433,7 @@ fn mcsagg_run_writes_the_clock_and_its_figures_deterministically() {
     let (a, b) = (tmp.join("a"), tmp.join("b"));
     mcsagg_run(&tmp, &a, "3");
     mcsagg_run(&tmp, &b, "3");
-    let mut expect: BTreeSet<String> = RUN_FILES.iter().map(|s| s.to_string()).collect();
+    let mut expect = folder_files();
     for f in ["maturation.csv", "fig10a-constraints.png", "fig10a-constraints.svg", "fig10b-clock.png", "fig10b-clock.svg"] {
         expect.insert(f.to_owned());
     }
@@ -656,4 +656,34 @@ fn test_goals_in_a_box() {
     let again = ok(&tmp.0, &["test-goals", "--n", "100", "--seed", "2012", "--box=-5,5,-4,4,-1,1"]);
     assert_eq!(shipped, again, "assets/test-goals/quadruped-100.csv is what its command makes");
     assert!(fails(&tmp.0, &["test-goals", "--box=1,0"]).contains("--box"));
+}
+
+// ---------------------------------------------------------------------------
+// Replay
+// ---------------------------------------------------------------------------
+
+/// Motor babbling reports no event for most rounds; a replay must still run
+/// every round of the budget, not stop at the first quiet one.
+#[test]
+fn a_replayed_motor_babbling_run_runs_its_whole_budget() {
+    let tmp = TempDir::new("replay-actuator");
+    for preset in ["arm7-actuator-random", "arm7-actuator-riac"] {
+        let (run, replay) = (tmp.join(preset), tmp.join(&format!("{preset}-replay")));
+        ok(&tmp.0, &["run", "--preset", preset, "--steps", "1000", "--set", "evaluation.every=500", "--out", run.to_str().unwrap(), "-q"]);
+        let err = String::from_utf8(babble_in(&tmp.0, &["replay", run.to_str().unwrap()]).stderr).unwrap();
+        assert!(err.contains("replayed 1000 steps"), "{preset}: {err}");
+        assert_eq!(read_json(&replay.join("summary.json"))["steps"], 1000, "{preset}");
+        assert_same_run_files(&run, &replay, "a replay differs from its run");
+    }
+}
+
+#[test]
+fn a_headless_run_records_to_rerun_unless_told_not_to() {
+    let tmp = TempDir::new("run-recording");
+    let (with, without) = (tmp.join("with"), tmp.join("without"));
+    small_run(&tmp, &with, "1", &[]);
+    small_run(&tmp, &without, "1", &["--no-recording"]);
+    assert!(read(&with.join("recording.rrd")).len() > 1000, "a recording of 3000 steps");
+    assert!(!without.join("recording.rrd").exists());
+    assert_same_run_files(&with, &without, "recording changed the run");
 }

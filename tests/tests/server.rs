@@ -545,3 +545,435 @@ fn a_quadruped_experiment_shows_its_gait_and_records_it() {
     assert!(boxes >= frames.len() && boxes % frames.len() == 0, "whole gaits of {} frames: {boxes} rows", frames.len());
     assert!(!rows.contains_key("/arm/pose") && !rows.contains_key("/goal_space/reachable"), "{rows:?}");
 }
+
+// ---------------------------------------------------------------------------
+// Reliability: each defect found by a hostile test, as a test
+// ---------------------------------------------------------------------------
+
+#[test]
+fn huge_numbers_are_refused_naming_the_bound_and_the_experiment_goes_on() {
+    let tmp = TempDir::new("server-huge");
+    let s = Server::start(&tmp.join("runs"), &["--no-default"]);
+    let id = s.create("arm7-sagg-riac", 1, long(), Some(20_000.0), false);
+    let p = format!("/api/experiments/{id}");
+    s.wait_for(&id, "a few rounds", |e| e["rounds"].as_u64().unwrap() > 3);
+    for zeta in ["35184372088832", "2305843009213693952"] {
+        let e = s.refused("PATCH", &format!("{p}/params"), &format!(r#"{{"zeta": {zeta}}}"#), 422, Some("zeta"));
+        assert!(e.contains("at most"), "{e}");
+    }
+    s.refused("PATCH", &format!("{p}/params"), r#"{"g_max": 18446744073709551615}"#, 422, Some("g_max"));
+    for speed in ["1e-300", "1e300", "0"] {
+        let e = s.refused("POST", &format!("{p}/speed"), &format!(r#"{{"steps_per_s": {speed}}}"#), 422, Some("steps_per_s"));
+        assert!(e.contains("[0.1, 1000000000]"), "{e}");
+    }
+    s.refused("POST", "/api/experiments", r#"{"preset": "arm7-sagg-riac", "overrides": {"steps": 1e12}}"#, 422, None);
+    s.refused("POST", "/api/experiments", r#"{"preset": "arm7-sagg-riac", "speed": 1e-300}"#, 422, Some("speed"));
+    let before = s.experiment(&id)["step"].as_u64().unwrap();
+    s.wait_for(&id, "more steps", |e| e["status"] == "running" && e["step"].as_u64().unwrap() > before);
+}
+
+#[test]
+fn test_goals_are_named_sets_of_the_assets_only() {
+    let tmp = TempDir::new("server-test-goals");
+    let s = Server::start(&tmp.join("runs"), &["--no-default"]);
+    let field = Some("overrides.evaluation.test_goals");
+    let mut answers = Vec::new();
+    for path in ["/dev/zero", "../presets/arm7-sagg-riac.toml", "/etc/passwd", "../../Cargo.toml", "nope.csv", "/nonexistent"] {
+        let body = json!({"preset": "arm7-sagg-riac", "overrides": {"evaluation.test_goals": path}}).to_string();
+        let e = s.refused("POST", "/api/experiments", &body, 422, field);
+        assert!(e.contains("arm-half-disc-100.csv"), "the error lists the known sets: {e}");
+        assert!(!e.contains("No such file") && !e.contains("os error"), "the error tells nothing of the disk: {e}");
+        answers.push(e.replace(path, "PATH"));
+    }
+    // A file that exists and one that does not get the same answer.
+    assert_eq!(answers[2], answers[5]);
+    assert!(s.get("/api/experiments").as_array().unwrap().is_empty(), "no experiment was made");
+}
+
+#[test]
+fn another_site_cannot_steer_or_watch_the_server() {
+    let tmp = TempDir::new("server-cross-site");
+    let s = Server::start(&tmp.join("runs"), &["--no-default"]);
+    let id = s.create("arm7-sagg-riac", 1, long(), None, true);
+    let url = format!("{}/api/experiments/{id}/goals", s.url);
+    let body = r#"{"goals": [[30, 10]]}"#;
+    let status = |r: Result<ureq::Response, ureq::Error>| match r {
+        Ok(r) => r.status(),
+        Err(ureq::Error::Status(c, _)) => c,
+        Err(e) => panic!("{e}"),
+    };
+    // A form post, and a text/plain fetch: neither needs a preflight.
+    assert_eq!(status(ureq::post(&url).set("content-type", "text/plain").send_string(body)), 415);
+    assert_eq!(status(ureq::post(&url).set("content-type", "application/x-www-form-urlencoded").send_string(body)), 415);
+    let foreign = ureq::post(&url).set("content-type", "application/json").set("origin", "http://evil.example");
+    assert_eq!(status(foreign.send_string(body)), 403);
+    let other_port = ureq::post(&url).set("content-type", "application/json").set("origin", "http://127.0.0.1:1");
+    assert_eq!(status(other_port.send_string(body)), 403);
+    // DNS rebinding: a foreign name that resolves to 127.0.0.1.
+    assert_eq!(status(ureq::get(&format!("{}/api/experiments", s.url)).set("host", "evil.example").call()), 421);
+    let host = s.url.trim_start_matches("http://").to_owned();
+    let own = ureq::post(&url).set("content-type", "application/json").set("origin", &format!("http://{host}"));
+    assert_eq!(status(own.send_string(body)), 200, "the dashboard's own origin is welcome");
+    // The stream refuses a foreign origin.
+    let ws = s.url.replacen("http://", "ws://", 1) + &format!("/api/experiments/{id}/stream");
+    let mut req = tungstenite::client::IntoClientRequest::into_client_request(ws.as_str()).unwrap();
+    req.headers_mut().insert("origin", "http://evil.example".parse().unwrap());
+    assert!(tungstenite::connect(req).is_err(), "a foreign origin's WebSocket was accepted");
+    let log = s.get(&format!("/api/experiments/{id}/events"));
+    assert_eq!(log.as_array().unwrap().len(), 1, "only the same-origin request landed: {log}");
+}
+
+#[test]
+fn with_a_non_loopback_bind_reading_run_data_needs_the_token() {
+    let tmp = TempDir::new("server-bind-all");
+    let s = Server::start(&tmp.join("runs"), &["--no-default", "--bind", "0.0.0.0", "--token", "t0k"]);
+    assert_eq!(s.call("GET", "/api/health", None, None).0, 200, "health is open");
+    let (status, v) = s.call("GET", "/api/experiments", None, None);
+    assert_eq!((status, v["field"].as_str()), (401, Some("authorization")));
+    assert_eq!(s.call("GET", "/api/experiments", None, Some("t0k")).0, 200);
+    assert_eq!(s.call("GET", "/api/experiments?token=t0k", None, None).0, 200, "a link can carry the token");
+}
+
+/// The checkpoint of a folder, as JSON.
+fn checkpoint(dir: &Path) -> Option<Value> {
+    std::fs::read(dir.join("checkpoint.json")).ok().and_then(|b| serde_json::from_slice(&b).ok())
+}
+
+#[test]
+fn an_acknowledged_intervention_survives_a_crash_right_after_it_and_so_does_the_speed() {
+    let tmp = TempDir::new("server-ack");
+    let runs = tmp.join("runs");
+    let s = Server::start(&runs, &["--no-default"]);
+    let id = s.create("arm7-sagg-riac", 3, json!({"steps": 30_000, "evaluation.every": 10_000}), Some(3000.0), false);
+    s.wait_for(&id, "a checkpoint", |_| checkpoint(&runs.join(&id)).is_some());
+    // Acknowledged, then killed before the next periodic checkpoint.
+    let landed = s.send("POST", &format!("/api/experiments/{id}/goals"), json!({"goals": [[21.5, 3.25]]}));
+    s.crash();
+    let c = checkpoint(&runs.join(&id)).unwrap();
+    assert!(c["round"].as_u64().unwrap() <= landed["round"].as_u64().unwrap(), "{c} vs {landed}");
+
+    let s = Server::start(&runs, &["--no-default"]);
+    assert_eq!(s.experiment(&id)["speed"], 3000.0, "the speed cap is shown before the resume");
+    s.send("POST", &format!("/api/experiments/{id}/resume"), json!(null));
+    let e = s.wait_for(&id, "the resumed run to pass the goal", |e| e["status"] == "running" && e["rounds"].as_u64() > landed["round"].as_u64());
+    assert_eq!(e["speed"], 3000.0, "the speed cap is restored");
+    s.send("POST", &format!("/api/experiments/{id}/pause"), json!(null));
+    let rows = goals_after(&runs.join(&id), 0);
+    let round = landed["round"].as_u64().unwrap() as usize;
+    assert_eq!((rows[round].0.as_str(), rows[round].1, rows[round].2), ("social", 21.5, 3.25), "the goal is attempted at its round");
+    let log = s.get(&format!("/api/experiments/{id}/events"));
+    let actions: Vec<&str> = log.as_array().unwrap().iter().map(|x| x["action"].as_str().unwrap()).collect();
+    assert_eq!(actions, ["goals", "pause"], "a resume after a restart is not an intervention");
+}
+
+#[test]
+fn a_crash_during_a_resume_loses_nothing() {
+    let tmp = TempDir::new("server-crash-resume");
+    let runs = tmp.join("runs");
+    let s = Server::start(&runs, &["--no-default"]);
+    let id = s.create("arm7-sagg-riac", 4, json!({"steps": 60_000, "evaluation.every": 20_000}), None, true);
+    s.send("POST", &format!("/api/experiments/{id}/step"), json!({"rounds": 10}));
+    s.wait_for(&id, "10 rounds", |e| e["status"] == "paused" && e["rounds"] == 10);
+    s.send("POST", &format!("/api/experiments/{id}/goals"), json!({"goals": [[40, -5]]}));
+    s.send("POST", &format!("/api/experiments/{id}/resume"), json!(null));
+    s.wait_for(&id, "a checkpoint past 20 000 steps", |_| {
+        checkpoint(&runs.join(&id)).is_some_and(|c| c["step"].as_u64().unwrap() > 20_000)
+    });
+    s.crash();
+    let (log, check) = (read(&runs.join(&id).join("interventions.jsonl")), checkpoint(&runs.join(&id)).unwrap());
+    for _ in 0..3 {
+        let s = Server::start(&runs, &["--no-default"]);
+        s.send("POST", &format!("/api/experiments/{id}/resume"), json!(null));
+        std::thread::sleep(Duration::from_millis(150));
+        s.crash();
+        let now = read(&runs.join(&id).join("interventions.jsonl"));
+        assert!(now.starts_with(&log), "the log was rewritten by a resume");
+        let c = checkpoint(&runs.join(&id)).expect("checkpoint.json survives a crash during a resume");
+        assert!(c["round"].as_u64() >= check["round"].as_u64(), "{c} went back from {check}");
+    }
+    let s = Server::start(&runs, &["--no-default"]);
+    s.send("POST", &format!("/api/experiments/{id}/resume"), json!(null));
+    let e = s.wait_for(&id, "the run to finish", |e| e["status"] == "finished");
+    assert_eq!(e["step"], 60_000);
+    s.terminate();
+    let replay = tmp.join("replay");
+    ok(&tmp.0, &["replay", runs.join(&id).to_str().unwrap(), "--out", replay.to_str().unwrap()]);
+    assert_same_run_files(&runs.join(&id), &replay, "the run resumed through crashes differs from its replay");
+}
+
+#[test]
+fn a_second_server_on_the_same_runs_folder_is_refused_naming_the_first() {
+    let tmp = TempDir::new("server-lock");
+    let runs = tmp.join("runs");
+    let first = Server::start(&runs, &["--no-default"]);
+    let out = Command::new(babble_bin())
+        .args(["serve", "--port", "0", "--no-default", "--runs"])
+        .arg(&runs)
+        .env("BABBLE_ASSETS", assets())
+        .output()
+        .unwrap();
+    assert!(!out.status.success(), "a second server started");
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("in use") && err.contains(&first.child.id().to_string()), "{err}");
+    first.terminate();
+    let again = Server::start(&runs, &["--no-default"]);
+    assert_eq!(again.get("/api/health")["status"], "ok", "the folder is free once the first is gone");
+}
+
+#[test]
+fn an_idle_experiment_writes_nothing_and_a_failed_one_can_be_resumed() {
+    let tmp = TempDir::new("server-idle-failed");
+    let runs = tmp.join("runs");
+    let s = Server::start(&runs, &["--no-default"]);
+    let id = s.create("arm7-sagg-riac", 2, long(), None, true);
+    s.send("POST", &format!("/api/experiments/{id}/step"), json!({"rounds": 5}));
+    s.wait_for(&id, "5 rounds", |e| e["status"] == "paused" && e["rounds"] == 5);
+    let dir = runs.join(&id);
+    let stamp = |f: &str| std::fs::metadata(dir.join(f)).and_then(|m| m.modified()).ok();
+    // The pause at the end of the steps is saved just after it is shown.
+    s.wait_for(&id, "the pause's checkpoint", |_| checkpoint(&dir).is_some_and(|c| c["round"] == 5));
+    std::thread::sleep(Duration::from_millis(300));
+    let before = (stamp("checkpoint.json"), stamp("goals.csv"));
+    std::thread::sleep(Duration::from_millis(4500));
+    assert_eq!((stamp("checkpoint.json"), stamp("goals.csv")), before, "a paused experiment wrote to its folder");
+    // Repeated pauses change nothing, so they are not logged either.
+    for _ in 0..3 {
+        assert_eq!(s.send("POST", &format!("/api/experiments/{id}/pause"), json!(null))["status"], "paused");
+    }
+    assert!(s.get(&format!("/api/experiments/{id}/events")).as_array().unwrap().iter().all(|x| x["action"] != "pause"));
+
+    // A full disk: the next checkpoint is written into /dev/full, and fails.
+    let tmp_checkpoint = dir.join("checkpoint.tmp");
+    std::os::unix::fs::symlink("/dev/full", &tmp_checkpoint).unwrap();
+    s.send("POST", &format!("/api/experiments/{id}/step"), json!({"rounds": 40}));
+    let e = s.wait_for(&id, "the failure", |e| e["status"] == "failed");
+    assert!(e["error"].as_str().unwrap().contains("No space left"), "{e}");
+    // Once the disk has room again, it resumes from its folder.
+    std::fs::remove_file(&tmp_checkpoint).unwrap();
+    s.send("POST", &format!("/api/experiments/{id}/resume"), json!(null));
+    s.wait_for(&id, "running again", |e| e["status"] == "running" && e["rounds"].as_u64().unwrap() > 5);
+}
+
+#[test]
+fn a_restart_goes_on_with_the_default_experiment_instead_of_adding_one() {
+    let tmp = TempDir::new("server-default");
+    let runs = tmp.join("runs");
+    let s = Server::start(&runs, &["--preset", "arm7-sagg-riac"]);
+    s.wait_for("arm7-sagg-riac-s1", "a checkpoint", |_| checkpoint(&runs.join("arm7-sagg-riac-s1")).is_some());
+    s.terminate();
+    let s = Server::start(&runs, &["--preset", "arm7-sagg-riac"]);
+    let ids: Vec<String> = s.get("/api/experiments").as_array().unwrap().iter().map(|e| e["id"].as_str().unwrap().to_owned()).collect();
+    assert_eq!(ids, ["arm7-sagg-riac-s1"]);
+    s.wait_for("arm7-sagg-riac-s1", "it to run again", |e| e["status"] == "running");
+}
+
+#[test]
+fn a_viewer_that_stops_reading_is_dropped_within_seconds() {
+    let tmp = TempDir::new("server-silent");
+    let s = Server::start(&tmp.join("runs"), &["--no-default"]);
+    let id = s.create("arm7-sagg-riac", 1, long(), Some(20_000.0), false);
+    let ws = s.url.replacen("http://", "ws://", 1) + &format!("/api/experiments/{id}/stream");
+    let (mut silent, _) = tungstenite::connect(ws.as_str()).unwrap();
+    std::thread::sleep(Duration::from_secs(13));
+    // What it was sent before it was dropped is still buffered; then the stream ends.
+    let t0 = Instant::now();
+    while silent.read().is_ok() {
+        assert!(t0.elapsed() < Duration::from_secs(5), "still connected 13 s after it stopped reading");
+    }
+}
+
+/// Every intervention in `log` (a JSON array) that matches `acked`
+/// (round, action and the rest of the entry).
+fn logged(log: &[Value], acked: &Value) -> bool {
+    log.iter().any(|x| x == acked)
+}
+
+/// Reads `interventions.jsonl` as the server wrote it.
+fn log_lines(dir: &Path) -> Vec<Value> {
+    let text = std::fs::read_to_string(dir.join("interventions.jsonl")).unwrap_or_default();
+    text.lines().filter_map(|l| serde_json::from_str(l).ok()).collect()
+}
+
+/// kill -9 at moments spread over rounds, evaluations, checkpoints and
+/// resumes: every acknowledged intervention is in the log afterwards, and
+/// the run, resumed to its end, is its own replay.
+#[test]
+fn kill_9_at_any_moment_loses_nothing_acknowledged() {
+    let tmp = TempDir::new("server-kill-9");
+    let runs = tmp.join("runs");
+    // A small linear congruential generator: the moments are random but the same on every run of the test.
+    let mut seed = 0x2545_f491_4f6c_dd1du64;
+    let mut next = move |n: u64| {
+        seed = seed.wrapping_mul(6_364_136_223_846_793_005).wrapping_add(1_442_695_040_888_963_407);
+        (seed >> 33) % n
+    };
+    let mut acked: Vec<Value> = Vec::new();
+    let mut id = String::new();
+    let mut had: Option<Value> = None;
+    for round in 0..6 {
+        let s = Server::start(&runs, &["--no-default"]);
+        if round == 0 {
+            id = s.create("arm7-sagg-riac", 6, json!({"steps": 80_000, "evaluation.every": 4_000}), None, false);
+        } else {
+            s.send("POST", &format!("/api/experiments/{id}/resume"), json!(null));
+        }
+        for _ in 0..1 + next(3) {
+            std::thread::sleep(Duration::from_millis(next(900)));
+            let (path, body) = match next(4) {
+                0 => ("goals", json!({"goals": [[next(50) as f64, next(40) as f64 - 20.0]]})),
+                1 => ("params", json!({"p1": 0.6, "p2": 0.3, "p3": 0.1})),
+                2 => ("pause", json!(null)),
+                _ => ("resume", json!(null)),
+            };
+            let method = if path == "params" { "PATCH" } else { "POST" };
+            let (status, v) = s.call(method, &format!("/api/experiments/{id}/{path}"), Some(&body.to_string()), None);
+            if status == 200 && path != "params" {
+                // The acknowledged entry, as the log must hold it.
+                let log = s.get(&format!("/api/experiments/{id}/events"));
+                let last = log.as_array().unwrap().last().cloned();
+                if let Some(x) = last.filter(|x| x["round"] == v["round"] && x["action"] == path) {
+                    acked.push(x);
+                }
+            }
+        }
+        std::thread::sleep(Duration::from_millis(next(1500)));
+        s.crash();
+        let log = log_lines(&runs.join(&id));
+        for a in &acked {
+            assert!(logged(&log, a), "acknowledged {a} is not in the log after kill -9 number {}", round + 1);
+        }
+        let now = checkpoint(&runs.join(&id));
+        if let Some(c) = &had {
+            let now = now.as_ref().expect("checkpoint.json lost");
+            assert!(now["round"].as_u64() >= c["round"].as_u64(), "the checkpoint went back from {c} to {now}");
+        }
+        had = now.or(had);
+    }
+    let s = Server::start(&runs, &["--no-default"]);
+    s.send("POST", &format!("/api/experiments/{id}/resume"), json!(null));
+    let e = s.wait_for(&id, "a running experiment", |e| e["status"] != "resuming");
+    if e["status"] == "paused" {
+        s.send("POST", &format!("/api/experiments/{id}/resume"), json!(null));
+    }
+    s.wait_for(&id, "the run to finish", |e| e["status"] == "finished");
+    s.terminate();
+    let replay = tmp.join("replay");
+    ok(&tmp.0, &["replay", runs.join(&id).to_str().unwrap(), "--out", replay.to_str().unwrap()]);
+    assert_same_run_files(&runs.join(&id), &replay, "the run resumed through kill -9s differs from its replay");
+}
+
+/// A property-based fuzz of every route, bounded in time: random methods,
+/// ids and bodies (well-formed or not, with huge, tiny, negative and
+/// non-finite numbers). No answer is a 5xx, the experiment keeps going, and
+/// its folder stays readable.
+#[test]
+fn a_fuzz_of_every_route_gets_no_5xx_and_the_experiment_keeps_going() {
+    use proptest::prelude::*;
+    use proptest::test_runner::{Config, TestCaseError, TestRunner};
+
+    let tmp = TempDir::new("server-fuzz");
+    let runs = tmp.join("runs");
+    let s = Server::start(&runs, &["--no-default", "--max-experiments", "3"]);
+    let id = s.create("arm7-sagg-riac", 1, long(), Some(5_000.0), false);
+    let numbers = prop_oneof![
+        Just(json!(0)),
+        Just(json!(-1)),
+        Just(json!(1)),
+        Just(json!(0.5)),
+        Just(json!(1e308)),
+        Just(json!(-1e308)),
+        Just(json!(1e-300)),
+        Just(json!(35_184_372_088_832u64)),
+        Just(json!(u64::MAX)),
+        Just(json!("NaN")),
+        Just(json!(null)),
+        Just(json!(true)),
+        Just(json!("x".repeat(300))),
+        (-200.0..200.0f64).prop_map(|v| json!(v)),
+    ];
+    let fields = prop_oneof![
+        Just("p1"),
+        Just("p2"),
+        Just("p3"),
+        Just("g_max"),
+        Just("zeta"),
+        Just("candidate_cuts"),
+        Just("mean_weight"),
+        Just("steps_per_s"),
+        Just("rounds"),
+        Just("goals"),
+        Just("preset"),
+        Just("seed"),
+        Just("speed"),
+        Just("paused"),
+        Just("overrides"),
+    ];
+    let value = prop_oneof![
+        numbers.clone(),
+        proptest::collection::vec(proptest::collection::vec(numbers.clone(), 0..4), 0..4).prop_map(|g| json!(g)),
+        Just(json!("arm7-sagg-riac")),
+        Just(json!("../../etc/passwd")),
+        Just(json!({"steps": 2000, "evaluation.test_goals": "/dev/zero"})),
+        Just(json!({"regions.zeta": 35_184_372_088_832u64})),
+        Just(json!({"arm.dofs": 1_000_000})),
+    ];
+    let body = prop_oneof![
+        proptest::collection::btree_map(fields, value, 0..4).prop_map(|m| serde_json::to_string(&m).unwrap()),
+        Just(String::new()),
+        Just("{\"p1\": 0.5,".to_owned()),
+        "[ -~]{0,40}",
+    ];
+    let routes = prop_oneof![
+        Just(("POST", "pause")),
+        Just(("POST", "resume")),
+        Just(("POST", "step")),
+        Just(("POST", "speed")),
+        Just(("PATCH", "params")),
+        Just(("POST", "goals")),
+        Just(("GET", "events")),
+        Just(("GET", "files")),
+        Just(("GET", "files/goals.csv")),
+        Just(("GET", "files/..%2Fconfig.toml")),
+        Just(("GET", "gait")),
+        Just(("GET", "")),
+        Just(("PUT", "pause")),
+        Just(("POST", "experiments")),
+        Just(("DELETE", "nope")),
+    ];
+    let ids = prop_oneof![Just(id.clone()), Just("nope".to_owned()), Just("..".to_owned()), Just("%00".to_owned())];
+    let t0 = Instant::now();
+    let budget = Duration::from_secs(45);
+    let mut runner = TestRunner::new(Config { cases: 2000, failure_persistence: None, ..Config::default() });
+    let sent = std::sync::atomic::AtomicU32::new(0);
+    let result = runner.run(&(routes, ids, body), |((method, route), target, body)| {
+        if t0.elapsed() > budget {
+            return Ok(());
+        }
+        sent.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+        let path = match route {
+            "experiments" => "/api/experiments".to_owned(),
+            "nope" => format!("/api/experiments/{target}-gone"),
+            "" => format!("/api/experiments/{target}"),
+            r => format!("/api/experiments/{target}/{r}"),
+        };
+        let (status, v) = s.call(method, &path, (!body.is_empty() || method != "GET").then_some(body.as_str()), None);
+        if status >= 500 {
+            return Err(TestCaseError::fail(format!("{method} {path} {body:?}: {status} {v}")));
+        }
+        Ok(())
+    });
+    result.unwrap();
+    let sent = sent.into_inner();
+    assert!(sent > 100, "only {sent} requests in the time budget");
+    // Whatever the fuzz left it in, the experiment can still be steered and goes on.
+    let e = s.experiment(&id);
+    assert!(e["status"] == "running" || e["status"] == "paused", "{e}");
+    s.send("POST", &format!("/api/experiments/{id}/speed"), json!({"steps_per_s": null}));
+    s.send("POST", &format!("/api/experiments/{id}/resume"), json!(null));
+    let before = s.experiment(&id)["step"].as_u64().unwrap();
+    s.wait_for(&id, "progress after the fuzz", |e| e["step"].as_u64().unwrap() > before);
+    let dir = runs.join(&id);
+    read_csv(&dir.join("goals.csv"));
+    read_csv(&dir.join("evaluation.csv"));
+    assert_eq!(log_lines(&dir).len(), read_str(&dir.join("interventions.jsonl")).lines().count(), "every log line is JSON");
+}

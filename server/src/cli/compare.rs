@@ -17,7 +17,7 @@ use super::run::{execute, progress_bar};
 use crate::assets;
 use crate::report::plots::{self, CurvePanel, HistogramWindow, Series};
 use crate::report::stats::{mean_sd, one_way_anova, welch_t_test};
-use crate::run_folder::{self, RegionsFile, Summary};
+use crate::run_folder::{RegionsFile, RunFolder, Summary};
 
 #[derive(Debug, Clone, Args)]
 pub struct CompareArgs {
@@ -59,6 +59,9 @@ pub struct CompareArgs {
     /// or extended comparison picks up where it stopped); rerun the others.
     #[arg(long, conflicts_with = "force")]
     pub resume: bool,
+    /// Write no Rerun recording (`recording.rrd`) in the run folders.
+    #[arg(long)]
+    pub no_recording: bool,
     /// No progress bar, and the table goes only to compare.md.
     #[arg(long, short)]
     pub quiet: bool,
@@ -111,7 +114,7 @@ pub fn main(args: CompareArgs) -> Result<()> {
                 let dir = args.out.join("runs").join(format!("{preset}-s{seed}"));
                 let finished = args.resume.then(|| finished_run(&dir, &config)).flatten();
                 if finished.is_none() {
-                    run_folder::prepare(&dir, args.force || args.resume)?;
+                    RunFolder::new(&dir).prepare(args.force || args.resume)?;
                 }
                 cells.push(Cell { strategy: strategy.clone(), dofs, seed, dir });
                 configs.push((config, goals, finished));
@@ -133,7 +136,7 @@ pub fn main(args: CompareArgs) -> Result<()> {
                     return Ok(Outcome { summary, curve: read_curve(&cell.dir)? });
                 }
                 let mut seen = 0;
-                let summary = execute(config, goals, &cell.dir, |s| {
+                let summary = execute(config, goals, &RunFolder::new(&cell.dir), !args.no_recording, |s| {
                     bar.set_position(done.fetch_add(s - seen, Ordering::Relaxed) + s - seen);
                     seen = s;
                 })?;

@@ -2,14 +2,15 @@
 
 use std::path::PathBuf;
 
-use anyhow::{Context, Result};
-use babble_engine::Run;
+use anyhow::Result;
 use clap::Args;
 
 use super::CommonArgs;
 use crate::assets;
-use crate::intervention::{self, End, LogWriter};
-use crate::run_folder::{self, RunWriter};
+use crate::intervention::{self, End};
+use crate::recording::Sinks;
+use crate::run_folder::{RunFolder, file};
+use crate::session::{Options, Session};
 
 #[derive(Debug, Clone, Args)]
 pub struct ReplayArgs {
@@ -21,45 +22,39 @@ pub struct ReplayArgs {
     /// Replace an earlier run in the output folder.
     #[arg(long)]
     pub force: bool,
+    /// Write no Rerun recording (`recording.rrd`).
+    #[arg(long)]
+    pub no_recording: bool,
     #[command(flatten)]
     pub common: CommonArgs,
 }
 
 pub fn main(args: ReplayArgs) -> Result<()> {
     let assets = assets::locate(args.common.assets.as_deref())?;
-    let config_path = args.run.join("config.toml");
-    let text = std::fs::read_to_string(&config_path).with_context(|| format!("reading {}", config_path.display()))?;
-    let config = assets::to_config(text.parse().with_context(|| format!("parsing {}", config_path.display()))?)
-        .with_context(|| format!("{}", config_path.display()))?;
-    let log = intervention::read(&args.run.join(intervention::FILE))?;
+    let source = RunFolder::new(&args.run);
+    let config = source.read_config()?;
+    let log = intervention::read(&source.path(file::INTERVENTIONS))?;
     let goals = assets::test_goals(&assets, &config.evaluation.test_goals)?;
     let out = args.out.clone().unwrap_or_else(|| {
         let mut name = args.run.file_name().unwrap_or_default().to_os_string();
         name.push("-replay");
         args.run.with_file_name(name)
     });
-    run_folder::prepare(&out, args.force)?;
+    let folder = RunFolder::new(&out);
+    folder.prepare(args.force)?;
     let bar = super::run::progress_bar(config.steps);
-    let mut writer = RunWriter::create(&out, &config)?;
-    let mut log_out = LogWriter::create(&out.join(intervention::FILE))?;
-    let mut run = Run::new(config, goals)?;
+    let id = out.file_name().map_or_else(|| config.name.clone(), |n| n.to_string_lossy().into_owned());
+    let options = Options { id, recording: (!args.no_recording).then(Sinks::default) };
+    let mut session = Session::create(folder, config, goals, &options)?;
     let mut n = 0u64;
-    let end = intervention::drive(
-        &mut run,
-        &log,
-        None,
-        &mut log_out,
-        |run, events| {
-            n += 1;
-            if n.is_multiple_of(64) {
-                bar.set_position(run.steps());
-            }
-            events.iter().try_for_each(|e| writer.record(e))
-        },
-        |_| Ok(()),
-    )?;
+    let end = session.replay(&log, None, true, |run| {
+        n += 1;
+        if n.is_multiple_of(64) {
+            bar.set_position(run.steps());
+        }
+    })?;
     bar.finish_and_clear();
-    let summary = writer.finish(&run)?;
+    let summary = session.finish()?;
     let how = match end {
         End::Stopped => "stopped where the log stopped it",
         _ => "finished",

@@ -1,16 +1,18 @@
 //! `babble run`: one experiment into a run folder.
 
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::time::{Duration, Instant};
 
 use anyhow::Result;
-use babble_engine::{Config, Run};
+use babble_engine::Config;
 use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
 
 use super::CommonArgs;
 use crate::assets;
-use crate::run_folder::{self, RunWriter, Summary};
+use crate::recording::Sinks;
+use crate::run_folder::{RunFolder, Summary};
+use crate::session::{Options, Session};
 
 #[derive(Debug, Clone, Args)]
 pub struct RunArgs {
@@ -34,6 +36,9 @@ pub struct RunArgs {
     /// Replace an earlier run in the same folder.
     #[arg(long)]
     pub force: bool,
+    /// Write no Rerun recording (`recording.rrd`).
+    #[arg(long)]
+    pub no_recording: bool,
     /// No progress bar and no closing line.
     #[arg(long, short)]
     pub quiet: bool,
@@ -51,10 +56,11 @@ pub fn main(args: RunArgs) -> Result<()> {
     let config = assets::load_config(&assets, &args.preset, &overrides)?;
     let goals = assets::test_goals(&assets, &config.evaluation.test_goals)?;
     let out = args.out.clone().unwrap_or_else(|| PathBuf::from(format!("runs/{}-s{}", args.preset, config.seed)));
-    run_folder::prepare(&out, args.force)?;
+    let folder = RunFolder::new(&out);
+    folder.prepare(args.force)?;
     let bar = if args.quiet { ProgressBar::hidden() } else { progress_bar(config.steps) };
     let started = Instant::now();
-    let summary = execute(config, goals, &out, |steps| bar.set_position(steps))?;
+    let summary = execute(config, goals, &folder, !args.no_recording, |steps| bar.set_position(steps))?;
     bar.finish_and_clear();
     if args.quiet {
         return Ok(());
@@ -72,28 +78,27 @@ pub fn main(args: RunArgs) -> Result<()> {
     Ok(())
 }
 
-/// Runs `config` to the end into the (prepared) folder `out`, calling
-/// `progress` with the step count now and then.
-pub fn execute(config: Config, goals: Vec<Vec<f64>>, out: &Path, mut progress: impl FnMut(u64)) -> Result<Summary> {
-    let mut writer = RunWriter::create(out, &config)?;
-    let mut run = Run::new(config, goals)?;
+/// Runs `config` to the end into the (prepared) `folder`, with its Rerun
+/// recording if `recording`, calling `progress` with the step count now and then.
+pub fn execute(
+    config: Config,
+    goals: Vec<Vec<f64>>,
+    folder: &RunFolder,
+    recording: bool,
+    mut progress: impl FnMut(u64),
+) -> Result<Summary> {
+    let id = folder.dir().file_name().map_or_else(|| config.name.clone(), |n| n.to_string_lossy().into_owned());
+    let options = Options { id, recording: recording.then(Sinks::default) };
+    let mut session = Session::create(folder.clone(), config, goals, &options)?;
     let mut last = Instant::now();
-    while let Some(event) = run.next() {
-        writer.record(&event)?;
+    while session.round()? {
         if last.elapsed() > Duration::from_millis(100) {
-            progress(run.steps());
+            progress(session.run().steps());
             last = Instant::now();
         }
     }
-    progress(run.steps());
-    let summary = writer.finish(&run)?;
-    if let Some(m) = &summary.maturation {
-        // The data files are complete; a missing font only costs the figures.
-        if let Err(e) = crate::report::maturation::figures(out, m, &summary.name) {
-            eprintln!("warning: maturation figures of {} not drawn: {e:#}", out.display());
-        }
-    }
-    Ok(summary)
+    progress(session.run().steps());
+    session.finish()
 }
 
 pub(crate) fn progress_bar(len: u64) -> ProgressBar {

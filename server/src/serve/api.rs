@@ -20,22 +20,10 @@ use super::live::{Progress, Status};
 use super::state::{AppState, CreateRequest, check_speed};
 use crate::assets;
 use crate::intervention::{Action, Intervention};
+use crate::run_folder::{self, RunFolder};
 
 /// Most goals one `POST …/goals` may carry.
 pub const MAX_GOALS: usize = 100;
-
-/// Files of a run folder that can be downloaded.
-pub const DOWNLOADS: [&str; 9] = [
-    "config.toml",
-    "goals.csv",
-    "evaluation.csv",
-    "regions.json",
-    "summary.json",
-    "interventions.jsonl",
-    "checkpoint.json",
-    "recording.rrd",
-    "maturation.csv",
-];
 
 #[derive(Serialize, ToSchema)]
 pub struct Health {
@@ -179,7 +167,7 @@ pub async fn list(AxState(state): AxState<AppState>) -> Json<Vec<ExperimentInfo>
 pub async fn get(AxState(state): AxState<AppState>, Path(id): Path<String>) -> Result<Json<ExperimentDetail>, ApiError> {
     let e = state.get(&id)?;
     let summary = lock(&e.summary).as_ref().map(serde_json::to_value).transpose().map_err(ApiError::internal)?;
-    let files = DOWNLOADS.iter().filter(|f| e.dir.join(f).is_file()).map(|f| f.to_string()).collect();
+    let files = RunFolder::new(&e.dir).existing().into_iter().map(str::to_owned).collect();
     Ok(Json(ExperimentDetail {
         info: info(&e),
         config: serde_json::to_value(&e.config).map_err(ApiError::internal)?,
@@ -207,13 +195,13 @@ pub async fn pause(AxState(state): AxState<AppState>, Path(id): Path<String>) ->
     act(&state, &id, Action::Pause).await
 }
 
-/// Resumes a paused experiment, or continues an interrupted one (found on disk
-/// after a restart) by replaying it to its checkpoint first.
+/// Resumes a paused experiment, or continues an unfinished one (found on disk
+/// after a restart, or failed) from its folder.
 #[utoipa::path(post, path = "/api/experiments/{id}/resume", params(("id" = String, Path)),
     responses((status = 200, body = Landed), (status = 404, body = ErrorBody), (status = 409, body = ErrorBody)))]
 pub async fn resume(AxState(state): AxState<AppState>, Path(id): Path<String>) -> Result<Json<Landed>, ApiError> {
     let e = state.get(&id)?;
-    if e.status() == Status::Interrupted {
+    if matches!(e.status(), Status::Interrupted | Status::Failed) {
         let s = Arc::clone(&state);
         let e2 = Arc::clone(&e);
         tokio::task::spawn_blocking(move || s.resume_interrupted(&e2)).await.map_err(ApiError::internal)??;
@@ -423,7 +411,7 @@ pub async fn gait(AxState(state): AxState<AppState>, Path(id): Path<String>) -> 
     responses((status = 200, body = [String]), (status = 404, body = ErrorBody)))]
 pub async fn files(AxState(state): AxState<AppState>, Path(id): Path<String>) -> Result<Json<Vec<String>>, ApiError> {
     let e = state.get(&id)?;
-    Ok(Json(DOWNLOADS.iter().filter(|f| e.dir.join(f).is_file()).map(|f| f.to_string()).collect()))
+    Ok(Json(RunFolder::new(&e.dir).existing().into_iter().map(str::to_owned).collect()))
 }
 
 /// Downloads one file of the run folder (CSV rows are flushed every 2 s while it runs).
@@ -434,8 +422,8 @@ pub async fn file(
     Path((id, name)): Path<(String, String)>,
 ) -> Result<Response, ApiError> {
     let e = state.get(&id)?;
-    let Some(name) = DOWNLOADS.iter().find(|f| **f == name) else {
-        return Err(ApiError::not_found(format!("`{name}` is not a run-folder file (known: {})", DOWNLOADS.join(", "))));
+    let Some(name) = run_folder::ALL.iter().find(|f| **f == name) else {
+        return Err(ApiError::not_found(format!("`{name}` is not a run-folder file (known: {})", run_folder::ALL.join(", "))));
     };
     let bytes = tokio::fs::read(e.dir.join(name))
         .await
@@ -445,6 +433,8 @@ pub async fn file(
         Some("json") => "application/json",
         Some("jsonl") => "application/x-ndjson",
         Some("toml") => "application/toml",
+        Some("png") => "image/png",
+        Some("svg") => "image/svg+xml",
         _ => "application/octet-stream",
     };
     Ok((

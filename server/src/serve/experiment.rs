@@ -1,47 +1,43 @@
 //! One hosted experiment: a run on its own thread, steered through a channel,
 //! seen through a shared [`Live`].
 //!
-//! The thread owns the [`Run`] and its folder. Between two rounds it takes the
-//! requests waiting in its channel, lands each at that round (and logs it),
-//! then runs the next round unless paused or ahead of its pace. It never
-//! waits on a viewer: it only appends to the journal, under a lock it holds
-//! for microseconds.
+//! The thread owns the experiment's [`Session`] (its run, folder, log and
+//! recording) and adds only what hosting needs: pacing, the channel requests
+//! arrive by, and the live journal. Between two rounds it takes the requests
+//! waiting in its channel, lands each through the session, then runs the
+//! next round unless paused or ahead of its pace. It never waits on a
+//! viewer: it only appends to the journal, under a lock it holds for
+//! microseconds. A panic in the thread marks the experiment failed, with the
+//! message, and a failed experiment can be resumed from its folder.
 
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::sync::mpsc::{self, Receiver, RecvTimeoutError, Sender, TryRecvError};
 use std::sync::{Arc, Mutex, MutexGuard};
 use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
 
 use anyhow::{Context, Result};
+use babble_engine::run::Work;
 use babble_engine::space::Bounds;
 use babble_engine::{Config, Event, Run};
-use serde::{Deserialize, Serialize};
+use serde::Serialize;
 use tokio::sync::oneshot;
 use utoipa::ToSchema;
 
 use super::error::ApiError;
 use super::live::{Leaf, Live, Progress, Status};
-use crate::intervention::{self, Action, End, Intervention, LogWriter};
-use crate::recording::Recorder;
-use crate::run_folder::{RunWriter, Summary};
+use crate::intervention::{Action, End, Intervention};
+use crate::run_folder::{RunFolder, Summary};
+use crate::session::{LandError, Options, Session, Sink};
 
-/// How often the thread writes `checkpoint.json` (and flushes its CSVs) while running.
+/// How often the thread writes `checkpoint.json` (and flushes its files) while running.
 const CHECKPOINT_EVERY: Duration = Duration::from_secs(2);
+/// How often it writes `snapshot.bin` while running (also at each pause and
+/// at shutdown): a resume after a crash replays at most this much.
+const SNAPSHOT_EVERY: Duration = Duration::from_secs(30);
 /// How often the leaves (with their interest) and the posture are refreshed for viewers.
 const VIEW_EVERY: Duration = Duration::from_millis(50);
 const LEAVES_EVERY: Duration = Duration::from_millis(250);
-
-/// `checkpoint.json`: where an unfinished run had got to. With config.toml and
-/// the intervention log it is enough to continue the run after a restart.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-pub struct Checkpoint {
-    pub round: u64,
-    pub step: u64,
-    pub paused: bool,
-}
-
-pub const CHECKPOINT: &str = "checkpoint.json";
 
 /// Where a request landed.
 #[derive(Clone, Debug, PartialEq, Serialize, ToSchema)]
@@ -86,15 +82,11 @@ pub fn lock<T>(m: &Mutex<T>) -> MutexGuard<'_, T> {
 }
 
 /// What a new thread starts from.
-pub struct Start {
-    pub run: Run,
-    pub writer: RunWriter,
-    pub log: LogWriter,
-    pub recorder: Recorder,
-    /// For a resumed run: the old log and the checkpoint to fast-forward to.
-    pub replay: Option<(Vec<Intervention>, Checkpoint)>,
-    pub paused: bool,
-    pub speed: Option<f64>,
+pub enum Start {
+    /// A new run.
+    New { session: Box<Session>, paused: bool, speed: Option<f64> },
+    /// An unfinished folder, continued by [`Session::resume`] on the thread.
+    Resume { goals: Vec<Vec<f64>>, options: Options },
 }
 
 impl Experiment {
@@ -128,24 +120,23 @@ impl Experiment {
     pub fn spawn(self: &Arc<Self>, start: Start) -> Result<()> {
         let (tx, rx) = mpsc::channel();
         let exp = Arc::clone(self);
-        let status = if start.replay.is_some() {
-            Status::Resuming
-        } else if start.paused {
-            Status::Paused
-        } else {
-            Status::Running
-        };
         {
             let mut live = lock(&self.live);
-            live.progress.status = status;
-            live.progress.speed = start.speed;
-            live.progress.modes = start.run.strategy().modes();
-            live.progress.regions = start.run.strategy().regions().map(|t| t.params());
+            live.progress.error = None;
+            match &start {
+                Start::New { session, paused, speed } => {
+                    live.progress.status = if *paused { Status::Paused } else { Status::Running };
+                    live.progress.speed = *speed;
+                    live.progress.modes = session.run().strategy().modes();
+                    live.progress.regions = session.run().strategy().regions().map(|t| t.params());
+                }
+                Start::Resume { .. } => live.progress.status = Status::Resuming,
+            }
             live.version += 1;
         }
         let handle = std::thread::Builder::new()
             .name(format!("experiment {}", self.id))
-            .spawn(move || Worker::new(exp, start, rx).main())
+            .spawn(move || host(exp, start, rx))
             .context("starting the experiment's thread")?;
         *lock(&self.control) = Some(tx);
         *lock(&self.thread) = Some(handle);
@@ -199,14 +190,83 @@ impl Experiment {
     }
 }
 
+/// The experiment's thread: starts (or resumes) the session, steers it, and
+/// records how it ended — a panic included, as a failure with its message.
+fn host(exp: Arc<Experiment>, start: Start, rx: Receiver<Request>) {
+    let shared = Arc::clone(&exp);
+    let outcome = std::panic::catch_unwind(std::panic::AssertUnwindSafe(move || Worker::start(shared, start, rx)));
+    let outcome = match outcome {
+        Ok(o) => o,
+        Err(panic) => {
+            let why = panic
+                .downcast_ref::<String>()
+                .map(String::as_str)
+                .or_else(|| panic.downcast_ref::<&str>().copied())
+                .unwrap_or("unknown cause");
+            Err(anyhow::anyhow!("the experiment's thread panicked: {why}"))
+        }
+    };
+    let mut live = lock(&exp.live);
+    match outcome {
+        Ok(status) => live.progress.status = status,
+        Err(e) => {
+            live.progress.status = Status::Failed;
+            live.progress.error = Some(format!("{e:#}"));
+            eprintln!("babble: experiment {} failed: {e:#}", exp.id);
+        }
+    }
+    live.progress.stepping = None;
+    live.progress.evaluating = None;
+    live.progress.steps_per_s = 0.0;
+    live.version += 1;
+    let json = status_json(&live.progress);
+    live.push_json(json);
+    drop(live);
+    // Requests sent from now on fail at once rather than wait.
+    lock(&exp.control).take();
+}
+
+/// What viewers see of a session: its events in the journal, its
+/// interventions in the journal and the experiment's log.
+struct LiveView {
+    live: Arc<Mutex<Live>>,
+    log: Arc<Mutex<Vec<Intervention>>>,
+}
+
+impl Sink for LiveView {
+    fn round(&mut self, run: &Run, events: &[Event]) {
+        let mut live = lock(&self.live);
+        for e in events {
+            live.push_event(e);
+        }
+        live.progress.step = run.steps();
+        live.progress.rounds = run.rounds();
+        live.version += 1;
+    }
+
+    fn intervention(&mut self, _run: &Run, x: &Intervention) {
+        let mut entry = serde_json::to_value(x).expect("interventions serialise");
+        entry["type"] = "intervention".into();
+        lock(&self.live).push_json(entry.to_string());
+        lock(&self.log).push(x.clone());
+    }
+
+    fn restored(&mut self, folder: &RunFolder, landed: &[Intervention]) {
+        // What the snapshot saw is drawn from the files, as for a run found on disk.
+        let goal_tree = folder.read_config().is_ok_and(|c| c.strategy.is_goal_babbling());
+        let mut live = lock(&self.live);
+        live.reset();
+        if let Err(e) = super::history::load(folder.dir(), landed, goal_tree, &mut live) {
+            eprintln!("babble: {}: drawing only part of it: {e:#}", folder.dir().display());
+        }
+        *lock(&self.log) = landed.to_vec();
+    }
+}
+
 struct Worker {
     exp: Arc<Experiment>,
-    run: Run,
-    writer: Option<RunWriter>,
-    log: LogWriter,
-    recorder: Option<Recorder>,
+    session: Session,
     rx: Receiver<Request>,
-    replay: Option<(Vec<Intervention>, Checkpoint)>,
     paused: bool,
     stepping: Option<u64>,
     speed: Option<f64>,
@@ -214,108 +274,68 @@ struct Worker {
     pace: (Instant, u64),
     rate: (Instant, u64),
     checkpointed: Instant,
+    snapshotted: Instant,
     viewed: Instant,
     leaves_drawn: Instant,
-    events: Vec<Event>,
     stop: bool,
     shutdown: bool,
 }
 
-
 impl Worker {
-    fn new(exp: Arc<Experiment>, s: Start, rx: Receiver<Request>) -> Self {
+    /// Sets the session up (a resume replays to its checkpoint here) and runs
+    /// it to its end; returns the status it ends in.
+    fn start(exp: Arc<Experiment>, start: Start, rx: Receiver<Request>) -> Result<Status> {
+        let view = || Box::new(LiveView { live: Arc::clone(&exp.live), log: Arc::clone(&exp.log) });
+        let (session, paused, speed, over) = match start {
+            Start::New { mut session, paused, speed } => {
+                session.add_viewer(view());
+                (*session, paused, speed, None)
+            }
+            Start::Resume { goals, options } => {
+                let r = Session::resume(RunFolder::new(&exp.dir), goals, &options, vec![view()])?;
+                (r.session, r.paused, r.speed, r.end)
+            }
+        };
         let now = Instant::now();
-        let steps = s.run.steps();
-        Self {
+        let steps = session.run().steps();
+        let mut w = Self {
             exp,
-            run: s.run,
-            writer: Some(s.writer),
-            log: s.log,
-            recorder: Some(s.recorder),
+            session,
             rx,
-            replay: s.replay,
-            paused: s.paused,
+            paused,
             stepping: None,
-            speed: s.speed,
+            speed,
             pace: (now, steps),
             rate: (now, steps),
             checkpointed: now,
+            snapshotted: now,
             viewed: now - VIEW_EVERY,
             leaves_drawn: now - LEAVES_EVERY,
-            events: Vec::new(),
             stop: false,
             shutdown: false,
-        }
+        };
+        let status = match over {
+            Some(End::Stopped) => Status::Stopped,
+            Some(_) => Status::Finished,
+            None => w.steer()?,
+        };
+        w.end(status)
     }
 
-    fn main(mut self) {
-        let end = self.fast_forward().and_then(|over| match over {
-            Some(status) => Ok(status),
-            None => self.steer(),
-        });
-        let exp = Arc::clone(&self.exp);
-        let outcome = end.and_then(|status| {
-            if let Some(r) = self.recorder.take() {
-                r.finish()?;
-            }
-            if status.is_over() {
-                let summary = self.writer.take().expect("finished once").finish(&self.run)?;
-                let _ = std::fs::remove_file(exp.dir.join(CHECKPOINT));
-                *lock(&exp.summary) = Some(summary);
-            } else {
-                self.checkpoint()?;
-            }
-            Ok(status)
-        });
-        let mut live = lock(&exp.live);
-        match outcome {
-            Ok(status) => live.progress.status = status,
-            Err(e) => {
-                live.progress.status = Status::Failed;
-                live.progress.error = Some(format!("{e:#}"));
-            }
+    /// Finishes the folder of a run that is over, or checkpoints one that is not.
+    fn end(mut self, status: Status) -> Result<Status> {
+        {
+            let shared = Arc::clone(&self.exp.live);
+            let mut live = lock(&shared);
+            self.refresh(&mut live, true);
         }
-        self.refresh(&mut live, true);
-        let json = status_json(&live.progress);
-        live.push_json(json);
-        drop(live);
-        // Requests sent from now on fail at once rather than wait.
-        lock(&exp.control).take();
-    }
-
-    /// For a resumed run: replays config + log to the checkpoint, rewriting
-    /// the folder exactly as it was. Returns the status if the run ended there.
-    fn fast_forward(&mut self) -> Result<Option<Status>> {
-        let Some((log, at)) = self.replay.take() else { return Ok(None) };
-        let writer = self.writer.as_mut().expect("writer until finished");
-        // Both callbacks record; they never run at the same time.
-        let recorder = std::cell::RefCell::new(self.recorder.as_mut().expect("recorder until finished"));
-        let live = Arc::clone(&self.exp.live);
-        let end = intervention::drive(
-            &mut self.run,
-            &log,
-            Some(at.round),
-            &mut self.log,
-            |run, events| {
-                let mut l = lock(&live);
-                for e in events {
-                    writer.record(e)?;
-                    l.push_event(e);
-                }
-                drop(l);
-                recorder.borrow_mut().round(run, events)
-            },
-            |x| recorder.borrow().intervention(x),
-        )?;
-        let applied: Vec<Intervention> = log.into_iter().take_while(|x| x.round <= self.run.rounds()).collect();
-        *lock(&self.exp.log) = applied;
-        self.paused = at.paused;
-        self.pace = (Instant::now(), self.run.steps());
-        Ok(match end {
-            End::Reached => None,
-            End::Stopped => Some(Status::Stopped),
-            End::Finished => Some(Status::Finished),
-        })
+        if status.is_over() {
+            let summary = self.session.finish()?;
+            *lock(&self.exp.summary) = Some(summary);
+        } else {
+            self.snapshot()?;
+        }
+        Ok(status)
     }
 
     /// The live loop; returns the status the experiment ends in.
@@ -324,7 +344,10 @@ impl Worker {
             let shared = Arc::clone(&self.exp.live);
             let mut live = lock(&shared);
             live.progress.status = if self.paused { Status::Paused } else { Status::Running };
+            live.progress.speed = self.speed;
             self.refresh(&mut live, true);
+            let json = status_json(&live.progress);
+            live.push_json(json);
         }
         loop {
             self.take_requests()?;
@@ -338,29 +361,23 @@ impl Worker {
             if self.paused || self.ahead_of_pace().is_some() {
                 continue;
             }
-            self.events.clear();
-            if !self.run.round(&mut self.events) {
-                return Ok(Status::Finished);
+            match self.session.work()? {
+                Work::Finished => return Ok(Status::Finished),
+                Work::Evaluating { done, total } => {
+                    let mut live = lock(&self.exp.live);
+                    live.progress.evaluating = (done < total).then_some([done, total]);
+                    live.version += 1;
+                    continue;
+                }
+                Work::Round => {}
             }
-            let writer = self.writer.as_mut().expect("writer until finished");
-            for e in &self.events {
-                writer.record(e)?;
-            }
-            if let Some(r) = self.recorder.as_mut() {
-                r.round(&self.run, &self.events)?;
-            }
-            let shared = Arc::clone(&self.exp.live);
-            let mut live = lock(&shared);
-            for e in &self.events {
-                live.push_event(e);
-            }
-            live.progress.step = self.run.steps();
-            live.progress.rounds = self.run.rounds();
-            live.version += 1;
             if let Some(n) = self.stepping.as_mut() {
                 *n -= 1;
-                live.progress.stepping = Some(*n);
-                if *n == 0 {
+                let left = *n;
+                let shared = Arc::clone(&self.exp.live);
+                let mut live = lock(&shared);
+                live.progress.stepping = Some(left);
+                if left == 0 {
                     self.stepping = None;
                     self.paused = true;
                     live.progress.stepping = None;
@@ -369,20 +386,21 @@ impl Worker {
                     live.push_json(json);
                     drop(live);
                     // Paused: the folder on disk shows everything so far.
-                    self.checkpoint()?;
+                    self.snapshot()?;
                 }
             }
         }
     }
 
-    /// Seconds to wait before the pace cap allows the next round.
+    /// Seconds to wait before the pace cap allows the next round (none
+    /// during an evaluation: it takes no step).
     fn ahead_of_pace(&self) -> Option<Duration> {
-        let cap = self.speed?;
+        let cap = self.speed.filter(|_| self.session.run().evaluating().is_none())?;
         let allowed = self.pace.1 as f64 + cap * self.pace.0.elapsed().as_secs_f64();
-        let ahead = self.run.steps() as f64 - allowed;
-        (ahead > 0.0).then(|| Duration::from_secs_f64(ahead / cap))
+        let ahead = self.session.run().steps() as f64 - allowed;
+        // Never more than a second: the caller waits on its channel meanwhile.
+        (ahead > 0.0).then(|| Duration::from_secs_f64((ahead / cap).min(1.0)))
     }
-
     /// Handles the waiting requests; blocks a little when there is nothing to
     /// do (paused, or ahead of the pace) so an idle experiment costs nothing.
     fn take_requests(&mut self) -> Result<()> {
@@ -422,16 +440,37 @@ impl Worker {
             }
             Request::Act(action, reply) => (action, reply),
             Request::Gait(reply) => {
-                let _ = reply.send(self.run.learner().gait());
+                let _ = reply.send(self.session.run().learner().gait());
                 return Ok(());
             }
         };
-        if let Err(e) = intervention::apply(&mut self.run, &action) {
-            let _ = reply.send(Err(format!("{e:#}")));
+        let run = self.session.run();
+        // A pause of a paused run (or a resume of a running one) changes
+        // nothing, so it is answered but not logged.
+        let idle = match &action {
+            Action::Pause => self.paused && self.stepping.is_none(),
+            Action::Resume => !self.paused && self.stepping.is_none(),
+            _ => false,
+        };
+        if idle {
+            let status = if self.paused { Status::Paused } else { Status::Running };
+            let _ = reply.send(Ok(Landed { round: run.rounds(), step: run.steps(), status }));
             return Ok(());
         }
+        let x = match self.session.land(action) {
+            Ok(x) => x,
+            Err(LandError::Refused(why)) => {
+                let _ = reply.send(Err(why));
+                return Ok(());
+            }
+            Err(LandError::Io(e)) => {
+                let _ = reply.send(Err(format!("not landed: {e:#}")));
+                return Ok(());
+            }
+        };
         let now = Instant::now();
-        match &action {
+        let steps = self.session.run().steps();
+        match &x.action {
             Action::Pause => {
                 self.paused = true;
                 self.stepping = None;
@@ -439,24 +478,19 @@ impl Worker {
             Action::Resume => {
                 self.paused = false;
                 self.stepping = None;
-                self.pace = (now, self.run.steps());
+                self.pace = (now, steps);
             }
             Action::Step { rounds } => {
                 self.paused = *rounds == 0;
                 self.stepping = (*rounds > 0).then_some(*rounds);
-                self.pace = (now, self.run.steps());
+                self.pace = (now, steps);
             }
             Action::Stop => self.stop = true,
             Action::Speed { steps_per_s } => {
                 self.speed = *steps_per_s;
-                self.pace = (now, self.run.steps());
+                self.pace = (now, steps);
             }
             Action::Modes { .. } | Action::Regions { .. } | Action::Goals { .. } => {}
-        }
-        let x = Intervention { round: self.run.rounds(), step: self.run.steps(), action };
-        self.log.append(&x)?;
-        if let Some(r) = self.recorder.as_ref() {
-            r.intervention(&x)?;
         }
         let status = if self.stop {
             Status::Stopped
@@ -472,21 +506,22 @@ impl Worker {
             p.status = status;
             p.speed = self.speed;
             p.stepping = self.stepping;
-            p.modes = self.run.strategy().modes();
-            p.regions = self.run.strategy().regions().map(|t| t.params());
-            let mut entry = serde_json::to_value(&x)?;
-            entry["type"] = "intervention".into();
-            live.push_json(entry.to_string());
             let json = status_json(&live.progress);
             live.push_json(json);
             // New parameters change the leaves' interest window; redraw now.
             self.refresh(&mut live, true);
         }
-        lock(&self.exp.log).push(x.clone());
-        if matches!(x.action, Action::Pause) {
-            self.checkpoint()?;
-        }
+        // The entry is on disk: answer, then save what a restart restores
+        // (the pause, with the state it holds, and the pace).
         let _ = reply.send(Ok(Landed { round: x.round, step: x.step, status }));
+        let saved = match x.action {
+            Action::Pause => self.snapshot(),
+            Action::Speed { .. } => self.session.checkpoint(self.paused, self.speed),
+            _ => Ok(()),
+        };
+        if let Err(e) = saved {
+            eprintln!("babble: experiment {}: checkpoint not written: {e:#}", self.exp.id);
+        }
         Ok(())
     }
 
@@ -498,44 +533,54 @@ impl Worker {
             let leaves = self.leaves_drawn.elapsed() >= LEAVES_EVERY;
             self.refresh(&mut live, leaves);
         }
-        if self.checkpointed.elapsed() >= CHECKPOINT_EVERY {
-            self.checkpoint()?;
+        if self.snapshotted.elapsed() >= SNAPSHOT_EVERY {
+            self.snapshot()?;
+        } else if self.checkpointed.elapsed() >= CHECKPOINT_EVERY {
+            self.checkpointed = Instant::now();
+            self.session.checkpoint(self.paused, self.speed)?;
         }
         Ok(())
+    }
+
+    /// Writes a snapshot if the run moved since the last one, else the
+    /// checkpoint (which writes nothing if nothing changed either).
+    fn snapshot(&mut self) -> Result<()> {
+        self.snapshotted = Instant::now();
+        self.checkpointed = self.snapshotted;
+        if self.session.changed_since_snapshot() {
+            self.session.snapshot(self.paused, self.speed)?;
+            Ok(())
+        } else {
+            self.session.checkpoint(self.paused, self.speed)
+        }
     }
 
     /// Refreshes the posture, the rate and (with `leaves`) the region leaves.
     fn refresh(&mut self, live: &mut Live, leaves: bool) {
         let now = Instant::now();
         self.viewed = now;
-        live.pose = Arc::from(serde_json::to_string(&self.run.learner().posture()).expect("finite posture"));
+        let run = self.session.run();
+        live.pose = Arc::from(serde_json::to_string(&run.learner().posture()).expect("finite posture"));
         let dt = now.duration_since(self.rate.0).as_secs_f64();
-        if dt >= 0.5 {
-            let steps = self.run.steps();
+        if self.paused {
+            live.progress.steps_per_s = 0.0;
+            self.rate = (now, run.steps());
+        } else if dt >= 0.5 {
+            let steps = run.steps();
             live.progress.steps_per_s = (steps - self.rate.1) as f64 / dt;
             self.rate = (now, steps);
-        } else if self.paused {
-            live.progress.steps_per_s = 0.0;
         }
-        live.progress.step = self.run.steps();
-        live.progress.rounds = self.run.rounds();
-        live.progress.modes = self.run.strategy().modes();
-        live.progress.regions = self.run.strategy().regions().map(|t| t.params());
+        live.progress.step = run.steps();
+        live.progress.rounds = run.rounds();
+        live.progress.evaluating = run.evaluating().map(|(done, total)| [done, total]);
+        live.progress.modes = run.strategy().modes();
+        live.progress.regions = run.strategy().regions().map(|t| t.params());
         if leaves {
             self.leaves_drawn = now;
-            live.set_leaves(leaves_json(&self.run));
+            live.set_leaves(leaves_json(run));
         } else {
             live.version += 1;
         }
-    }
-
-    fn checkpoint(&mut self) -> Result<()> {
-        self.checkpointed = Instant::now();
-        if let Some(w) = self.writer.as_mut() {
-            w.flush()?;
-        }
-        let c = Checkpoint { round: self.run.rounds(), step: self.run.steps(), paused: self.paused };
-        write_atomic(&self.exp.dir.join(CHECKPOINT), &serde_json::to_vec_pretty(&c)?)
     }
 }
 
@@ -566,12 +611,4 @@ pub fn status_json(p: &Progress) -> String {
     let mut v = serde_json::to_value(p).expect("progress serialises");
     v["type"] = "status".into();
     v.to_string()
-}
-
-/// Writes through a temporary file and a rename, so a crash leaves the old
-/// file or the new one, never half of one.
-pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
-    let tmp = path.with_extension("tmp");
-    std::fs::write(&tmp, bytes).with_context(|| format!("writing {}", tmp.display()))?;
-    std::fs::rename(&tmp, path).with_context(|| format!("renaming {}", tmp.display()))
 }

@@ -65,6 +65,8 @@ pub struct Progress {
     pub speed: Option<f64>,
     /// Rounds left before a single-step request pauses the run again.
     pub stepping: Option<u64>,
+    /// The evaluation under way: test goals reached so far, and in all.
+    pub evaluating: Option<[usize; 2]>,
     /// p1/p2/p3 now, for strategies that have them.
     #[schema(value_type = Option<Object>)]
     pub modes: Option<ModeProbabilities>,
@@ -84,6 +86,7 @@ impl Progress {
             steps_per_s: 0.0,
             speed: None,
             stepping: None,
+            evaluating: None,
             modes: None,
             regions: None,
             error: None,

@@ -92,8 +92,36 @@ pub struct ServeArgs {
     pub rerun_web: bool,
     #[arg(long, default_value_t = 9090)]
     pub rerun_web_port: u16,
+    /// Also accept requests addressed to this host name (a reverse proxy's,
+    /// say); loopback names and the bound address are always accepted.
+    #[arg(long, value_name = "NAME")]
+    pub allow_host: Vec<String>,
     #[command(flatten)]
     pub common: CommonArgs,
+}
+
+/// The host names a server accepts requests for.
+#[derive(Clone, Debug, Default)]
+pub struct Hosts {
+    names: Vec<String>,
+    /// Bound to every address (0.0.0.0 or ::): any name reaches it, and its token guards it.
+    any: bool,
+}
+
+impl Hosts {
+    pub fn new(bind: IpAddr, extra: &[String]) -> Self {
+        let mut names: Vec<String> = ["localhost", "127.0.0.1", "[::1]"].map(String::from).to_vec();
+        names.push(match bind {
+            IpAddr::V6(a) => format!("[{a}]"),
+            IpAddr::V4(a) => a.to_string(),
+        });
+        names.extend(extra.iter().map(|h| h.to_ascii_lowercase()));
+        Self { names, any: bind.is_unspecified() }
+    }
+
+    pub fn allows(&self, host: &str) -> bool {
+        self.any || self.names.iter().any(|n| n.eq_ignore_ascii_case(host))
+    }
 }
 
 /// The router, for `main` and for tests that serve it in-process.
@@ -121,25 +149,88 @@ pub fn router(state: AppState) -> Router {
         .nest("/api", api)
         .merge(web::routes())
         .layer(middleware::from_fn_with_state(state.clone(), require_token))
+        .layer(middleware::from_fn_with_state(state.clone(), same_site))
         .layer(DefaultBodyLimit::max(BODY_LIMIT))
         .with_state(state)
 }
 
-/// With a token set, every request that changes state must carry it.
+/// Whether `req` changes state: everything but reads.
+fn mutates(req: &Request) -> bool {
+    !matches!(*req.method(), Method::GET | Method::HEAD | Method::OPTIONS)
+}
+
+/// The host part of a `Host` header or an origin's authority (`[::1]:8080` → `[::1]`).
+fn host_name(authority: &str) -> &str {
+    match authority.rfind(':') {
+        Some(i) if !authority[i..].contains(']') => &authority[..i],
+        _ => authority,
+    }
+}
+
+/// Refuses what another site could make a browser send: a request whose
+/// `Host` is not a name this server is reached by (DNS rebinding), a
+/// mutation or a stream from a foreign `Origin`, and a mutation whose body
+/// is not JSON (a form or a `text/plain` fetch needs no preflight).
+async fn same_site(AxState(state): AxState<AppState>, req: Request, next: Next) -> Response {
+    let host = req.headers().get(header::HOST).and_then(|v| v.to_str().ok()).unwrap_or("");
+    if !host.is_empty() && !state.settings.hosts.allows(host_name(host)) {
+        let h = host_name(host);
+        let error = format!("Host `{h}` is not a name of this server (start it with --allow-host {h} to accept it)");
+        return ApiError::field(StatusCode::MISDIRECTED_REQUEST, "host", error).into_response();
+    }
+    let stream = req.uri().path().ends_with("/stream");
+    if mutates(&req) || stream {
+        // Same origin only: the dashboard's own page, served from this Host.
+        let origin = req.headers().get(header::ORIGIN).and_then(|v| v.to_str().ok());
+        if let Some(o) = origin
+            && !o.strip_prefix("http://").is_some_and(|authority| authority.eq_ignore_ascii_case(host))
+        {
+            return ApiError::field(StatusCode::FORBIDDEN, "origin", format!("requests from {o} are not accepted")).into_response();
+        }
+    }
+    if mutates(&req) {
+        let json = req
+            .headers()
+            .get(header::CONTENT_TYPE)
+            .and_then(|v| v.to_str().ok())
+            .is_some_and(|t| t.split(';').next().is_some_and(|m| m.trim().eq_ignore_ascii_case("application/json")));
+        let empty = req.headers().get(header::CONTENT_LENGTH).is_some_and(|v| v == "0")
+            || (req.headers().get(header::CONTENT_LENGTH).is_none() && req.headers().get(header::TRANSFER_ENCODING).is_none());
+        let typed = req.headers().contains_key(header::CONTENT_TYPE);
+        if !json && (typed || !empty) {
+            return ApiError::field(
+                StatusCode::UNSUPPORTED_MEDIA_TYPE,
+                "content-type",
+                "changes take a JSON body: send `Content-Type: application/json`",
+            )
+            .into_response();
+        }
+    }
+    next.run(req).await
+}
+
+/// With a token set, every request that changes state must carry it, and
+/// with a non-loopback bind so must every read of run data (`Authorization:
+/// Bearer TOKEN`, or `?token=TOKEN` where a header cannot be set: the
+/// WebSocket, a download link).
 async fn require_token(AxState(state): AxState<AppState>, req: Request, next: Next) -> Response {
     let Some(token) = state.settings.token.as_deref() else { return next.run(req).await };
-    if matches!(*req.method(), Method::GET | Method::HEAD | Method::OPTIONS) {
+    let path = req.uri().path();
+    let open = matches!(path, "/api/health" | "/api/openapi.json" | "/api/presets") || !path.starts_with("/api/");
+    if !mutates(&req) && (open || !state.settings.guard_reads) {
         return next.run(req).await;
     }
-    let given = req
+    let header_token = req
         .headers()
         .get(header::AUTHORIZATION)
         .and_then(|v| v.to_str().ok())
         .and_then(|v| v.strip_prefix("Bearer "));
-    if given == Some(token) {
+    let query_token = req.uri().query().and_then(|q| q.split('&').find_map(|kv| kv.strip_prefix("token=")));
+    if header_token == Some(token) || query_token == Some(token) {
         next.run(req).await
     } else {
-        ApiError::field(StatusCode::UNAUTHORIZED, "authorization", "this server needs `Authorization: Bearer TOKEN` on changes")
+        let what = if mutates(&req) { "changes" } else { "run data" };
+        ApiError::field(StatusCode::UNAUTHORIZED, "authorization", format!("this server needs `Authorization: Bearer TOKEN` on {what}"))
             .into_response()
     }
 }
@@ -158,6 +249,7 @@ pub fn main(args: ServeArgs) -> Result<()> {
         (None, false) => Some(random_token()),
     };
     std::fs::create_dir_all(&args.runs).with_context(|| format!("creating {}", args.runs.display()))?;
+    let _lock = lock_runs(&args.runs)?;
     let rerun = Rerun::start(&args)?;
     let state = Arc::new(State::new(Settings {
         assets,
@@ -166,6 +258,8 @@ pub fn main(args: ServeArgs) -> Result<()> {
         max_live: args.max_experiments.max(1),
         rerun: crate::recording::Sinks { connect: rerun.proxy.clone() },
         rerun_viewer: rerun.viewer_url.clone(),
+        hosts: Hosts::new(args.bind, &args.allow_host),
+        guard_reads: !args.bind.is_loopback(),
     }));
     let earlier = state.restore()?;
     let runtime = tokio::runtime::Builder::new_multi_thread().enable_all().build()?;
@@ -174,7 +268,21 @@ pub fn main(args: ServeArgs) -> Result<()> {
             .await
             .with_context(|| format!("binding {}:{}", args.bind, args.port))?;
         let addr = listener.local_addr()?;
-        if !args.no_default {
+        let default_id = format!("{}-s{}", args.preset, args.seed);
+        let earlier_default = state.get(&default_id).ok();
+        if let Some(exp) = earlier_default.filter(|_| !args.no_default) {
+            // A restart goes on with the default experiment rather than add another.
+            if exp.status() == self::live::Status::Interrupted {
+                let s = Arc::clone(&state);
+                let e = Arc::clone(&exp);
+                tokio::task::spawn_blocking(move || s.resume_interrupted(&e))
+                    .await?
+                    .map_err(|e| anyhow::anyhow!("resuming the default experiment: {}", e.body.error))?;
+                eprintln!("babble: experiment {} resumed", exp.id);
+            } else {
+                eprintln!("babble: experiment {} is {:?}, as it was left", exp.id, exp.status());
+            }
+        } else if !args.no_default {
             let req = CreateRequest {
                 preset: args.preset.clone(),
                 seed: Some(args.seed),
@@ -212,6 +320,38 @@ pub fn main(args: ServeArgs) -> Result<()> {
     drop(rerun);
     runtime.shutdown_timeout(std::time::Duration::from_secs(1));
     Ok(())
+}
+
+/// Holds the runs folder for this server: a second server on the same
+/// folder would resume the same runs and write the same files.
+fn lock_runs(runs: &std::path::Path) -> Result<std::fs::File> {
+    let path = runs.join(".babble-serve.lock");
+    let mut file = std::fs::OpenOptions::new()
+        .read(true)
+        .write(true)
+        .create(true)
+        .truncate(false)
+        .open(&path)
+        .with_context(|| format!("opening {}", path.display()))?;
+    match file.try_lock() {
+        Ok(()) => {}
+        Err(std::fs::TryLockError::WouldBlock) => {
+            let holder = std::fs::read_to_string(&path).unwrap_or_default();
+            let holder = holder.trim();
+            anyhow::bail!(
+                "{} is in use by another babble serve{}; stop it, or give this one another --runs folder",
+                runs.display(),
+                if holder.is_empty() { String::new() } else { format!(" (pid {holder})") }
+            );
+        }
+        Err(std::fs::TryLockError::Error(e)) => return Err(e).with_context(|| format!("locking {}", path.display())),
+    }
+    use std::io::{Seek, Write};
+    file.set_len(0)?;
+    file.seek(std::io::SeekFrom::Start(0))?;
+    writeln!(file, "{}", std::process::id())?;
+    file.flush()?;
+    Ok(file)
 }
 
 /// The Rerun side of the server: a gRPC proxy the experiments' recordings

@@ -12,12 +12,12 @@ use serde::Deserialize;
 use utoipa::ToSchema;
 
 use super::error::ApiError;
-use super::experiment::{CHECKPOINT, Checkpoint, Experiment, Start, lock};
+use super::experiment::{Experiment, Start, lock};
 use super::live::{Progress, Status};
 use crate::assets;
-use crate::intervention::{self, Action, LogWriter};
-use crate::recording::Recorder;
-use crate::run_folder::{self, RunWriter, Summary};
+use crate::intervention::{self, Action};
+use crate::run_folder::{RunFolder, file};
+use crate::session::{self, Options, Session};
 
 pub struct Settings {
     pub assets: PathBuf,
@@ -31,6 +31,10 @@ pub struct Settings {
     pub rerun: crate::recording::Sinks,
     /// The Rerun web viewer's URL, connected to the recordings, if served.
     pub rerun_viewer: Option<String>,
+    /// The host names requests may be addressed to.
+    pub hosts: super::Hosts,
+    /// Reads of run data need the token too (a non-loopback bind).
+    pub guard_reads: bool,
 }
 
 pub struct State {
@@ -65,10 +69,15 @@ fn valid_name(s: &str) -> bool {
     !s.is_empty() && s.len() <= 100 && s.bytes().all(|b| b.is_ascii_alphanumeric() || b == b'-' || b == b'_')
 }
 
+/// The slowest and fastest pace caps, in steps per second: below one step
+/// in ten seconds a run looks dead; above a billion the cap caps nothing.
+pub const SPEED_RANGE: (f64, f64) = (0.1, 1e9);
+
 pub fn check_speed(speed: Option<f64>, field: &str) -> Result<(), ApiError> {
+    let (lo, hi) = SPEED_RANGE;
     match speed {
-        Some(s) if !(s.is_finite() && s > 0.0) => {
-            Err(ApiError::invalid(field, format!("{s} must be a number > 0 (or null for no cap)")))
+        Some(s) if !(s.is_finite() && (lo..=hi).contains(&s)) => {
+            Err(ApiError::invalid(field, format!("{s} must be a number in [{lo}, {hi}] (or null for no cap)")))
         }
         _ => Ok(()),
     }
@@ -127,13 +136,16 @@ impl State {
         })?;
         let goals = assets::test_goals(a, &config.evaluation.test_goals)
             .map_err(|e| ApiError::invalid("overrides.evaluation.test_goals", format!("{e:#}")))?;
+        // Checked before a folder is made for it.
+        Run::new(config.clone(), goals.clone()).map_err(|e| ApiError::invalid(e.field, e.message))?;
         let (id, dir) = self.new_folder(&format!("{}-s{}", req.preset, config.seed))?;
-        let run = Run::new(config.clone(), goals).map_err(|e| ApiError::invalid(e.field, e.message))?;
-        let writer = RunWriter::create(&dir, &config)?;
-        let log = LogWriter::create(&dir.join(intervention::FILE))?;
-        let recorder = Recorder::create(&dir, &id, &run, &self.settings.rerun)?;
+        let options = Options { id: id.clone(), recording: Some(self.settings.rerun.clone()) };
+        let session = Session::create(RunFolder::new(&dir), config.clone(), goals, &options).map_err(|e| {
+            let _ = std::fs::remove_dir_all(&dir);
+            ApiError::internal(e)
+        })?;
         let exp = Arc::new(Experiment::new(id.clone(), dir, req.preset, config, Progress::new(Status::Paused)));
-        exp.spawn(Start { run, writer, log, recorder, replay: None, paused: req.paused, speed: req.speed })?;
+        exp.spawn(Start::New { session: Box::new(session), paused: req.paused, speed: req.speed })?;
         self.experiments.write().unwrap_or_else(|p| p.into_inner()).insert(id, Arc::clone(&exp));
         Ok(exp)
     }
@@ -166,7 +178,7 @@ impl State {
         entries.sort();
         for dir in entries {
             let Some(id) = dir.file_name().and_then(|n| n.to_str()).map(str::to_owned) else { continue };
-            if !valid_name(&id) || !dir.join("config.toml").is_file() {
+            if !valid_name(&id) || !RunFolder::new(&dir).holds_run() {
                 continue;
             }
             match load_folder(&id, &dir) {
@@ -180,39 +192,27 @@ impl State {
         Ok(found)
     }
 
-    /// Continues an interrupted experiment: replays its config and log to its
-    /// checkpoint (rewriting its folder as it was), then goes on live.
+    /// Continues an unfinished experiment (interrupted by a restart, or
+    /// failed) from its folder, on its thread: it runs once it has caught up.
     pub fn resume_interrupted(&self, exp: &Arc<Experiment>) -> Result<(), ApiError> {
         self.check_room()?;
-        let dir = &exp.dir;
-        let log = intervention::read(&dir.join(intervention::FILE)).map_err(ApiError::internal)?;
-        let mut checkpoint = read_checkpoint(dir)
-            .map_err(ApiError::internal)?
-            .unwrap_or(Checkpoint { round: log.last().map_or(0, |x| x.round), step: 0, paused: false });
-        // A person asked to resume: it runs once it has caught up.
-        checkpoint.paused = false;
+        if lock(&exp.summary).is_some() {
+            return Err(ApiError::conflict(format!("experiment {} is finished: its folder is complete", exp.id)));
+        }
         let goals = assets::test_goals(&self.settings.assets, &exp.config.evaluation.test_goals)
             .map_err(|e| ApiError::conflict(format!("cannot resume: {e:#}")))?;
-        let run = Run::new(exp.config.clone(), goals).map_err(|e| ApiError::invalid(e.field, e.message))?;
-        run_folder::prepare(dir, true).map_err(ApiError::internal)?;
-        // The journal rebuilt from the files gives way to the replay's own events.
-        lock(&exp.live).reset();
-        let writer = RunWriter::create(dir, &exp.config)?;
-        let log_writer = LogWriter::create(&dir.join(intervention::FILE))?;
-        let recorder = Recorder::create(dir, &exp.id, &run, &self.settings.rerun)?;
-        let speed = log.iter().rev().find_map(|x| match x.action {
-            Action::Speed { steps_per_s } => Some(steps_per_s),
-            _ => None,
-        });
-        exp.spawn(Start {
-            run,
-            writer,
-            log: log_writer,
-            recorder,
-            replay: Some((log, checkpoint)),
-            paused: checkpoint.paused,
-            speed: speed.flatten(),
-        })?;
+        // A person asked to resume: it runs once it has caught up, whatever
+        // the checkpoint says.
+        let path = RunFolder::new(&exp.dir).path(file::CHECKPOINT);
+        if let Some(mut c) = session::read_checkpoint(&path).map_err(|e| ApiError::conflict(format!("cannot resume: {e:#}")))?
+            && c.paused
+        {
+            c.paused = false;
+            session::write_atomic(&path, &serde_json::to_vec_pretty(&c).map_err(ApiError::internal)?)
+                .map_err(|e| ApiError::conflict(format!("cannot resume: {e:#}")))?;
+        }
+        let options = Options { id: exp.id.clone(), recording: Some(self.settings.rerun.clone()) };
+        exp.spawn(Start::Resume { goals, options })?;
         Ok(())
     }
 
@@ -238,25 +238,13 @@ impl State {
     }
 }
 
-fn read_checkpoint(dir: &Path) -> Result<Option<Checkpoint>> {
-    let path = dir.join(CHECKPOINT);
-    match std::fs::read(&path) {
-        Ok(bytes) => Ok(Some(serde_json::from_slice(&bytes).with_context(|| format!("reading {}", path.display()))?)),
-        Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok(None),
-        Err(e) => Err(e).with_context(|| format!("reading {}", path.display())),
-    }
-}
-
 /// An experiment as its folder left it.
 fn load_folder(id: &str, dir: &Path) -> Result<Experiment> {
-    let text = std::fs::read_to_string(dir.join("config.toml"))?;
-    let config: Config = assets::to_config(text.parse().context("parsing config.toml")?)?;
-    let log = intervention::read(&dir.join(intervention::FILE))?;
-    let summary: Option<Summary> = match std::fs::read(dir.join("summary.json")) {
-        Ok(b) => Some(serde_json::from_slice(&b).context("reading summary.json")?),
-        Err(_) => None,
-    };
-    let checkpoint = read_checkpoint(dir)?;
+    let folder = RunFolder::new(dir);
+    let config: Config = folder.read_config()?;
+    let log = intervention::read(&folder.path(file::INTERVENTIONS))?;
+    let summary = folder.read_summary()?;
+    let checkpoint = session::read_checkpoint(&folder.path(file::CHECKPOINT))?;
     let mut progress = Progress::new(Status::Interrupted);
     if let Some(s) = &summary {
         progress.status =
@@ -265,6 +253,7 @@ fn load_folder(id: &str, dir: &Path) -> Result<Experiment> {
     } else if let Some(c) = checkpoint {
         progress.step = c.step;
         progress.rounds = c.round;
+        progress.speed = c.speed;
     }
     progress.modes = Some(config.modes).filter(|_| config.strategy.is_goal_babbling());
     let preset = config.name.clone();

@@ -12,8 +12,9 @@
 //! of social goals, `region-split`, `evaluation`, and any the engine adds) and
 //! the server's own (`intervention`, `status`), in order; `head` is the
 //! sequence number after the last. A viewer that falls too far behind is sent
-//! a new snapshot (see [`super::live`]); one that stops reading for 10 s is
-//! dropped. Neither slows the experiment.
+//! a new snapshot (see [`super::live`]). The server pings every 2 s; a viewer
+//! that answers nothing for 10 s (a browser answers pings by itself while it
+//! reads) is dropped. Neither slows the experiment.
 
 use std::sync::Arc;
 use std::time::Duration;
@@ -30,6 +31,9 @@ use super::state::AppState;
 
 const TICK: Duration = Duration::from_millis(50);
 const SEND_TIMEOUT: Duration = Duration::from_secs(10);
+const PING_EVERY: Duration = Duration::from_secs(2);
+/// A viewer silent this long (no pong, no message) has stopped reading.
+const SILENCE: Duration = Duration::from_secs(10);
 
 /// Live snapshot and deltas of one experiment (WebSocket; see the module docs for the messages).
 #[utoipa::path(get, path = "/api/experiments/{id}/stream", params(("id" = String, Path)),
@@ -54,6 +58,7 @@ async fn serve(mut socket: WebSocket, exp: Arc<Experiment>, mut closing: tokio::
     let mut cursor = Cursor { seen: None, version: 0, leaves: u64::MAX };
     let mut tick = tokio::time::interval(TICK);
     tick.set_missed_tick_behavior(tokio::time::MissedTickBehavior::Skip);
+    let (mut heard, mut pinged) = (tokio::time::Instant::now(), tokio::time::Instant::now());
     loop {
         tokio::select! {
             _ = tick.tick() => {}
@@ -62,10 +67,22 @@ async fn serve(mut socket: WebSocket, exp: Arc<Experiment>, mut closing: tokio::
                 return;
             }
             incoming = socket.recv() => match incoming {
-                // Viewers have nothing to say; commands go through the HTTP API.
+                // Viewers have nothing to say but pongs; commands go through the HTTP API.
                 Some(Ok(Message::Close(_))) | Some(Err(_)) | None => return,
-                Some(Ok(_)) => continue,
+                Some(Ok(_)) => {
+                    heard = tokio::time::Instant::now();
+                    continue;
+                }
             },
+        }
+        if heard.elapsed() > SILENCE {
+            return;
+        }
+        if pinged.elapsed() >= PING_EVERY {
+            pinged = tokio::time::Instant::now();
+            if !matches!(tokio::time::timeout(SEND_TIMEOUT, socket.send(Message::Ping(Vec::new().into()))).await, Ok(Ok(()))) {
+                return;
+            }
         }
         let Some(text) = next_message(&exp, &mut cursor) else { continue };
         match tokio::time::timeout(SEND_TIMEOUT, socket.send(Message::Text(text.into()))).await {
