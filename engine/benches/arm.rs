@@ -446,8 +446,7 @@ fn snapshot_section() {
 /// `Run::work`, whose longest call while an evaluation is under way is how
 /// long a driver that pauses between calls may have to wait; then the same
 /// run with a memory bounded above its size, which evaluates at once rather
-/// than later on the memory's first samples (the same with an exact search;
-/// with the default, capped one the figures may move a little).
+/// than later on the memory's first samples: the figures must be the same.
 fn work_section() {
     let steps = bench_max_or(200_000).min(200_000);
     println!("\n## A whole run with its evaluations, preset arm15-sagg-riac, {steps} steps, 100 test goals\n");
