@@ -185,7 +185,8 @@ impl Run {
     /// The next short piece of the run, its events appended to `out`: the
     /// next part of an evaluation under way if there is one (an arm's
     /// evaluation takes seconds late in a long run, and is computed a few
-    /// test goals per call), else one round. An evaluation that falls due
+    /// hundred planning steps per chain of test goals and call), else one
+    /// round. An evaluation that falls due
     /// during a round is computed by the calls that follow it, before the
     /// next round, and the call that completes it appends its
     /// [`Event::Evaluation`]: the events and their order are those of
@@ -379,7 +380,7 @@ pub enum Work {
 /// What [`Run::snapshot`] bytes begin with, before the format's version.
 const SNAPSHOT_MAGIC: &[u8] = b"BABBLESNAP";
 /// Changes with anything that changes the bytes of a snapshot.
-const SNAPSHOT_VERSION: u32 = 3;
+const SNAPSHOT_VERSION: u32 = 4;
 
 /// Why bytes are not a run [`Run::restore`] can give back.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
@@ -847,13 +848,38 @@ mod tests {
         let mut parts = 0;
         let worked = by_work(exact("kd-tree", 0), |w, run| {
             if let Work::Evaluating { done, total } = w {
-                assert!(done > 0 && done <= total && total == 20);
+                assert!(done <= total && total == 20);
                 parts += 1;
             }
             run
         });
         assert_eq!(worked, at_once);
         assert!(parts >= 12, "{parts} parts for six evaluations");
+        // However short the parts: one planning step per chain and call.
+        for (reaching, capacity) in [(capped, 10_000), (capped, 0), ("approximation = 0.0\nmax_leaves = 0\n", 0)] {
+            let at_once: Vec<Event> = run(reaching, "kd-tree", capacity).collect();
+            let (mut parts, mut last) = (0, 0);
+            let worked = by_work(evaluation_steps(run(reaching, "kd-tree", 0), 1), |w, run| {
+                if let Work::Evaluating { done, total } = w {
+                    assert!(done <= total && total == 20);
+                    assert!((last..=last + 2).contains(&done) || done == total, "{last} then {done}: at most a goal per chain and call");
+                    last = if done == total { 0 } else { done };
+                    parts += 1;
+                }
+                run
+            });
+            assert_eq!(worked, at_once, "{reaching:?} {capacity}");
+            assert!(parts > 1000, "{parts} parts");
+        }
+    }
+
+    /// `run`, its arm's deferred evaluations computed `steps` planning steps
+    /// per chain and call.
+    fn evaluation_steps(mut run: Run, steps: u32) -> Run {
+        if let AnyLearner::Arm(l) = &mut run.learner {
+            l.set_evaluation_steps(steps);
+        }
+        run
     }
 
     /// Driven by `work`, a run reports what the iterator reports; between
@@ -870,7 +896,7 @@ mod tests {
             let all: Vec<Event> = Run::new(c.clone(), goals.clone()).unwrap().collect();
             assert_eq!(by_work(Run::new(c.clone(), goals.clone()).unwrap(), |_, run| run), all, "{name}");
             let mut restored = 0;
-            let through = by_work(Run::new(c, goals.clone()).unwrap(), |w, run| {
+            let through = by_work(Run::new(c.clone(), goals.clone()).unwrap(), |w, run| {
                 if !matches!(w, Work::Evaluating { done, total } if done < total) {
                     return run;
                 }
@@ -883,6 +909,26 @@ mod tests {
             });
             assert_eq!(through, all, "{name}");
             assert!(restored >= 3, "{name}: {restored} snapshots mid-evaluation");
+            if name == "quadruped" {
+                continue;
+            }
+            // Parts of three planning steps: snapshots in the middle of a
+            // test goal (its sub-goal, step, posture and Jacobian saved).
+            let (mut calls, mut restored) = (0, 0);
+            let through = by_work(evaluation_steps(Run::new(c, goals.clone()).unwrap(), 3), |w, run| {
+                calls += 1;
+                if !matches!(w, Work::Evaluating { done, total } if done < total) || calls % 50 != 0 {
+                    return run;
+                }
+                let AnyLearner::Arm(l) = &run.learner else { unreachable!() };
+                restored += usize::from(l.mid_goal());
+                let bytes = run.snapshot();
+                let run = Run::restore(&bytes, goals.clone()).unwrap();
+                assert_eq!(run.snapshot(), bytes);
+                evaluation_steps(run, 3)
+            });
+            assert_eq!(through, all, "{name}");
+            assert!(restored >= 3, "{name}: {restored} snapshots mid-goal");
         }
     }
 

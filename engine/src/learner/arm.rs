@@ -3,7 +3,6 @@
 //! exploration phase, timeouts and the rest position.
 
 use std::collections::VecDeque;
-use std::ops::Range;
 
 use rand::Rng as _;
 use rayon::prelude::*;
@@ -110,6 +109,15 @@ impl ReachingParams {
 /// nothing and is not stored.
 const STILL: f64 = 1e-12;
 
+/// Planning steps (a neighbour search and a Jacobian each) that one call of
+/// [`Learner::evaluate_some`] advances each chain of test goals under way
+/// by: a call takes about this many steps of one thread.
+pub const EVALUATION_STEPS: u32 = 200;
+
+/// Test goals come in chains of this many: the first from rest, the next
+/// from where the previous ended ("half the time from rest").
+const CHAIN: usize = 2;
+
 /// The arm, its memory of micro-actions and the reaching controller.
 #[derive(Serialize, Deserialize)]
 pub struct ArmLearner {
@@ -133,6 +141,10 @@ pub struct ArmLearner {
     /// Evaluations that fell due and are still to be computed, oldest first
     /// (see [`Learner::evaluate_some`]).
     deferred: VecDeque<Deferred>,
+    /// Planning steps a call of [`Learner::evaluate_some`] gives each chain
+    /// (not saved: it changes when results come, not what they are).
+    #[serde(skip, default = "evaluation_steps")]
+    evaluation_steps: u32,
     /// Maturational constraints (see [`MotorConstraints`]): time steps a
     /// command is held, the perception tolerance, and r_i when `ranged`.
     period: u32,
@@ -178,6 +190,7 @@ impl ArmLearner {
             eval_timeout: evaluation.timeout,
             evaluations: Vec::new(),
             deferred: VecDeque::new(),
+            evaluation_steps: EVALUATION_STEPS,
             period: 1,
             perceived: None,
             ranged: false,
@@ -215,6 +228,13 @@ impl ArmLearner {
 
     pub fn memory(&self) -> &Memory {
         &self.memory
+    }
+
+    /// Sets the planning steps a call of [`Learner::evaluate_some`] gives
+    /// each chain of test goals under way ([`EVALUATION_STEPS`] by default,
+    /// and after a restore; at least 1). The results do not depend on it.
+    pub fn set_evaluation_steps(&mut self, steps: u32) {
+        self.evaluation_steps = steps.max(1);
     }
 
     /// Puts the arm back to θ_rest. This costs no micro-action: the chapter sets
@@ -325,63 +345,25 @@ impl ArmLearner {
     /// An evaluation of the model as it is now falls due. A memory that keeps
     /// every sample only grows, so the model of now is its first `len`
     /// samples whenever the evaluation is computed: it is deferred, for the
-    /// driver to compute a few test goals at a time ([`Learner::evaluate_some`]);
+    /// driver to compute a few planning steps at a time ([`Learner::evaluate_some`]);
     /// the memory keeps a copy of its k-d tree until then (about 150 bytes
     /// a sample). A bounded memory overwrites its samples: its evaluation is
     /// computed at once (as is one without test goals, which costs nothing).
     fn fall_due(&mut self) {
         if self.memory.keeps_all() && !self.test_goals.is_empty() {
             self.memory.freeze();
-            self.deferred.push_back(Deferred { step: self.steps, samples: self.memory.len(), errors: Vec::new() });
+            self.deferred.push_back(Deferred { step: self.steps, samples: self.memory.len(), errors: Vec::new(), chains: Vec::new() });
         } else {
             self.evaluate_now();
         }
     }
 
     fn evaluate_now(&mut self) {
-        let errors = self.reach_test_goals(usize::MAX, 0..self.test_goals.len());
+        let mut chains: Vec<Chain> = (0..self.test_goals.len()).step_by(CHAIN).map(|first| Chain::new(first, &self.body, usize::MAX)).collect();
+        let (body, memory, params, timeout, goals) = (&self.body, &self.memory, &self.params, self.eval_timeout, &self.test_goals);
+        chains.par_iter_mut().for_each(|c| c.advance(goals, body, memory, params, timeout, u64::MAX));
+        let errors: Vec<f64> = chains.into_iter().flat_map(|c| c.errors).collect();
         self.evaluations.push(summarize(self.steps, &errors));
-    }
-
-    /// Reaches the test goals `goals` (whole chains: the range starts at an
-    /// even index) with the model of the memory's first `samples` samples
-    /// only (no exploration, no learning, the arm's own state untouched) and
-    /// returns their errors.
-    fn reach_test_goals(&self, samples: usize, goals: Range<usize>) -> Vec<f64> {
-        debug_assert!(goals.start.is_multiple_of(2), "evaluations go by chains of two goals");
-        let (body, memory, params, timeout) = (&self.body, &self.memory, &self.params, self.eval_timeout);
-        // Goals come in chains of two: the first from rest, the second from
-        // where the first ended ("half the time from rest"). Chains share
-        // nothing but the frozen memory, so they run in parallel; the errors
-        // are collected in goal order, so the result is the sequential one.
-        self.test_goals[goals]
-            .par_chunks(2)
-            .flat_map_iter(|chain| {
-                let mut jacobian = LocalJacobian::new(body.dofs(), 2).among_first(samples);
-                let mut command = vec![0.0; body.dofs()];
-                let mut theta = body.rest();
-                chain
-                    .iter()
-                    .map(|goal| {
-                        let mut hand = body.hand(&theta);
-                        let start = hand;
-                        for k in 1..=params.subgoals {
-                            let target = along(start, *goal, k, params.subgoals);
-                            for _ in 0..timeout {
-                                match plan(params, params.tolerance, 1, memory, &mut jacobian, &theta, hand, target, 1, &mut command) {
-                                    Plan::Move(_) => {
-                                        body.actuate(&mut theta, &command);
-                                        hand = body.hand(&theta);
-                                    }
-                                    Plan::Reached | Plan::NoModel => break,
-                                }
-                            }
-                        }
-                        distance(&hand, goal)
-                    })
-                    .collect::<Vec<f64>>()
-            })
-            .collect()
     }
 }
 
@@ -391,8 +373,110 @@ impl ArmLearner {
 struct Deferred {
     step: u64,
     samples: usize,
-    /// The errors of the test goals reached so far, in goal order.
+    /// The errors of the test goals before those of `chains`, in goal order.
     errors: Vec<f64>,
+    /// The chains started and not yet gathered into `errors`, in goal
+    /// order: those under way, and those done after a chain before them.
+    chains: Vec<Chain>,
+}
+
+impl Deferred {
+    /// Test goals reached so far.
+    fn done(&self) -> usize {
+        self.errors.len() + self.chains.iter().map(|c| c.errors.len()).sum::<usize>()
+    }
+}
+
+/// A chain of test goals being reached with the model of the memory's first
+/// samples only (no exploration, no learning, the arm's own state
+/// untouched), one planning step after another, so that it can stop
+/// anywhere and go on later. Chains share nothing but the frozen memory:
+/// they run in parallel, each one sequentially, so that the result does not
+/// depend on where they stop.
+#[derive(Serialize, Deserialize)]
+struct Chain {
+    /// The index of its first test goal; the one under way is `first +
+    /// errors.len()`.
+    first: usize,
+    /// The errors of its goals reached so far.
+    errors: Vec<f64>,
+    /// Where the goal under way is at; `None` once the chain is done.
+    reaching: Option<Reaching>,
+}
+
+/// The reaching of one test goal under way: the arm of the chain, the goal's
+/// start, its sub-goal k (from 1) and the planning steps spent on it, and
+/// the Jacobian estimator (its previous neighbours may bound the next search).
+#[derive(Serialize, Deserialize)]
+struct Reaching {
+    theta: Vec<f64>,
+    hand: [f64; 2],
+    start: [f64; 2],
+    subgoal: u32,
+    tried: u32,
+    jacobian: LocalJacobian,
+}
+
+impl Chain {
+    /// The chain starting at test goal `first`, the arm at rest, on the
+    /// memory's first `samples` samples.
+    fn new(first: usize, body: &PlanarArm, samples: usize) -> Self {
+        let theta = body.rest();
+        let hand = body.hand(&theta);
+        let jacobian = LocalJacobian::new(body.dofs(), 2).among_first(samples);
+        Self { first, errors: Vec::new(), reaching: Some(Reaching { theta, hand, start: hand, subgoal: 1, tried: 0, jacobian }) }
+    }
+
+    /// Goes on reaching the chain's goals (of `goals`, all the test goals)
+    /// for at most `steps` planning steps, or to its end.
+    fn advance(&mut self, goals: &[[f64; 2]], body: &PlanarArm, memory: &Memory, params: &ReachingParams, timeout: u32, mut steps: u64) {
+        let end = (self.first + CHAIN).min(goals.len());
+        let mut command = vec![0.0; body.dofs()];
+        while let Some(r) = &mut self.reaching {
+            let goal = goals[self.first + self.errors.len()];
+            while r.subgoal <= params.subgoals {
+                let target = along(r.start, goal, r.subgoal, params.subgoals);
+                while r.tried < timeout {
+                    if steps == 0 {
+                        return;
+                    }
+                    steps -= 1;
+                    r.tried += 1;
+                    match plan(params, params.tolerance, 1, memory, &mut r.jacobian, &r.theta, r.hand, target, 1, &mut command) {
+                        Plan::Move(_) => {
+                            body.actuate(&mut r.theta, &command);
+                            r.hand = body.hand(&r.theta);
+                        }
+                        Plan::Reached | Plan::NoModel => r.tried = timeout,
+                    }
+                }
+                r.subgoal += 1;
+                r.tried = 0;
+            }
+            self.errors.push(distance(&r.hand, &goal));
+            if self.first + self.errors.len() == end {
+                self.reaching = None;
+            } else {
+                // The next goal starts where this one ended.
+                r.hand = body.hand(&r.theta);
+                r.start = r.hand;
+                r.subgoal = 1;
+            }
+        }
+    }
+}
+
+fn evaluation_steps() -> u32 {
+    EVALUATION_STEPS
+}
+
+#[cfg(test)]
+impl ArmLearner {
+    /// Whether a chain of the evaluation under way stopped within a test
+    /// goal, past its first planning step.
+    pub(crate) fn mid_goal(&self) -> bool {
+        self.deferred.iter().flat_map(|e| &e.chains).filter_map(|c| c.reaching.as_ref()).any(|r| r.subgoal > 1 || r.tried > 0)
+    }
 }
 
 /// What the controller decided for the next micro-action.
@@ -522,21 +606,35 @@ impl Learner for ArmLearner {
     }
 
     fn evaluating(&self) -> Option<(usize, usize)> {
-        self.deferred.front().map(|e| (e.errors.len(), self.test_goals.len()))
+        self.deferred.front().map(|e| (e.done(), self.test_goals.len()))
     }
 
-    /// The result is the one the evaluation would have had computed when it
-    /// fell due, bit for bit: its searches read the samples of then, through
-    /// a copy of the k-d tree of then ([`Memory::freeze`]; the other indexes
-    /// are exact and need none), so that a capped search reads the leaves it
-    /// read then.
+    /// Advances one chain of test goals per thread by at most
+    /// [`Self::set_evaluation_steps`] planning steps each, starting the next
+    /// chains as those under way end. The result is the one the evaluation
+    /// would have had computed when it fell due, bit for bit, however it is
+    /// cut: each chain runs as it would have, and its searches read the
+    /// samples of then, through a copy of the k-d tree of then
+    /// ([`Memory::freeze`]; the other indexes are exact and need none), so
+    /// that a capped search reads the leaves it read then.
     fn evaluate_some(&mut self) {
-        let Some(e) = self.deferred.front() else { return };
-        let (from, total) = (e.errors.len(), self.test_goals.len());
-        let to = (from + 2 * rayon::current_num_threads()).min(total);
-        let errors = self.reach_test_goals(e.samples, from..to);
-        let e = self.deferred.front_mut().expect("read above");
-        e.errors.extend(errors);
+        let Some(e) = self.deferred.front_mut() else { return };
+        let total = self.test_goals.len();
+        let mut under_way = e.chains.iter().filter(|c| c.reaching.is_some()).count();
+        let mut next = e.chains.last().map_or(e.errors.len(), |c| c.first + CHAIN);
+        while under_way < rayon::current_num_threads() && next < total {
+            e.chains.push(Chain::new(next, &self.body, e.samples));
+            under_way += 1;
+            next += CHAIN;
+        }
+        let (body, memory, params, timeout, goals) = (&self.body, &self.memory, &self.params, self.eval_timeout, &self.test_goals);
+        let steps = u64::from(self.evaluation_steps);
+        e.chains.par_iter_mut().filter(|c| c.reaching.is_some()).for_each(|c| c.advance(goals, body, memory, params, timeout, steps));
+        // The errors stay in goal order: a chain done joins them once those before it have.
+        let gathered = e.chains.iter().take_while(|c| c.reaching.is_none()).count();
+        for c in e.chains.drain(..gathered) {
+            e.errors.extend(c.errors);
+        }
         if e.errors.len() == total {
             let e = self.deferred.pop_front().expect("read above");
             self.memory.thaw(e.samples);

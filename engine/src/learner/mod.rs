@@ -127,10 +127,12 @@ pub trait Learner: Send {
     fn evaluating(&self) -> Option<(usize, usize)> {
         None
     }
-    /// Computes the next part of the evaluation under way, about one chain
-    /// of test goals per thread (a chain: the goals that share a start),
-    /// on the model as it was when it fell due; the call that completes it
-    /// makes it drainable. Later evaluations wait their turn.
+    /// Computes the next part of the evaluation under way, on the model as
+    /// it was when it fell due: the arm advances one chain of test goals per
+    /// thread (a chain: the goals that share a start) by a bounded number
+    /// of planning steps, the quadruped runs one experimentation per
+    /// thread. The call that completes it makes it drainable. Later
+    /// evaluations wait their turn.
     fn evaluate_some(&mut self) {}
     /// The hand (outcome) position now.
     fn outcome(&self) -> Vec<f64>;
