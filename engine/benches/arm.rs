@@ -447,18 +447,23 @@ fn snapshot_section() {
 /// long a driver that pauses between calls may have to wait; then the same
 /// run with a memory bounded above its size, which evaluates at once rather
 /// than later on the memory's first samples: the figures must be the same.
+/// 200 000 steps, or `BABBLE_BENCH_MAX`; a longer run evaluates every tenth
+/// of it and is only driven by `Run::work`.
 fn work_section() {
-    let steps = bench_max_or(200_000).min(200_000);
+    let steps = bench_max_or(200_000);
+    let long = steps > 200_000;
     println!("\n## A whole run with its evaluations, preset arm15-sagg-riac, {steps} steps, 100 test goals\n");
     println!("| driven by | seconds | longest call while evaluating (ms) | longest round (ms) | calls while evaluating |");
     println!("|---|---|---|---|---|");
     let config = || {
         let mut c = preset("arm15-sagg-riac", steps);
-        c.evaluation.every = 20_000;
+        c.evaluation.every = if long { steps / 10 } else { 20_000 };
         c
     };
-    let (secs, _) = time_run(config(), test_goals());
-    println!("| the iterator | {secs:.2} | | | |");
+    if !long {
+        let (secs, _) = time_run(config(), test_goals());
+        println!("| the iterator | {secs:.2} | | | |");
+    }
     let start = Instant::now();
     let mut run = Run::new(config(), test_goals()).expect("valid");
     let (mut events, mut longest, mut calls) = (Vec::new(), [0.0f64; 2], 0);
@@ -477,6 +482,9 @@ fn work_section() {
     }
     let secs = start.elapsed().as_secs_f64();
     println!("| `Run::work` | {secs:.2} | {:.0} | {:.0} | {calls} |", longest[0], longest[1]);
+    if long {
+        return;
+    }
     let later: Vec<EvaluationPoint> = events.iter().filter_map(|e| if let Event::Evaluation(p) = e { Some(*p) } else { None }).collect();
     let mut c = config();
     c.memory.capacity = steps + 1;
