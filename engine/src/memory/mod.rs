@@ -187,11 +187,14 @@ impl Memory {
         }
     }
 
-    /// Lets go the copy [`Self::freeze`] kept at `len` samples, if any.
+    /// Lets go the copy [`Self::freeze`] kept at `len` samples, if any. It is
+    /// freed on a pool thread: a large tree's leaves take tens of
+    /// milliseconds to free, which the caller need not wait for.
     pub fn thaw(&mut self, len: usize) {
         if let Some(i) = self.frozen.iter().position(|(n, _)| *n == len) {
             let (_, tree) = self.frozen.remove(i);
             self.past_work = self.past_work + tree.work();
+            rayon::spawn(move || drop(tree));
         }
     }
 
