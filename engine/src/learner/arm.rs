@@ -112,7 +112,7 @@ const STILL: f64 = 1e-12;
 /// Planning steps (a neighbour search and a Jacobian each) that one call of
 /// [`Learner::evaluate_some`] advances each chain of test goals under way
 /// by: a call takes about this many steps of one thread.
-pub const EVALUATION_STEPS: u32 = 200;
+pub const EVALUATION_STEPS: u32 = 25;
 
 /// Test goals come in chains of this many: the first from rest, the next
 /// from where the previous ended ("half the time from rest").
