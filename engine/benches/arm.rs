@@ -453,8 +453,8 @@ fn work_section() {
     let steps = bench_max_or(200_000);
     let long = steps > 200_000;
     println!("\n## A whole run with its evaluations, preset arm15-sagg-riac, {steps} steps, 100 test goals\n");
-    println!("| driven by | seconds | longest call while evaluating (ms) | longest round (ms) | calls while evaluating |");
-    println!("|---|---|---|---|---|");
+    println!("| driven by | seconds | longest call while evaluating (ms) | mean call while evaluating (ms) | longest round (ms) | calls while evaluating |");
+    println!("|---|---|---|---|---|---|");
     let config = || {
         let mut c = preset("arm15-sagg-riac", steps);
         c.evaluation.every = if long { steps / 10 } else { 20_000 };
@@ -462,11 +462,11 @@ fn work_section() {
     };
     if !long {
         let (secs, _) = time_run(config(), test_goals());
-        println!("| the iterator | {secs:.2} | | | |");
+        println!("| the iterator | {secs:.2} | | | | |");
     }
     let start = Instant::now();
     let mut run = Run::new(config(), test_goals()).expect("valid");
-    let (mut events, mut longest, mut calls) = (Vec::new(), [0.0f64; 2], 0);
+    let (mut events, mut longest, mut calls, mut evaluating) = (Vec::new(), [0.0f64; 2], 0, 0.0);
     loop {
         let t = Instant::now();
         let w = run.work(&mut events);
@@ -474,6 +474,7 @@ fn work_section() {
         match w {
             Work::Evaluating { .. } => {
                 longest[0] = longest[0].max(ms);
+                evaluating += ms;
                 calls += 1;
             }
             Work::Round => longest[1] = longest[1].max(ms),
@@ -481,7 +482,7 @@ fn work_section() {
         }
     }
     let secs = start.elapsed().as_secs_f64();
-    println!("| `Run::work` | {secs:.2} | {:.0} | {:.0} | {calls} |", longest[0], longest[1]);
+    println!("| `Run::work` | {secs:.2} | {:.0} | {:.1} | {:.0} | {calls} |", longest[0], evaluating / f64::from(calls.max(1)), longest[1]);
     if long {
         return;
     }
