@@ -486,10 +486,10 @@ fn work_section() {
     if long {
         return;
     }
-    let later: Vec<EvaluationPoint> = events.iter().filter_map(|e| if let Event::Evaluation(p) = e { Some(*p) } else { None }).collect();
+    let later: Vec<EvaluationPoint> = events.iter().filter_map(|e| if let Event::Evaluation(p) = e { Some(p.point()) } else { None }).collect();
     let mut c = config();
     c.memory.capacity = steps + 1;
-    let at_once: Vec<EvaluationPoint> = Run::new(c, test_goals()).expect("valid").filter_map(|e| if let Event::Evaluation(p) = e { Some(p) } else { None }).collect();
+    let at_once: Vec<EvaluationPoint> = Run::new(c, test_goals()).expect("valid").filter_map(|e| if let Event::Evaluation(p) = e { Some(p.point()) } else { None }).collect();
     println!("\n| step | mean error, evaluated later (the default) | evaluated at once |");
     println!("|---|---|---|");
     for (a, b) in later.iter().zip(&at_once) {

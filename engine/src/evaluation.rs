@@ -17,6 +17,34 @@ pub struct EvaluationPoint {
     pub median: f64,
 }
 
+/// One evaluation: where each test goal's reaching ended, and the curve's
+/// point it makes.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Evaluation {
+    pub step: u64,
+    pub mean: f64,
+    pub median: f64,
+    /// The outcome reached for each test goal, in the test goals' order.
+    pub reached: Vec<Vec<f64>>,
+    /// The distance from each test goal to its outcome.
+    pub errors: Vec<f64>,
+}
+
+impl Evaluation {
+    /// The evaluation at `step` that reached `reached[i]` for `goals[i]`.
+    pub fn new<G: AsRef<[f64]>, R: AsRef<[f64]>>(step: u64, goals: &[G], reached: &[R]) -> Self {
+        debug_assert_eq!(goals.len(), reached.len());
+        let errors: Vec<f64> = goals.iter().zip(reached).map(|(g, r)| crate::space::distance(g.as_ref(), r.as_ref())).collect();
+        let EvaluationPoint { mean, median, .. } = summarize(step, &errors);
+        Self { step, mean, median, reached: reached.iter().map(|r| r.as_ref().to_vec()).collect(), errors }
+    }
+
+    /// Its point of the test-error curve.
+    pub fn point(&self) -> EvaluationPoint {
+        EvaluationPoint { step: self.step, mean: self.mean, median: self.median }
+    }
+}
+
 /// When and on what to evaluate.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -105,6 +133,14 @@ mod tests {
         assert_eq!(due, vec![0, 500, 1000, 1200]);
         let mut only_ends = Schedule::new(0, 10);
         assert_eq!((0..=10).filter(|&t| only_ends.take(t)).collect::<Vec<_>>(), vec![0, 10]);
+    }
+
+    #[test]
+    fn an_evaluation_keeps_each_goal_s_outcome_and_error() {
+        let e = Evaluation::new(9, &[[0.0, 0.0], [3.0, 0.0], [1.0, 1.0]], &[[3.0, 4.0], [3.0, 0.0], [1.0, 3.0]]);
+        assert_eq!(e.errors, [5.0, 0.0, 2.0]);
+        assert_eq!(e.reached, [vec![3.0, 4.0], vec![3.0, 0.0], vec![1.0, 3.0]]);
+        assert_eq!(e.point(), EvaluationPoint { step: 9, mean: 7.0 / 3.0, median: 2.0 });
     }
 
     #[test]

@@ -3,7 +3,7 @@
 
 use serde::Serialize;
 
-use crate::evaluation::EvaluationPoint;
+use crate::evaluation::Evaluation;
 use crate::goal_selection::Mode;
 use crate::learner::Attempt;
 use crate::maturation::{StageChange, StageKind};
@@ -38,8 +38,8 @@ pub enum Event {
     },
     /// A leaf split in two.
     RegionSplit { step: u64, space: TreeSpace, parent: RegionId, dim: usize, cut: f64, children: [RegionId; 2] },
-    /// A point of the test-error curve.
-    Evaluation(EvaluationPoint),
+    /// An evaluation: a point of the test-error curve, with each test goal's outcome.
+    Evaluation(Evaluation),
     /// The maturational clock after a reaching attempt (McSAGG-RIAC), with
     /// each constraint's value; a constraint that is off is absent.
     Maturation {

@@ -4,6 +4,9 @@
 //! - `config.toml`: the resolved config (seed included): enough to run it again;
 //! - `goals.csv`: one row per reaching attempt (sub-goals included);
 //! - `evaluation.csv`: the test-error curve;
+//! - `evaluation-goals.csv`: each evaluation's every test goal, where its
+//!   reaching ended and the error (a row per evaluation and goal), from which
+//!   `evaluation.csv`'s mean and median can be recomputed;
 //! - `regions.json`: the region tree, every region with its creation step;
 //! - `summary.json`: final figures;
 //! - `maturation.csv` (McSAGG-RIAC only): ψ and each constraint after every
@@ -21,11 +24,11 @@
 //!   [`crate::session`]).
 //!
 //! Nothing in the data files depends on the clock or the machine: the same
-//! config gives byte-identical `goals.csv`, `evaluation.csv`, `regions.json`,
+//! config gives byte-identical `goals.csv`, `evaluation.csv`, `evaluation-goals.csv`, `regions.json`,
 //! `summary.json` and `maturation.csv`.
 
 use std::fs::File;
-use std::io::{BufWriter, Write};
+use std::io::{self, BufWriter, Write};
 use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result, bail};
@@ -43,6 +46,7 @@ pub mod file {
     pub const CONFIG: &str = "config.toml";
     pub const GOALS: &str = "goals.csv";
     pub const EVALUATION: &str = "evaluation.csv";
+    pub const EVALUATION_GOALS: &str = "evaluation-goals.csv";
     pub const REGIONS: &str = "regions.json";
     pub const SUMMARY: &str = "summary.json";
     pub const MATURATION: &str = "maturation.csv";
@@ -58,7 +62,7 @@ pub mod file {
 }
 
 /// The files every finished run holds.
-pub const FILES: [&str; 5] = [file::CONFIG, file::GOALS, file::EVALUATION, file::REGIONS, file::SUMMARY];
+pub const FILES: [&str; 6] = [file::CONFIG, file::GOALS, file::EVALUATION, file::EVALUATION_GOALS, file::REGIONS, file::SUMMARY];
 
 /// The extra files of a run with a maturational clock.
 pub const MATURATION_FILES: [&str; 5] =
@@ -70,10 +74,11 @@ pub const EPISODIC_FILES: [&str; 1] = [file::EXPERIMENTATIONS];
 
 /// Every file a run folder may hold, in the order the module docs describe
 /// them: what can be downloaded, and what `--force` removes.
-pub const ALL: [&str; 15] = [
+pub const ALL: [&str; 16] = [
     file::CONFIG,
     file::GOALS,
     file::EVALUATION,
+    file::EVALUATION_GOALS,
     file::REGIONS,
     file::SUMMARY,
     file::MATURATION,
@@ -227,17 +232,55 @@ pub struct WriterState {
     stages: Vec<StageRecord>,
     seeds: Vec<SeedRecord>,
     /// Bytes of each CSV file written so far (its header included), in the
-    /// order goals, evaluation, maturation.
+    /// order goals, evaluation, evaluation goals, maturation.
     lengths: Vec<u64>,
 }
 
-type CsvFile = csv::Writer<BufWriter<File>>;
+/// A CSV file that reaches the disk only at [`Write::flush`], which the
+/// writer calls between rows: a reader of a live run (pandas, the dashboard)
+/// never finds half a row at its end. The `csv` crate's own buffer pushes
+/// bytes through whenever it fills, mid-row; this one holds them.
+struct WholeRows {
+    file: File,
+    pending: Vec<u8>,
+}
+
+impl Write for WholeRows {
+    fn write(&mut self, buf: &[u8]) -> io::Result<usize> {
+        self.pending.extend_from_slice(buf);
+        Ok(buf.len())
+    }
+
+    fn flush(&mut self) -> io::Result<()> {
+        // One write call: a reader sees all of these rows or none of them.
+        self.file.write_all(&self.pending)?;
+        self.pending.clear();
+        Ok(())
+    }
+}
+
+type CsvFile = csv::Writer<WholeRows>;
+
+/// Rows held before they go to disk: bounds the writer's memory between the
+/// session's flushes.
+const ROWS_PER_WRITE: usize = 4096;
+
+/// Reads a CSV file of a run folder as far as its last whole row: what a
+/// writer killed mid-row left unterminated is not read.
+pub fn csv_reader(path: &Path) -> Result<csv::Reader<io::Cursor<Vec<u8>>>> {
+    let mut bytes = std::fs::read(path).with_context(|| format!("reading {}", path.display()))?;
+    bytes.truncate(bytes.iter().rposition(|&b| b == b'\n').map_or(0, |i| i + 1));
+    Ok(csv::Reader::from_reader(io::Cursor::new(bytes)))
+}
 
 /// Writes a run folder as events arrive.
 pub struct RunWriter {
     folder: RunFolder,
     goals: CsvFile,
     evaluation: CsvFile,
+    evaluation_goals: CsvFile,
+    /// The test goals, for `evaluation-goals.csv`.
+    test_goals: Vec<Vec<f64>>,
     /// `maturation.csv`, for strategies with a clock.
     maturation: Option<CsvFile>,
     /// Range columns r_0 … r_{dofs−1} of `maturation.csv`, none when the constraint is off.
@@ -247,6 +290,8 @@ pub struct RunWriter {
     reach: Option<f64>,
     state: WriterState,
     row: Vec<String>,
+    /// Rows written since the last flush.
+    unflushed: usize,
 }
 
 /// `experimentations.csv` for learners that keep whole commands (step,
@@ -271,9 +316,9 @@ fn write_experimentations(folder: &RunFolder, run: &Run) -> Result<()> {
 
 impl RunWriter {
     /// Starts the data files with their headers (`config.toml` is the
-    /// session's to write).
-    pub fn create(folder: &RunFolder, config: &Config) -> Result<Self> {
-        let mut w = Self::open(folder, config, None)?;
+    /// session's to write) for a run evaluated on `test_goals`.
+    pub fn create(folder: &RunFolder, config: &Config, test_goals: &[Vec<f64>]) -> Result<Self> {
+        let mut w = Self::open(folder, config, test_goals, None)?;
         let dims = w.dims;
         let mut header = vec!["step".to_owned(), "subgoal".to_owned(), "mode".to_owned(), "region".to_owned()];
         for what in ["goal", "start", "reached"] {
@@ -282,25 +327,33 @@ impl RunWriter {
         header.push("competence".to_owned());
         w.goals.write_record(&header)?;
         w.evaluation.write_record(["step", "mean_error", "median_error"])?;
+        let mut header = vec!["step".to_owned(), "goal".to_owned()];
+        for what in ["goal", "reached"] {
+            header.extend((0..dims).map(|d| format!("{what}_{d}")));
+        }
+        header.push("error".to_owned());
+        w.evaluation_goals.write_record(&header)?;
         let ranges = w.range_columns;
         if let Some(csv) = &mut w.maturation {
             let mut header: Vec<String> = ["step", "psi", "period", "tolerance", "radius", "sigma"].map(String::from).to_vec();
             header.extend((0..ranges).map(|i| format!("r_{i}")));
             csv.write_record(&header)?;
         }
+        // A reader of the live folder finds the headers from the start.
+        w.flush()?;
         Ok(w)
     }
 
     /// Goes on writing a folder whose writer left `state`: its CSV files are
     /// cut back to the lengths they had then (rows written after it are
     /// dropped, to be written again) and appended to.
-    pub fn reopen(folder: &RunFolder, config: &Config, state: WriterState) -> Result<Self> {
-        Self::open(folder, config, Some(state))
+    pub fn reopen(folder: &RunFolder, config: &Config, test_goals: &[Vec<f64>], state: WriterState) -> Result<Self> {
+        Self::open(folder, config, test_goals, Some(state))
     }
 
-    fn open(folder: &RunFolder, config: &Config, state: Option<WriterState>) -> Result<Self> {
+    fn open(folder: &RunFolder, config: &Config, test_goals: &[Vec<f64>], state: Option<WriterState>) -> Result<Self> {
         let mcsagg = config.strategy == StrategyKind::McsaggRiac;
-        let mut names = vec![file::GOALS, file::EVALUATION];
+        let mut names = vec![file::GOALS, file::EVALUATION, file::EVALUATION_GOALS];
         if mcsagg {
             names.push(file::MATURATION);
         }
@@ -317,14 +370,17 @@ impl RunWriter {
                 Some(s) => truncated(&path, s.lengths[i]),
             }
             .with_context(|| format!("opening {}", path.display()))?;
-            files.push(csv::WriterBuilder::new().has_headers(false).from_writer(BufWriter::new(f)));
+            files.push(csv::WriterBuilder::new().has_headers(false).from_writer(WholeRows { file: f, pending: Vec::new() }));
         }
         let mut files = files.into_iter();
-        let (goals, evaluation, maturation) = (files.next().expect("goals"), files.next().expect("evaluation"), files.next());
+        let (goals, evaluation, evaluation_goals, maturation) =
+            (files.next().expect("goals"), files.next().expect("evaluation"), files.next().expect("evaluation goals"), files.next());
         Ok(Self {
             folder: folder.clone(),
             goals,
             evaluation,
+            evaluation_goals,
+            test_goals: test_goals.to_vec(),
             maturation,
             // Joint ranges are the arm's; a synergy body has none.
             range_columns: if config.body == BodyKind::Quadruped { 0 } else { config.arm.dofs },
@@ -334,6 +390,7 @@ impl RunWriter {
             reach: config.reach(),
             state: state.unwrap_or_default(),
             row: Vec::new(),
+            unflushed: 0,
         })
     }
 
@@ -346,9 +403,11 @@ impl RunWriter {
     pub fn flush(&mut self) -> Result<()> {
         self.goals.flush()?;
         self.evaluation.flush()?;
+        self.evaluation_goals.flush()?;
         if let Some(m) = &mut self.maturation {
             m.flush()?;
         }
+        self.unflushed = 0;
         Ok(())
     }
 
@@ -356,8 +415,8 @@ impl RunWriter {
     pub fn state(&mut self) -> Result<WriterState> {
         self.flush()?;
         let mut lengths = Vec::new();
-        for f in [Some(&self.goals), Some(&self.evaluation), self.maturation.as_ref()].into_iter().flatten() {
-            let file = f.get_ref().get_ref();
+        for f in [Some(&self.goals), Some(&self.evaluation), Some(&self.evaluation_goals), self.maturation.as_ref()].into_iter().flatten() {
+            let file = &f.get_ref().file;
             file.sync_data()?;
             lengths.push(file.metadata()?.len());
         }
@@ -393,10 +452,21 @@ impl RunWriter {
                 }
                 self.row.push(competence.to_string());
                 self.goals.write_record(&self.row)?;
+                self.unflushed += 1;
+                if self.unflushed >= ROWS_PER_WRITE {
+                    self.flush()?;
+                }
             }
             Event::Evaluation(e) => {
                 self.evaluation.write_record([e.step.to_string(), e.mean.to_string(), e.median.to_string()])?;
-                s.last_evaluation = Some(*e);
+                for (i, (goal, (reached, error))) in self.test_goals.iter().zip(e.reached.iter().zip(&e.errors)).enumerate() {
+                    self.row.clear();
+                    self.row.extend([e.step.to_string(), i.to_string()]);
+                    self.row.extend(goal.iter().chain(reached).map(f64::to_string));
+                    self.row.push(error.to_string());
+                    self.evaluation_goals.write_record(&self.row)?;
+                }
+                s.last_evaluation = Some(e.point());
             }
             Event::RegionSplit { .. } => {}
             Event::Maturation { step, psi, period, tolerance, radius, ranges, sigma } => {
@@ -409,6 +479,7 @@ impl RunWriter {
                     None => self.row.extend((0..self.range_columns).map(|_| String::new())),
                 }
                 csv.write_record(&self.row)?;
+                self.unflushed += 1;
                 s.psi = *psi;
                 if s.psi_max_at.is_none() && *psi >= self.psi_max {
                     s.psi_max_at = Some(*step);
@@ -552,5 +623,62 @@ fn regions_json(tree: Option<&RegionTree>) -> RegionsFile {
         g_max: Some(tree.params().g_max),
         zeta: Some(tree.params().zeta),
         regions,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn folder(name: &str) -> RunFolder {
+        let dir = std::env::temp_dir().join(format!("babble-run-folder-{}-{name}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        let f = RunFolder::new(dir);
+        f.prepare(false).unwrap();
+        f
+    }
+
+    fn attempt(step: u64) -> Event {
+        Event::AttemptFinished {
+            step,
+            goal: vec![0.1234567890123 * step as f64, -1.0 / 3.0],
+            start: vec![0.5, 0.25],
+            reached: vec![1.0 / 7.0, 2.0 / 9.0],
+            competence: -0.987654321,
+            subgoal: None,
+            mode: Mode::Interest,
+            region: Some(3),
+        }
+    }
+
+    #[test]
+    fn a_live_csv_file_always_ends_with_a_whole_row() {
+        let f = folder("whole-rows");
+        let config: Config = toml::from_str("strategy = \"sagg-riac\"\nsteps = 100\n[arm]\ndofs = 3\n").unwrap();
+        let mut w = RunWriter::create(&f, &config, &[]).unwrap();
+        let goals = f.path(file::GOALS);
+        assert!(std::fs::read_to_string(&goals).unwrap().starts_with("step,subgoal,mode,region,goal_0"), "headers at once");
+        // Far more bytes than the csv crate's 8 KiB buffer, which used to reach
+        // the file mid-row whenever it filled.
+        for step in 1..=(ROWS_PER_WRITE as u64 + 100) {
+            w.record(&attempt(step)).unwrap();
+            let text = std::fs::read(&goals).unwrap();
+            assert_eq!(text.last(), Some(&b'\n'), "after row {step}, goals.csv ends mid-row");
+        }
+        let rows = csv_reader(&goals).unwrap().records().count();
+        assert_eq!(rows, ROWS_PER_WRITE, "the rows go to disk {ROWS_PER_WRITE} at a time");
+        w.flush().unwrap();
+        assert_eq!(csv_reader(&goals).unwrap().records().count(), ROWS_PER_WRITE + 100);
+        std::fs::remove_dir_all(f.dir()).unwrap();
+    }
+
+    #[test]
+    fn a_row_cut_short_by_a_crash_is_not_read() {
+        let f = folder("torn-row");
+        let path = f.path(file::EVALUATION);
+        std::fs::write(&path, "step,mean_error,median_error\n100,0.5,0.4\n200,0.3").unwrap();
+        let rows: Vec<(u64, f64, f64)> = csv_reader(&path).unwrap().deserialize().collect::<Result<_, _>>().unwrap();
+        assert_eq!(rows, [(100, 0.5, 0.4)]);
+        std::fs::remove_dir_all(f.dir()).unwrap();
     }
 }

@@ -101,10 +101,10 @@ pub struct Resumed {
 impl Session {
     /// Starts a new run in `folder` (which [`RunFolder::prepare`] made ready).
     pub fn create(folder: RunFolder, config: Config, goals: Vec<Vec<f64>>, options: &Options) -> Result<Self> {
-        let run = Run::new(config, goals)?;
+        let run = Run::new(config, goals.clone())?;
         let text = toml::to_string(run.config()).context("serialising the config")?;
         std::fs::write(folder.path(file::CONFIG), text).context("writing config.toml")?;
-        let writer = RunWriter::create(&folder, run.config())?;
+        let writer = RunWriter::create(&folder, run.config(), &goals)?;
         let log = LogWriter::create(&folder.path(file::INTERVENTIONS))?;
         let recorder = match &options.recording {
             Some(sinks) => Some(Recorder::create(&folder, &options.id, &run, sinks)?),
@@ -137,7 +137,7 @@ impl Session {
         let log_writer = LogWriter::append(&folder.path(file::INTERVENTIONS))?;
         let mut session = match snapshot {
             Some(Snapshot { header, run }) => {
-                let writer = RunWriter::reopen(&folder, run.config(), header.writer)?;
+                let writer = RunWriter::reopen(&folder, run.config(), &goals, header.writer)?;
                 let recorder = match (&options.recording, header.recorder) {
                     (Some(sinks), Some(state)) => Some(Recorder::reopen(&folder, &options.id, &run, sinks, state)?),
                     (Some(sinks), None) => Some(Recorder::create(&folder, &options.id, &run, sinks)?),
@@ -147,8 +147,8 @@ impl Session {
                 Self::assemble(run, folder, log_writer, landed, writer, recorder)
             }
             None => {
-                let run = Run::new(config, goals)?;
-                let writer = RunWriter::create(&folder, run.config())?;
+                let run = Run::new(config, goals.clone())?;
+                let writer = RunWriter::create(&folder, run.config(), &goals)?;
                 let recorder = match &options.recording {
                     Some(sinks) => Some(Recorder::create(&folder, &options.id, &run, sinks)?),
                     None => None,
@@ -402,7 +402,7 @@ impl Session {
 /// header (what the folder's writers need to go on), then the engine's own
 /// snapshot of the run ([`Run::snapshot`]).
 const MAGIC: &[u8; 16] = b"babble session\n\0";
-const VERSION: u32 = 1;
+const VERSION: u32 = 2;
 
 /// What a snapshot holds beside the engine's state.
 #[derive(Serialize, Deserialize)]

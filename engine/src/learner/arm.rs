@@ -12,7 +12,7 @@ use super::{Attempt, Learner, MotorConstraints, MotorSpace};
 use crate::Rng;
 use crate::body::{ArmConfig, PlanarArm};
 use crate::competence::{CompetenceParams, competence};
-use crate::evaluation::{EvaluationConfig, EvaluationPoint, Schedule, summarize};
+use crate::evaluation::{Evaluation, EvaluationConfig, Schedule};
 use crate::jacobian::LocalJacobian;
 use crate::config::MemoryConfig;
 use crate::memory::{Approximation, Memory, SearchOrder, SearchWork};
@@ -137,7 +137,7 @@ pub struct ArmLearner {
     test_goals: Vec<[f64; 2]>,
     schedule: Schedule,
     eval_timeout: u32,
-    evaluations: Vec<EvaluationPoint>,
+    evaluations: Vec<Evaluation>,
     /// Evaluations that fell due and are still to be computed, oldest first
     /// (see [`Learner::evaluate_some`]).
     deferred: VecDeque<Deferred>,
@@ -352,7 +352,7 @@ impl ArmLearner {
     fn fall_due(&mut self) {
         if self.memory.keeps_all() && !self.test_goals.is_empty() {
             self.memory.freeze();
-            self.deferred.push_back(Deferred { step: self.steps, samples: self.memory.len(), errors: Vec::new(), chains: Vec::new() });
+            self.deferred.push_back(Deferred { step: self.steps, samples: self.memory.len(), reached: Vec::new(), chains: Vec::new() });
         } else {
             self.evaluate_now();
         }
@@ -362,8 +362,8 @@ impl ArmLearner {
         let mut chains: Vec<Chain> = (0..self.test_goals.len()).step_by(CHAIN).map(|first| Chain::new(first, &self.body, usize::MAX)).collect();
         let (body, memory, params, timeout, goals) = (&self.body, &self.memory, &self.params, self.eval_timeout, &self.test_goals);
         chains.par_iter_mut().for_each(|c| c.advance(goals, body, memory, params, timeout, u64::MAX));
-        let errors: Vec<f64> = chains.into_iter().flat_map(|c| c.errors).collect();
-        self.evaluations.push(summarize(self.steps, &errors));
+        let reached: Vec<[f64; 2]> = chains.into_iter().flat_map(|c| c.reached).collect();
+        self.evaluations.push(Evaluation::new(self.steps, &self.test_goals, &reached));
     }
 }
 
@@ -373,9 +373,9 @@ impl ArmLearner {
 struct Deferred {
     step: u64,
     samples: usize,
-    /// The errors of the test goals before those of `chains`, in goal order.
-    errors: Vec<f64>,
-    /// The chains started and not yet gathered into `errors`, in goal
+    /// Where the test goals before those of `chains` were reached, in goal order.
+    reached: Vec<[f64; 2]>,
+    /// The chains started and not yet gathered into `reached`, in goal
     /// order: those under way, and those done after a chain before them.
     chains: Vec<Chain>,
 }
@@ -383,7 +383,7 @@ struct Deferred {
 impl Deferred {
     /// Test goals reached so far.
     fn done(&self) -> usize {
-        self.errors.len() + self.chains.iter().map(|c| c.errors.len()).sum::<usize>()
+        self.reached.len() + self.chains.iter().map(|c| c.reached.len()).sum::<usize>()
     }
 }
 
@@ -396,10 +396,10 @@ impl Deferred {
 #[derive(Serialize, Deserialize)]
 struct Chain {
     /// The index of its first test goal; the one under way is `first +
-    /// errors.len()`.
+    /// reached.len()`.
     first: usize,
-    /// The errors of its goals reached so far.
-    errors: Vec<f64>,
+    /// Where its goals done so far were reached.
+    reached: Vec<[f64; 2]>,
     /// Where the goal under way is at; `None` once the chain is done.
     reaching: Option<Reaching>,
 }
@@ -424,7 +424,7 @@ impl Chain {
         let theta = body.rest();
         let hand = body.hand(&theta);
         let jacobian = LocalJacobian::new(body.dofs(), 2).among_first(samples);
-        Self { first, errors: Vec::new(), reaching: Some(Reaching { theta, hand, start: hand, subgoal: 1, tried: 0, jacobian }) }
+        Self { first, reached: Vec::new(), reaching: Some(Reaching { theta, hand, start: hand, subgoal: 1, tried: 0, jacobian }) }
     }
 
     /// Goes on reaching the chain's goals (of `goals`, all the test goals)
@@ -433,7 +433,7 @@ impl Chain {
         let end = (self.first + CHAIN).min(goals.len());
         let mut command = vec![0.0; body.dofs()];
         while let Some(r) = &mut self.reaching {
-            let goal = goals[self.first + self.errors.len()];
+            let goal = goals[self.first + self.reached.len()];
             while r.subgoal <= params.subgoals {
                 let target = along(r.start, goal, r.subgoal, params.subgoals);
                 while r.tried < timeout {
@@ -453,8 +453,8 @@ impl Chain {
                 r.subgoal += 1;
                 r.tried = 0;
             }
-            self.errors.push(distance(&r.hand, &goal));
-            if self.first + self.errors.len() == end {
+            self.reached.push(r.hand);
+            if self.first + self.reached.len() == end {
                 self.reaching = None;
             } else {
                 // The next goal starts where this one ended.
@@ -601,7 +601,7 @@ impl Learner for ArmLearner {
         predict.then(|| distance(&dx, &predicted))
     }
 
-    fn drain_evaluations(&mut self, out: &mut Vec<EvaluationPoint>) {
+    fn drain_evaluations(&mut self, out: &mut Vec<Evaluation>) {
         out.append(&mut self.evaluations);
     }
 
@@ -621,7 +621,7 @@ impl Learner for ArmLearner {
         let Some(e) = self.deferred.front_mut() else { return };
         let total = self.test_goals.len();
         let mut under_way = e.chains.iter().filter(|c| c.reaching.is_some()).count();
-        let mut next = e.chains.last().map_or(e.errors.len(), |c| c.first + CHAIN);
+        let mut next = e.chains.last().map_or(e.reached.len(), |c| c.first + CHAIN);
         while under_way < rayon::current_num_threads() && next < total {
             e.chains.push(Chain::new(next, &self.body, e.samples));
             under_way += 1;
@@ -630,15 +630,15 @@ impl Learner for ArmLearner {
         let (body, memory, params, timeout, goals) = (&self.body, &self.memory, &self.params, self.eval_timeout, &self.test_goals);
         let steps = u64::from(self.evaluation_steps);
         e.chains.par_iter_mut().filter(|c| c.reaching.is_some()).for_each(|c| c.advance(goals, body, memory, params, timeout, steps));
-        // The errors stay in goal order: a chain done joins them once those before it have.
+        // The outcomes stay in goal order: a chain done joins them once those before it have.
         let gathered = e.chains.iter().take_while(|c| c.reaching.is_none()).count();
         for c in e.chains.drain(..gathered) {
-            e.errors.extend(c.errors);
+            e.reached.extend(c.reached);
         }
-        if e.errors.len() == total {
+        if e.reached.len() == total {
             let e = self.deferred.pop_front().expect("read above");
             self.memory.thaw(e.samples);
-            self.evaluations.push(summarize(e.step, &e.errors));
+            self.evaluations.push(Evaluation::new(e.step, &self.test_goals, &e.reached));
         }
     }
 

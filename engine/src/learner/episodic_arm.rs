@@ -14,7 +14,7 @@ use super::{Attempt, Learner, MotorSpace};
 use crate::Rng;
 use crate::body::{ArmConfig, PlanarArm};
 use crate::competence::{CompetenceParams, competence};
-use crate::evaluation::{EvaluationConfig, EvaluationPoint, Schedule, summarize};
+use crate::evaluation::{Evaluation, EvaluationConfig, Schedule};
 use crate::memory::{AnyIndex, IndexKind, Memory, Neighbour, NeighbourIndex};
 use crate::space::{Bounds, distance};
 
@@ -51,7 +51,7 @@ pub struct EpisodicArmLearner {
     budget: u64,
     test_goals: Vec<[f64; 2]>,
     schedule: Schedule,
-    evaluations: Vec<EvaluationPoint>,
+    evaluations: Vec<Evaluation>,
     neighbours: Vec<Neighbour>,
 }
 
@@ -120,7 +120,7 @@ impl EpisodicArmLearner {
     }
 
     fn evaluate(&mut self) {
-        let mut errors = Vec::with_capacity(self.test_goals.len());
+        let mut outcomes = Vec::with_capacity(self.test_goals.len());
         let mut neighbours = Vec::new();
         for goal in &self.test_goals {
             self.inverse.nearest(goal, 1, &mut neighbours);
@@ -132,9 +132,9 @@ impl EpisodicArmLearner {
                 }
                 None => self.rest_hand,
             };
-            errors.push(distance(&reached, goal));
+            outcomes.push(reached);
         }
-        self.evaluations.push(summarize(self.steps, &errors));
+        self.evaluations.push(Evaluation::new(self.steps, &self.test_goals, &outcomes));
     }
 }
 
@@ -188,7 +188,7 @@ impl Learner for EpisodicArmLearner {
         predict.then(|| predicted.map_or(distance(&reached, &self.rest_hand), |p| distance(&reached, &p)))
     }
 
-    fn drain_evaluations(&mut self, out: &mut Vec<EvaluationPoint>) {
+    fn drain_evaluations(&mut self, out: &mut Vec<Evaluation>) {
         out.append(&mut self.evaluations);
     }
 

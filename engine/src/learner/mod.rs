@@ -18,7 +18,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::Rng;
 use crate::body::quadruped::Gait;
-use crate::evaluation::EvaluationPoint;
+use crate::evaluation::Evaluation;
 use crate::memory::SearchWork;
 use crate::space::Bounds;
 
@@ -117,7 +117,7 @@ pub trait Learner: Send {
     /// error of the prediction the learner's model made beforehand.
     fn babble(&mut self, command: &[f64], predict: bool, rng: &mut Rng) -> Option<f64>;
     /// Evaluations completed since the last call, in the order they fell due.
-    fn drain_evaluations(&mut self, out: &mut Vec<EvaluationPoint>);
+    fn drain_evaluations(&mut self, out: &mut Vec<Evaluation>);
     /// The evaluation under way, for learners that defer theirs (the arm's
     /// reaching of the test goals, the quadruped's experimentations): test
     /// goals done so far, and in all. Always `None` for learners that

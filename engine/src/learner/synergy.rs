@@ -26,9 +26,9 @@ use super::{Attempt, Learner, MotorConstraints, MotorSpace};
 use crate::Rng;
 use crate::body::quadruped::Gait;
 use crate::competence::{CompetenceParams, competence};
-use crate::evaluation::{EvaluationConfig, EvaluationPoint, Schedule, summarize};
+use crate::evaluation::{Evaluation, EvaluationConfig, Schedule};
 use crate::memory::{AnyIndex, IndexKind, Memory, Neighbour, NeighbourIndex};
-use crate::space::{Bounds, distance};
+use crate::space::Bounds;
 
 /// A body commanded one whole motor command per experimentation.
 pub trait EpisodicBody: Send {
@@ -135,7 +135,7 @@ pub struct SynergyLearner<B: EpisodicBody> {
     budget: u64,
     test_goals: Vec<Vec<f64>>,
     schedule: Schedule,
-    evaluations: Vec<EvaluationPoint>,
+    evaluations: Vec<Evaluation>,
     /// Evaluations that fell due and still have experimentations to run.
     deferred: VecDeque<Deferred>,
     near: Vec<Neighbour>,
@@ -349,18 +349,18 @@ impl<B: EpisodicBody> SynergyLearner<B> {
             self.window = window;
             commands.push(ok.then(|| command.clone()));
         }
-        self.deferred.push_back(Deferred { step: self.steps, commands, errors: Vec::new() });
+        self.deferred.push_back(Deferred { step: self.steps, commands, reached: Vec::new() });
     }
 }
 
 /// An evaluation that fell due at `step`: the command chosen for each test
-/// goal (`None`: no model yet, the outcome is the rest), and the errors of
-/// those run so far, in goal order.
+/// goal (`None`: no model yet, the outcome is the rest), and the outcomes
+/// of those run so far, in goal order.
 #[derive(Serialize, Deserialize)]
 struct Deferred {
     step: u64,
     commands: Vec<Option<Vec<f64>>>,
-    errors: Vec<f64>,
+    reached: Vec<Vec<f64>>,
 }
 
 impl<B: EpisodicBody> Learner for SynergyLearner<B> {
@@ -421,12 +421,12 @@ impl<B: EpisodicBody> Learner for SynergyLearner<B> {
         predict.then(|| self.unit_distance(&reached, predicted.as_deref().unwrap_or(&self.rest)))
     }
 
-    fn drain_evaluations(&mut self, out: &mut Vec<EvaluationPoint>) {
+    fn drain_evaluations(&mut self, out: &mut Vec<Evaluation>) {
         out.append(&mut self.evaluations);
     }
 
     fn evaluating(&self) -> Option<(usize, usize)> {
-        self.deferred.front().map(|e| (e.errors.len(), e.commands.len()))
+        self.deferred.front().map(|e| (e.reached.len(), e.commands.len()))
     }
 
     /// Runs as many of the evaluation's experimentations as there are
@@ -436,17 +436,17 @@ impl<B: EpisodicBody> Learner for SynergyLearner<B> {
         let Some(e) = self.deferred.front_mut() else { return };
         let mut reached = vec![0.0; self.goal_space.dims()];
         for _ in 0..rayon::current_num_threads() {
-            let i = e.errors.len();
+            let i = e.reached.len();
             let Some(command) = e.commands.get(i) else { break };
             match command {
                 Some(c) => self.body.execute(c, &mut reached),
                 None => reached.clone_from(&self.rest),
             }
-            e.errors.push(distance(&reached, &self.test_goals[i]));
+            e.reached.push(reached.clone());
         }
-        if e.errors.len() == e.commands.len() {
+        if e.reached.len() == e.commands.len() {
             let e = self.deferred.pop_front().expect("read above");
-            self.evaluations.push(summarize(e.step, &e.errors));
+            self.evaluations.push(Evaluation::new(e.step, &self.test_goals, &e.reached));
         }
     }
 
@@ -493,6 +493,7 @@ impl<B: EpisodicBody> Learner for SynergyLearner<B> {
 mod tests {
     use super::*;
     use rand::SeedableRng;
+    use crate::space::distance;
 
     /// A synthetic body: outcome = A·𝒴 + b, on a 6-D command and a 2-D outcome.
     struct Linear;

@@ -7,13 +7,13 @@ use std::path::Path;
 
 use anyhow::{Context, Result};
 use babble_engine::Event;
-use babble_engine::evaluation::EvaluationPoint;
+use babble_engine::evaluation::Evaluation;
 use babble_engine::event::TreeSpace;
 use babble_engine::goal_selection::Mode;
 
 use super::live::{Leaf, Live};
 use crate::intervention::Intervention;
-use crate::run_folder::RegionsFile;
+use crate::run_folder::{RegionsFile, csv_reader};
 
 /// Fills `live` with what the folder `dir` recorded.
 pub fn load(dir: &Path, log: &[Intervention], goal_tree: bool, live: &mut Live) -> Result<()> {
@@ -21,7 +21,7 @@ pub fn load(dir: &Path, log: &[Intervention], goal_tree: bool, live: &mut Live) 
     let mut entries: Vec<(u64, u8, String)> = Vec::new();
     let goals = dir.join("goals.csv");
     if goals.is_file() {
-        let mut reader = csv::Reader::from_path(&goals).with_context(|| format!("reading {}", goals.display()))?;
+        let mut reader = csv_reader(&goals)?;
         let header: Vec<String> = reader.headers()?.iter().map(str::to_owned).collect();
         let col = |name: &str| header.iter().position(|h| h == name);
         let cols = |what: &str| (0..).map_while(|d| col(&format!("{what}_{d}"))).collect::<Vec<_>>();
@@ -72,10 +72,11 @@ pub fn load(dir: &Path, log: &[Intervention], goal_tree: bool, live: &mut Live) 
     }
     let evaluation = dir.join("evaluation.csv");
     if evaluation.is_file() {
-        let mut reader = csv::Reader::from_path(&evaluation)?;
+        let mut reader = csv_reader(&evaluation)?;
         for row in reader.deserialize::<(u64, f64, f64)>() {
             let (step, mean, median) = row?;
-            let e = Event::Evaluation(EvaluationPoint { step, mean, median });
+            // The curve only: the dashboard draws no test goal's outcome.
+            let e = Event::Evaluation(Evaluation { step, mean, median, reached: Vec::new(), errors: Vec::new() });
             entries.push((step, 2, serde_json::to_string(&e)?));
         }
     }

@@ -1,10 +1,11 @@
-//! Helpers shared by babble's end-to-end tests (tests/tests/): finding and
-//! building the real binary, temporary folders, reading run folders.
+//! Helpers shared by babble's end-to-end tests and the server bench: the
+//! real binary, temporary folders, reading run folders. Each test binary
+//! uses part of them.
+#![allow(dead_code)]
 
 use std::collections::BTreeSet;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
-use std::sync::OnceLock;
 use std::sync::atomic::{AtomicUsize, Ordering};
 
 use serde_json::Value;
@@ -13,53 +14,19 @@ use serde_json::Value;
 // Helpers
 // ---------------------------------------------------------------------------
 
-/// The workspace root (the parent of this crate).
+/// The workspace root (the parent of the `babble` crate).
 pub fn workspace() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).parent().expect("tests/ has a parent").to_path_buf()
+    Path::new(env!("CARGO_MANIFEST_DIR")).parent().expect("server/ has a parent").to_path_buf()
 }
 
 pub fn assets() -> PathBuf {
     workspace().join("assets")
 }
 
-/// The `babble` binary next to this test binary (target/<profile>/babble),
-/// built once per test process.
+/// The `babble` binary that Cargo built for these tests, with the features
+/// and profile of the test run.
 pub fn babble_bin() -> &'static Path {
-    static BIN: OnceLock<PathBuf> = OnceLock::new();
-    BIN.get_or_init(|| {
-        let exe = std::env::current_exe().expect("current_exe");
-        // target/<profile>/deps/cli-<hash>  →  target/<profile>
-        let profile_dir = exe.parent().and_then(Path::parent).expect("test binary lives in target/<profile>/deps");
-        let bin = profile_dir.join(format!("babble{}", std::env::consts::EXE_SUFFIX));
-        let profile = profile_dir.file_name().and_then(|n| n.to_str()).unwrap_or("");
-        let cargo = std::env::var_os("CARGO").unwrap_or_else(|| "cargo".into());
-        let mut build = Command::new(cargo);
-        build.args(["build", "--quiet", "-p", "babble", "--bin", "babble", "--manifest-path"]);
-        build.arg(workspace().join("Cargo.toml"));
-        match profile {
-            "debug" => {}
-            "release" => {
-                build.arg("--release");
-            }
-            other if !other.is_empty() => {
-                build.args(["--profile", other]);
-            }
-            _ => {}
-        }
-        let status = build.status();
-        match status {
-            Ok(s) if s.success() => {}
-            Ok(s) => panic!("`cargo build -p babble` failed ({s}); build the binary first"),
-            Err(e) => eprintln!("could not run cargo ({e}); looking for an existing binary"),
-        }
-        assert!(
-            bin.is_file(),
-            "babble binary not found at {}: run `cargo build -p babble{}` first",
-            bin.display(),
-            if cfg!(debug_assertions) { "" } else { " --release" }
-        );
-        bin
-    })
+    Path::new(env!("CARGO_BIN_EXE_babble"))
 }
 
 /// A fresh, empty directory under the system temp dir, removed on drop unless
@@ -126,7 +93,8 @@ pub fn fails(cwd: &Path, args: &[&str]) -> String {
     String::from_utf8(out.stderr).expect("utf-8 stderr")
 }
 
-pub const RUN_FILES: [&str; 5] = ["config.toml", "goals.csv", "evaluation.csv", "regions.json", "summary.json"];
+pub const RUN_FILES: [&str; 6] =
+    ["config.toml", "goals.csv", "evaluation.csv", "evaluation-goals.csv", "regions.json", "summary.json"];
 
 /// The files of a finished run's folder, whichever driver wrote it: the data
 /// files, the intervention log (empty if nobody steered) and the recording.

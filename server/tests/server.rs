@@ -7,7 +7,9 @@ use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
 
-use babble_tests::*;
+mod common;
+
+use common::*;
 use serde_json::{Value, json};
 
 /// A running `babble serve`, killed when dropped.

@@ -2,18 +2,15 @@
 //! small experiments (a few thousand micro-actions of the 7-DOF arm) and read
 //! the run folders it writes.
 //!
-//! The binary belongs to another package (`babble`), so Cargo does not build it
-//! for this test crate. The first test that needs it runs
-//! `cargo build -p babble` once, with the profile this test binary was built
-//! with, and then uses `target/<profile>/babble`.
-//!
-//! Run them with `cargo test -p babble-tests --release`: a debug build of the
-//! engine is about 100× slower and the suite then takes ~10 minutes.
+//! Run them with `cargo test -p babble --release --test cli`: a debug build
+//! of the engine is about 100× slower.
 
 use std::collections::BTreeSet;
 use std::path::Path;
 
-use babble_tests::*;
+mod common;
+
+use common::*;
 use serde_json::Value;
 
 const STEPS: &str = "3000";
@@ -91,6 +88,25 @@ fn run_folder_holds_the_documented_files() {
         let mean: f64 = r[1].parse().unwrap();
         let median: f64 = r[2].parse().unwrap();
         assert!(mean.is_finite() && mean >= 0.0 && median.is_finite() && median >= 0.0, "bad errors {r:?}");
+    }
+
+    // evaluation-goals.csv: each evaluation's 100 test goals, in the order of
+    // the test-goal file, whose errors give evaluation.csv's mean again.
+    let (header, goal_rows) = read_csv(&dir.join("evaluation-goals.csv"));
+    assert_eq!(header, ["step", "goal", "goal_0", "goal_1", "reached_0", "reached_1", "error"]);
+    assert_eq!(goal_rows.len(), 100 * rows.len());
+    let test_goals = read_str(&assets().join("test-goals/arm-half-disc-100.csv"));
+    let first_goal: Vec<&str> = test_goals.lines().nth(1).unwrap().split(',').collect();
+    for (r, g) in rows.iter().zip(goal_rows.chunks(100)) {
+        assert!(g.iter().enumerate().all(|(i, x)| x[0] == r[0] && x[1] == i.to_string()), "rows of step {} out of order", r[0]);
+        let num = |s: &str| s.parse::<f64>().unwrap();
+        assert_eq!((num(&g[0][2]), num(&g[0][3])), (num(first_goal[0]), num(first_goal[1])), "the first test goal");
+        for x in g {
+            let error = (num(&x[2]) - num(&x[4])).hypot(num(&x[3]) - num(&x[5]));
+            assert!((error - num(&x[6])).abs() < 1e-9, "error is the goal–reached distance: {x:?}");
+        }
+        let mean = g.iter().map(|x| num(&x[6])).sum::<f64>() / 100.0;
+        assert!((mean - num(&r[1])).abs() < 1e-9, "step {}: mean {mean} against {}", r[0], r[1]);
     }
 
     // summary.json

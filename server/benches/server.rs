@@ -4,12 +4,12 @@
 //!    `babble serve` with no viewer, and with 20 viewers on its stream;
 //! 2. time from a pause request to the experiment standing still;
 //! 3. peak memory of the server process over a 1 000 000-step run;
-//! 4. resuming after a restart: the snapshot's size and how long a resume
-//!    takes from it, against replaying the run from its start, at 200 000
-//!    and 2 000 000 steps (`--quick`: 200 000 only);
+//! 4. at 200 000 and 2 000 000 steps (`--quick`: 200 000 only): pause
+//!    latency there, the snapshot's size, and how long a resume after a
+//!    restart takes from it, against replaying the run from its start;
 //! 5. time from SIGTERM to the server's exit, at full speed.
 //!
-//! `cargo bench -p babble-tests --bench server` (add `-- --quick` for a
+//! `cargo bench -p babble --bench server` (add `-- --quick` for a
 //! smaller run; BABBLE_BENCH_STEPS and BABBLE_BENCH_MEMORY_STEPS override the
 //! budgets; `-- resume` or `-- sigterm` run one part only). Run it on an
 //! otherwise idle machine: it times wall clocks.
@@ -20,7 +20,10 @@ use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::time::{Duration, Instant};
 
-use babble_tests::{TempDir, assets, babble_bin};
+#[path = "../tests/common/mod.rs"]
+mod common;
+
+use common::{TempDir, assets, babble_bin};
 use serde_json::{Value, json};
 
 struct Server {
@@ -73,8 +76,38 @@ impl Server {
 }
 
 impl Server {
-    fn start_in(dir: &std::path::Path) -> Self {
-        Self::start(dir)
+    /// Creates a 15-DOF SAGG-RIAC experiment (seed 1) of `steps`, evaluated
+    /// every `every` steps; returns its id.
+    fn create(&self, steps: u64, every: u64, paused: bool) -> String {
+        let body = json!({"preset": "arm15-sagg-riac", "seed": 1, "paused": paused,
+                          "overrides": {"steps": steps, "evaluation": {"every": every}}});
+        self.call("POST", "/api/experiments", body)["id"].as_str().unwrap().to_owned()
+    }
+
+    /// The milliseconds a pause request takes to answer, checking that the
+    /// experiment then stands still.
+    fn pause(&self, id: &str) -> f64 {
+        let t0 = Instant::now();
+        let landed = self.call("POST", &format!("/api/experiments/{id}/pause"), json!(null));
+        let ms = t0.elapsed().as_secs_f64() * 1000.0;
+        let step = landed["step"].as_u64().unwrap();
+        std::thread::sleep(Duration::from_millis(100));
+        let now = self.get(&format!("/api/experiments/{id}"))["step"].as_u64().unwrap();
+        assert_eq!(now, step, "the experiment moved after its pause landed");
+        ms
+    }
+
+    /// Pauses and resumes `cycles` times at moments spread over the run, so
+    /// that some land in evaluations; the pause latencies in milliseconds.
+    fn pauses(&self, id: &str, cycles: usize) -> Vec<f64> {
+        (0..cycles)
+            .map(|i| {
+                std::thread::sleep(Duration::from_millis(150 + (i as u64 * 97) % 400));
+                let ms = self.pause(id);
+                self.call("POST", &format!("/api/experiments/{id}/resume"), json!(null));
+                ms
+            })
+            .collect()
     }
 
     /// Polls the experiment until `ok`; returns it.
@@ -104,21 +137,12 @@ impl Drop for Server {
     }
 }
 
-fn overrides(steps: u64) -> Value {
-    // One evaluation at the start and one at the end: the bench times learning.
-    json!({"steps": steps, "evaluation": {"every": steps}})
-}
-
 /// Seconds a hosted run of `steps` takes with `viewers` reading its stream.
 fn hosted(steps: u64, viewers: usize) -> (f64, u64) {
     let tmp = TempDir::new("bench-serve");
     let s = Server::start(&tmp.join("runs"));
-    let created = s.call(
-        "POST",
-        "/api/experiments",
-        json!({"preset": "arm15-sagg-riac", "seed": 1, "overrides": overrides(steps), "paused": true}),
-    );
-    let id = created["id"].as_str().unwrap().to_owned();
+    // One evaluation at the start and one at the end: the bench times learning.
+    let id = s.create(steps, steps, true);
     let stop = Arc::new(AtomicBool::new(false));
     let received = Arc::new(AtomicU64::new(0));
     let ws = s.url.replacen("http://", "ws://", 1) + &format!("/api/experiments/{id}/stream");
@@ -142,13 +166,7 @@ fn hosted(steps: u64, viewers: usize) -> (f64, u64) {
     std::thread::sleep(Duration::from_millis(300));
     let t0 = Instant::now();
     s.call("POST", &format!("/api/experiments/{id}/resume"), json!(null));
-    loop {
-        let e = s.get(&format!("/api/experiments/{id}"));
-        if e["status"] == "finished" {
-            break;
-        }
-        std::thread::sleep(Duration::from_millis(20));
-    }
+    s.wait(&id, |e| e["status"] == "finished");
     let secs = t0.elapsed().as_secs_f64();
     stop.store(true, Ordering::Relaxed);
     drop(s);
@@ -176,39 +194,15 @@ fn headless(steps: u64) -> f64 {
 fn pause_latency(cycles: usize) -> Vec<f64> {
     let tmp = TempDir::new("bench-pause");
     let s = Server::start(&tmp.join("runs"));
-    let created = s.call(
-        "POST",
-        "/api/experiments",
-        json!({"preset": "arm15-sagg-riac", "seed": 1, "overrides": {"steps": 5_000_000, "evaluation": {"every": 20000}}}),
-    );
-    let id = created["id"].as_str().unwrap().to_owned();
-    let mut latencies = Vec::new();
-    for i in 0..cycles {
-        // Pause at moments spread over the run so that some land in evaluations.
-        std::thread::sleep(Duration::from_millis(150 + (i as u64 * 97) % 400));
-        let t0 = Instant::now();
-        let landed = s.call("POST", &format!("/api/experiments/{id}/pause"), json!(null));
-        let dt = t0.elapsed().as_secs_f64();
-        let step = landed["step"].as_u64().unwrap();
-        std::thread::sleep(Duration::from_millis(100));
-        let now = s.get(&format!("/api/experiments/{id}"))["step"].as_u64().unwrap();
-        assert_eq!(now, step, "the experiment moved after its pause landed");
-        latencies.push(dt * 1000.0);
-        s.call("POST", &format!("/api/experiments/{id}/resume"), json!(null));
-    }
-    latencies
+    let id = s.create(5_000_000, 20_000, false);
+    s.pauses(&id, cycles)
 }
 
 fn memory_run(steps: u64) -> (f64, f64, f64) {
     let tmp = TempDir::new("bench-memory");
     let s = Server::start(&tmp.join("runs"));
     let idle = s.memory().1;
-    let created = s.call(
-        "POST",
-        "/api/experiments",
-        json!({"preset": "arm15-sagg-riac", "seed": 1, "overrides": {"steps": steps, "evaluation": {"every": 250_000}}}),
-    );
-    let id = created["id"].as_str().unwrap().to_owned();
+    let id = s.create(steps, 250_000, false);
     let t0 = Instant::now();
     let mut last = Instant::now();
     loop {
@@ -226,27 +220,32 @@ fn memory_run(steps: u64) -> (f64, f64, f64) {
     (idle, peak, rss)
 }
 
-/// A 15-DOF SAGG-RIAC run taken to `steps` at full speed, paused, and the
-/// server stopped; then resumed by a new server from its snapshot, and again
-/// with the snapshot removed (a replay from the start). Returns the
-/// snapshot's MiB and both resume times in seconds.
-fn resume(steps: u64) -> (f64, f64, f64) {
+/// What [`resume`] measures.
+struct Resume {
+    /// Pause latencies (ms) once the run has `steps` samples.
+    pauses: Vec<f64>,
+    snapshot_mib: f64,
+    from_snapshot_s: f64,
+    from_start_s: f64,
+}
+
+/// A 15-DOF SAGG-RIAC run taken to `steps` at full speed, paused and
+/// resumed a few times there, paused, and the server stopped; then resumed
+/// by a new server from its snapshot, and again with the snapshot removed (a
+/// replay from the start).
+fn resume(steps: u64) -> Resume {
     let tmp = TempDir::new("bench-resume");
     let runs = tmp.join("runs");
-    let s = Server::start_in(&runs);
-    let created = s.call(
-        "POST",
-        "/api/experiments",
-        json!({"preset": "arm15-sagg-riac", "seed": 1, "overrides": {"steps": 2 * steps, "evaluation": {"every": 100_000}}}),
-    );
-    let id = created["id"].as_str().unwrap().to_owned();
+    let s = Server::start(&runs);
+    let id = s.create(2 * steps, 20_000, false);
     s.wait(&id, |e| e["step"].as_u64().unwrap() >= steps);
-    s.call("POST", &format!("/api/experiments/{id}/pause"), json!(null));
+    let pauses = s.pauses(&id, 10);
+    s.pause(&id);
     s.terminate();
     let dir = runs.join(&id);
     let mib = std::fs::metadata(dir.join("snapshot.bin")).map_or(f64::NAN, |m| m.len() as f64 / (1 << 20) as f64);
     let timed = || {
-        let s = Server::start_in(&runs);
+        let s = Server::start(&runs);
         let t0 = Instant::now();
         s.call("POST", &format!("/api/experiments/{id}/resume"), json!(null));
         s.wait(&id, |e| e["status"] == "running");
@@ -254,23 +253,18 @@ fn resume(steps: u64) -> (f64, f64, f64) {
         s.call("POST", &format!("/api/experiments/{id}/pause"), json!(null));
         secs
     };
-    let from_snapshot = timed();
+    let from_snapshot_s = timed();
     std::fs::remove_file(dir.join("snapshot.bin")).unwrap();
-    let from_start = timed();
-    (mib, from_snapshot, from_start)
+    let from_start_s = timed();
+    Resume { pauses, snapshot_mib: mib, from_snapshot_s, from_start_s }
 }
 
 /// Seconds from SIGTERM to exit for a server running a 15-DOF run at full
 /// speed, `at` steps in (so late evaluations are under way at times).
 fn sigterm(at: u64) -> f64 {
     let tmp = TempDir::new("bench-sigterm");
-    let s = Server::start_in(&tmp.join("runs"));
-    let created = s.call(
-        "POST",
-        "/api/experiments",
-        json!({"preset": "arm15-sagg-riac", "seed": 1, "overrides": {"steps": 10 * at, "evaluation": {"every": 20_000}}}),
-    );
-    let id = created["id"].as_str().unwrap().to_owned();
+    let s = Server::start(&tmp.join("runs"));
+    let id = s.create(10 * at, 20_000, false);
     s.wait(&id, |e| e["step"].as_u64().unwrap() >= at);
     s.terminate()
 }
@@ -289,8 +283,16 @@ fn main() {
     if only.as_deref().is_none_or(|o| o == "resume") {
         let sizes: &[u64] = if quick { &[200_000] } else { &[200_000, 2_000_000] };
         for &n in sizes {
-            let (mib, snap, start) = resume(n);
-            println!("resume at {n} steps: snapshot {mib:.1} MiB; from the snapshot {snap:.2} s, replayed from the start {start:.2} s");
+            let mut r = resume(n);
+            let max = r.pauses.iter().copied().fold(0.0, f64::max);
+            println!(
+                "at {n} steps: pause median {:.1} ms, max {max:.1} ms over {}; snapshot {:.1} MiB; resume from it {:.2} s, replayed from the start {:.2} s",
+                median(&mut r.pauses),
+                r.pauses.len(),
+                r.snapshot_mib,
+                r.from_snapshot_s,
+                r.from_start_s
+            );
         }
     }
     if only.as_deref().is_none_or(|o| o == "sigterm") {
