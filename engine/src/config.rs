@@ -116,6 +116,12 @@ pub mod limits {
     pub const CAPACITY: u64 = 1_000_000_000;
     /// Magnitudes of lengths, velocities and amplitudes.
     pub const MAGNITUDE: f64 = 1e9;
+    /// The episodic arm's widest exploration, as a fraction of the joint
+    /// range: past about 1 the perturbed posture is a random one (the stops
+    /// clamp it), so larger values change nothing but the wasted draws.
+    pub const EXPLORE: f64 = 10.0;
+    /// The episodic arm's hand displacement per miss.
+    pub const MISS_FACTOR: f64 = 1000.0;
 }
 
 fn at_most(field: &str, v: u64, max: u64) -> Result<(), ConfigError> {
@@ -213,7 +219,6 @@ impl Config {
             ("reaching.tolerance", r.tolerance),
             ("reaching.approximation", r.approximation),
             ("reaching.max_joint_step", r.max_joint_step),
-            ("episodic.explore_amplitude", self.episodic.explore_amplitude),
         ] {
             magnitude(field, v)?;
         }
@@ -235,8 +240,12 @@ impl Config {
         positive("reaching.max_joint_step", r.max_joint_step)?;
         at_least("reaching.babble_rest_every", r.babble_rest_every, 1)?;
         let e = &self.episodic;
-        if !(e.explore_amplitude.is_finite() && e.explore_amplitude >= 0.0) {
-            return Err(err("episodic.explore_amplitude", format!("{} must be a finite number ≥ 0", e.explore_amplitude)));
+        at_most("episodic.bootstrap", e.bootstrap, limits::STEPS)?;
+        if !(e.explore.is_finite() && (0.0..=limits::EXPLORE).contains(&e.explore)) {
+            return Err(err("episodic.explore", format!("{} must be a fraction of the joint range in [0, {}]", e.explore, limits::EXPLORE)));
+        }
+        if !(e.miss_factor.is_finite() && (0.0..=limits::MISS_FACTOR).contains(&e.miss_factor)) {
+            return Err(err("episodic.miss_factor", format!("{} must be a number in [0, {}] (0: noise always explore)", e.miss_factor, limits::MISS_FACTOR)));
         }
         let c = &self.competence;
         if !(c.epsilon.is_finite() && c.epsilon < 0.0) {
@@ -363,6 +372,23 @@ mod tests {
         let mut c = base();
         c.reaching.velocity = 1e300;
         assert_eq!(c.validate().unwrap_err().field, "reaching.velocity");
+        for (explore, miss_factor, ok, field) in [
+            (2.0, 1.5, true, ""),
+            (0.0, 0.0, true, ""),
+            (limits::EXPLORE, limits::MISS_FACTOR, true, ""),
+            (f64::NAN, 1.5, false, "episodic.explore"),
+            (-0.1, 1.5, false, "episodic.explore"),
+            (limits::EXPLORE * 1.01, 1.5, false, "episodic.explore"),
+            (2.0, -1.0, false, "episodic.miss_factor"),
+            (2.0, f64::INFINITY, false, "episodic.miss_factor"),
+        ] {
+            let mut c = base();
+            (c.episodic.explore, c.episodic.miss_factor) = (explore, miss_factor);
+            assert_eq!(c.validate().map_err(|e| e.field), if ok { Ok(()) } else { Err(field.to_owned()) }, "{explore} {miss_factor}");
+        }
+        let mut c = base();
+        c.episodic.bootstrap = limits::STEPS + 1;
+        assert_eq!(c.validate().unwrap_err().field, "episodic.bootstrap");
         let unknown = toml::from_str::<Config>("strategy = \"sagg-riac\"\nsteps = 1\nstepz = 3\n");
         assert!(unknown.unwrap_err().to_string().contains("stepz"));
         let negative = toml::from_str::<Config>("strategy = \"sagg-riac\"\nsteps = -5\n");
