@@ -517,6 +517,23 @@ mod tests {
         }
     }
 
+    /// The same for the episodic arm, past its bootstrap (Gaussian draws,
+    /// noise sized by the miss).
+    #[test]
+    fn the_episodic_arm_is_deterministic() {
+        for s in ["sagg-riac", "sagg-random", "actuator-random"] {
+            let episodic = |seed: u64| {
+                let mut c = config(s, 3000, seed);
+                c.body = BodyKind::EpisodicArm;
+                c.episodic.bootstrap = 300;
+                Run::new(c, goals()).unwrap().collect::<Vec<Event>>()
+            };
+            let (a, b, c) = (episodic(1), episodic(1), episodic(2));
+            assert_eq!(a, b, "{s}");
+            assert_ne!(a, c, "{s}");
+        }
+    }
+
     /// `memory.capacity` bounds the arm's memory; a run within its capacity
     /// is the unbounded run, event for event.
     #[test]
@@ -733,7 +750,8 @@ mod tests {
             c.memory.index = index;
             cases.push((format!("{index:?}"), c, goals()));
         }
-        let episodic = "strategy = \"sagg-riac\"\nsteps = 600\nseed = 3\nbody = \"episodic-arm\"\n[arm]\ndofs = 7\n[evaluation]\nevery = 100\n";
+        // Past its bootstrap: the perturbation and the sensitivity it learns are in the snapshots.
+        let episodic = "strategy = \"sagg-riac\"\nsteps = 600\nseed = 3\nbody = \"episodic-arm\"\n[arm]\ndofs = 7\n[episodic]\nbootstrap = 100\n[evaluation]\nevery = 100\n";
         cases.push(("episodic arm".into(), toml::from_str(episodic).unwrap(), goals()));
         let quadruped = "strategy = \"sagg-riac\"\nsteps = 60\nseed = 3\nbody = \"quadruped\"\n[evaluation]\nevery = 10\n";
         let legs = vec![vec![5.0, 0.0, 0.0], vec![-3.0, 2.0, 0.5]];
