@@ -12,10 +12,15 @@
 //! values), evaluates only at its start and end on the preset's test goals
 //! (`assets/test-goals/`), and reports the final mean reaching error. `--runs`
 //! prints each run's error; the summary gives, per DOF and strategy, mean ± sd
-//! over the seeds and experimentations per second of learning (evaluation
-//! included, negligible), then for the first strategy against each other
+//! over the seeds, experimentations per second (the whole run, its two
+//! evaluations included: they cost milliseconds), the fraction of goals that
+//! lay in the arm's reachable half disc (NaN for the ACTUATOR strategies,
+//! which choose none), then for the first strategy against each other
 //! Welch's t (negative: the first strategy's error is lower), its degrees of
-//! freedom and two-sided p.
+//! freedom and two-sided p. Runs are one after another on one thread, so
+//! the speeds are those of one core (as loaded as the machine is).
+//!
+//! The episodic defaults were chosen with it on seeds 11–20; report on others.
 
 use std::time::Instant;
 
@@ -113,18 +118,25 @@ fn test_goals(config: &Config) -> Vec<Vec<f64>> {
         .collect()
 }
 
-/// The final mean error of one run, and its steps per second.
-fn run(config: Config) -> (f64, f64) {
+/// One run's final mean error, its steps per second and the fraction of its
+/// goals that lay in the arm's reach (NaN for strategies without goals).
+fn run(config: Config) -> (f64, f64, f64) {
     let goals = test_goals(&config);
+    let reach = config.reach().expect("the arm's reach");
     let start = Instant::now();
     let mut run = Run::new(config, goals).expect("a valid config");
-    let mut last = f64::NAN;
+    let (mut last, mut attempts, mut within) = (f64::NAN, 0u64, 0u64);
     for e in run.by_ref() {
-        if let Event::Evaluation(p) = e {
-            last = p.mean;
+        match e {
+            Event::Evaluation(p) => last = p.mean,
+            Event::AttemptFinished { goal, .. } => {
+                attempts += 1;
+                within += u64::from(goal[0] >= 0.0 && goal[0].hypot(goal[1]) <= reach);
+            }
+            _ => {}
         }
     }
-    (last, run.steps() as f64 / start.elapsed().as_secs_f64())
+    (last, run.steps() as f64 / start.elapsed().as_secs_f64(), within as f64 / attempts as f64)
 }
 
 fn mean_sd(v: &[f64]) -> (f64, f64) {
@@ -147,30 +159,32 @@ fn welch(a: &[f64], b: &[f64]) -> (f64, f64, f64) {
 fn main() {
     let o = options();
     println!("steps {} seeds {:?} overrides {:?}", o.steps, o.seeds, o.sets);
-    println!("| DOF | strategy | mean error ± sd | exp/s | Welch t vs {} | df | p |", o.strategies[0]);
-    println!("|---|---|---|---|---|---|---|");
+    println!("| DOF | strategy | mean error ± sd | exp/s | goals in reach | Welch t vs {} | df | p |", o.strategies[0]);
+    println!("|---|---|---|---|---|---|---|---|");
     for &dofs in &o.dofs {
         let mut errors: Vec<Vec<f64>> = Vec::new();
         for s in &o.strategies {
             let mut e = Vec::new();
-            let mut rate = Vec::new();
+            let (mut rate, mut inside) = (Vec::new(), Vec::new());
             for &seed in &o.seeds {
-                let (err, r) = run(config(s, dofs, seed, &o));
+                let (err, r, within) = run(config(s, dofs, seed, &o));
                 if o.runs {
-                    eprintln!("{s} dofs {dofs} seed {seed}: {err:.4} ({r:.0}/s)");
+                    eprintln!("{s} dofs {dofs} seed {seed}: {err:.4} ({r:.0}/s, goals in reach {within:.3})");
                 }
                 e.push(err);
                 rate.push(r);
+                inside.push(within);
             }
             let (m, sd) = mean_sd(&e);
             let (r, _) = mean_sd(&rate);
+            let (within, _) = mean_sd(&inside);
             let vs = if errors.is_empty() {
                 " |  | ".to_owned()
             } else {
                 let (t, df, p) = welch(&errors[0], &e);
                 format!("{t:.2} | {df:.1} | {p:.2e} ")
             };
-            println!("| {dofs} | {s} | {m:.3} ± {sd:.3} | {r:.0} | {vs}|");
+            println!("| {dofs} | {s} | {m:.3} ± {sd:.3} | {r:.0} | {within:.2} | {vs}|");
             errors.push(e);
         }
     }
