@@ -9,7 +9,7 @@
 //!    restart takes from it, against replaying the run from its start;
 //! 5. time from SIGTERM to the server's exit, at full speed.
 //!
-//! `cargo bench -p babble --bench server` (add `-- --quick` for a
+//! `cargo bench --workspace --bench server` (add `-- --quick` for a
 //! smaller run; BABBLE_BENCH_STEPS and BABBLE_BENCH_MEMORY_STEPS override the
 //! budgets; `-- resume` or `-- sigterm` run one part only). Run it on an
 //! otherwise idle machine: it times wall clocks.
