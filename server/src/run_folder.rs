@@ -252,7 +252,9 @@ impl Write for WholeRows {
     }
 
     fn flush(&mut self) -> io::Result<()> {
-        // One write call: a reader sees all of these rows or none of them.
+        // One write of whole rows (a regular file takes it in one call). If
+        // it fails, the session fails the run, and a resume cuts the file
+        // back to the length its snapshot saw.
         self.file.write_all(&self.pending)?;
         self.pending.clear();
         Ok(())
