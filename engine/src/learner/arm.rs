@@ -346,9 +346,10 @@ impl ArmLearner {
     /// every sample only grows, so the model of now is its first `len`
     /// samples whenever the evaluation is computed: it is deferred, for the
     /// driver to compute a few planning steps at a time ([`Learner::evaluate_some`]);
-    /// the memory keeps a copy of its k-d tree until then (about 150 bytes
-    /// a sample). A bounded memory overwrites its samples: its evaluation is
-    /// computed at once (as is one without test goals, which costs nothing).
+    /// the memory keeps a copy of its k-d tree until then, which shares the
+    /// tree's blocks and holds apart only those written to after. A bounded
+    /// memory overwrites its samples: its evaluation is computed at once (as
+    /// is one without test goals, which costs nothing).
     fn fall_due(&mut self) {
         if self.memory.keeps_all() && !self.test_goals.is_empty() {
             self.memory.freeze();

@@ -41,6 +41,13 @@
 //! ([`NeighbourIndex::replace`]): the point leaves its bucket, whose box
 //! shrinks to what remains, and goes where the new coordinates lead.
 //!
+//! The nodes, leaves and boxes are stored in blocks behind `Arc`s
+//! (`memory::blocks`), so that a copy of the tree ([`KdTree::copy`]) shares
+//! them and a write copies only the block it lands in: a memory keeps the
+//! tree of an earlier step that way, for the evaluation that reads it. A
+//! search reads them through the table of blocks, which was measured to
+//! cost it 0–2 %.
+//!
 //! Each full bucket is split at the median of its widest axis. A bucket whose
 //! points are all equal is never split; it just grows, which is what a memory
 //! that keeps returning to the same posture needs. The tree is never
@@ -54,6 +61,7 @@ use std::sync::atomic::{AtomicU64, Ordering};
 
 use serde::{Deserialize, Serialize};
 
+use super::blocks::Blocks;
 use super::index::{Approximation, Neighbour, NeighbourIndex, SearchOrder, SearchWork, offer};
 
 /// Points per leaf before it is split (not tuned).
@@ -80,33 +88,45 @@ struct Leaf {
     bounds: Vec<f64>,
 }
 
-/// See the module documentation.
+/// See the module documentation. Serialised as it was when its storage was
+/// three `Vec`s, which the blocks write as.
 #[derive(Debug, Serialize, Deserialize)]
+#[serde(try_from = "Flat")]
 pub struct KdTree {
     dims: usize,
     len: usize,
     /// `nodes[0]` is the root.
-    nodes: Vec<Node>,
-    leaves: Vec<Leaf>,
+    nodes: Blocks<Node, 1024>,
+    /// A write to a shared block clones its 256 leaves (0.7 MB of points at
+    /// 15 dimensions), but smaller blocks were measured to slow searches at
+    /// 2 000 000 samples: by 4–11 % with 16 leaves, 2–5 % with 64, 0–2 %
+    /// with 256.
+    leaves: Blocks<Leaf, 256>,
     /// The boxes of the split nodes, `dims` minima then `dims` maxima each,
     /// which key the best-first search's queue. A box only grows (a moved
     /// point leaves it as large), so it stays a lower bound of the distance
     /// to what its subtree holds.
-    boxes: Vec<f64>,
+    boxes: Blocks<f64, 512>,
     /// [`SearchWork`]'s searches, nodes and leaves read, added once per
     /// search (searches may run in parallel, as evaluations do).
     work: [AtomicU64; 3],
 }
 
 impl KdTree {
-    /// A copy of the tree as it is, its work counters at zero.
+    /// A copy of the tree as it is, its work counters at zero. It shares the
+    /// tree's blocks of nodes, leaves and boxes, which either copies before
+    /// writing to one: it costs a pointer per block, and a block for each
+    /// one written to later.
     pub fn copy(&self) -> Self {
         Self { dims: self.dims, len: self.len, nodes: self.nodes.clone(), leaves: self.leaves.clone(), boxes: self.boxes.clone(), work: Default::default() }
     }
 
     pub fn new(dims: usize) -> Self {
         assert!(dims > 0, "a k-d tree needs at least one dimension");
-        Self { dims, len: 0, nodes: vec![Node::Leaf(0)], leaves: vec![Leaf::default()], boxes: Vec::new(), work: Default::default() }
+        let (mut nodes, mut leaves) = (Blocks::new(1, Node::Leaf(0)), Blocks::new(1, Leaf::default()));
+        nodes.push(Node::Leaf(0));
+        leaves.push(Leaf::default());
+        Self { dims, len: 0, nodes, leaves, boxes: Blocks::new(2 * dims, 0.0), work: Default::default() }
     }
 
     fn leaf_of(&self, point: &[f64]) -> (usize, u32) {
@@ -130,13 +150,17 @@ impl KdTree {
         let leaf = loop {
             match self.nodes[at] {
                 Node::Split { axis, value, below, above, bbox } => {
-                    grow(&mut self.boxes[box_span(bbox, dims)], point);
+                    // Read first: most points fall within the boxes above
+                    // them, and a write may copy a block a copy shares.
+                    if !holds(self.boxes.row(bbox as usize), point) {
+                        grow(self.boxes.row_mut(bbox as usize), point);
+                    }
                     at = if point[axis as usize] < value { below } else { above } as usize;
                 }
                 Node::Leaf(leaf) => break leaf,
             }
         };
-        self.leaves[leaf as usize].push(id, point, dims);
+        self.leaves.get_mut(leaf as usize).push(id, point, dims);
         self.len += 1;
         if self.leaves[leaf as usize].ids.len() > BUCKET {
             self.split(at, leaf);
@@ -160,7 +184,7 @@ impl KdTree {
         // The median may equal the minimum when many points share it: cut
         // above them instead, so that neither side is empty.
         let value = if median > min { median } else { *values.iter().find(|v| **v > min).expect("spread > 0") };
-        let old = std::mem::take(&mut self.leaves[leaf as usize]);
+        let old = std::mem::take(self.leaves.get_mut(leaf as usize));
         let mut below = Leaf::default();
         let mut above = Leaf::default();
         for (id, p) in old.ids.iter().zip(old.points.chunks_exact(dims)) {
@@ -168,15 +192,27 @@ impl KdTree {
             side.push(*id, p, dims);
         }
         let above_leaf = self.leaves.len() as u32;
-        self.leaves[leaf as usize] = below;
+        *self.leaves.get_mut(leaf as usize) = below;
         self.leaves.push(above);
         let below_node = self.nodes.len() as u32;
         self.nodes.push(Node::Leaf(leaf));
         self.nodes.push(Node::Leaf(above_leaf));
         // The new split's box is the old leaf's: what both halves hold.
-        let bbox = u32::try_from(self.boxes.len() / (2 * dims)).expect("fewer than 2³² splits");
-        self.boxes.extend_from_slice(&old.bounds);
-        self.nodes[at] = Node::Split { axis: axis as u32, value, below: below_node, above: below_node + 1, bbox };
+        let bbox = u32::try_from(self.boxes.len()).expect("fewer than 2³² splits");
+        self.boxes.push_row(&old.bounds);
+        *self.nodes.get_mut(at) = Node::Split { axis: axis as u32, value, below: below_node, above: below_node + 1, bbox };
+    }
+
+    /// The heap bytes that only this tree holds, none of its copies (see
+    /// [`Self::copy`]) sharing them.
+    pub fn unshared_heap_bytes(&self) -> usize {
+        self.bytes(true)
+    }
+
+    fn bytes(&self, unshared_only: bool) -> usize {
+        let points = |l: &Leaf| 4 * l.ids.capacity() + 8 * (l.points.capacity() + l.bounds.capacity());
+        let leaves: usize = if unshared_only { self.leaves.unshared().map(points).sum() } else { self.leaves.iter().map(points).sum() };
+        leaves + self.leaves.heap_bytes(unshared_only) + self.nodes.heap_bytes(unshared_only) + self.boxes.heap_bytes(unshared_only)
     }
 
     /// [`NeighbourIndex::nearest_within`], returning the number of leaves it
@@ -274,7 +310,7 @@ impl KdTree {
     #[inline]
     fn box_distance2(&self, at: u32, q: &[f64]) -> Option<f64> {
         match self.nodes[at as usize] {
-            Node::Split { bbox, .. } => Some(box_distance2(&self.boxes[box_span(bbox, self.dims)], q)),
+            Node::Split { bbox, .. } => Some(box_distance2(self.boxes.row(bbox as usize), q)),
             Node::Leaf(leaf) => {
                 let leaf = &self.leaves[leaf as usize];
                 (!leaf.ids.is_empty()).then(|| leaf.box_distance2(q))
@@ -322,9 +358,9 @@ impl KdTree {
 pub(super) struct SkeletonRef<'a> {
     dims: usize,
     len: usize,
-    nodes: &'a [Node],
+    nodes: &'a Blocks<Node, 1024>,
     leaves: Vec<&'a [u32]>,
-    boxes: &'a [f64],
+    boxes: &'a Blocks<f64, 512>,
     work: [u64; 3],
 }
 
@@ -365,7 +401,7 @@ impl KdTree {
             Node::Leaf(leaf) => (leaf as usize) < s.leaves.len(),
         };
         let ids: usize = s.leaves.iter().map(Vec::len).sum();
-        if s.dims != dims || s.nodes.is_empty() || !s.nodes.iter().all(ok_node) || ids != s.len || s.leaves.iter().flatten().any(|&id| id as usize >= n) {
+        if dims == 0 || s.dims != dims || !s.boxes.len().is_multiple_of(w) || s.nodes.is_empty() || !s.nodes.iter().all(ok_node) || ids != s.len || s.leaves.iter().flatten().any(|&id| id as usize >= n) {
             return Err("a k-d tree that does not fit its memory".into());
         }
         let leaves = s
@@ -377,7 +413,43 @@ impl KdTree {
                 leaf
             })
             .collect();
-        Ok(Self { dims, len: s.len, nodes: s.nodes, leaves, boxes: s.boxes, work: s.work.map(AtomicU64::new) })
+        Ok(Self {
+            dims,
+            len: s.len,
+            nodes: Blocks::from_vec(1, s.nodes, Node::Leaf(0)),
+            leaves: Blocks::from_vec(1, leaves, Leaf::default()),
+            boxes: Blocks::from_vec(w, s.boxes, 0.0),
+            work: s.work.map(AtomicU64::new),
+        })
+    }
+}
+
+/// [`KdTree`] as it is read back: the same fields, each storage a `Vec`.
+#[derive(Deserialize)]
+struct Flat {
+    dims: usize,
+    len: usize,
+    nodes: Vec<Node>,
+    leaves: Vec<Leaf>,
+    boxes: Vec<f64>,
+    work: [AtomicU64; 3],
+}
+
+impl TryFrom<Flat> for KdTree {
+    type Error = String;
+
+    fn try_from(f: Flat) -> Result<Self, String> {
+        if f.dims == 0 || !f.boxes.len().is_multiple_of(2 * f.dims) {
+            return Err("a k-d tree whose boxes do not fit its dimension".into());
+        }
+        Ok(Self {
+            dims: f.dims,
+            len: f.len,
+            nodes: Blocks::from_vec(1, f.nodes, Node::Leaf(0)),
+            leaves: Blocks::from_vec(1, f.leaves, Leaf::default()),
+            boxes: Blocks::from_vec(2 * f.dims, f.boxes, 0.0),
+            work: f.work,
+        })
     }
 }
 
@@ -424,13 +496,6 @@ fn visit(d2: f64, out: &[Neighbour], k: usize, bound: f64) -> bool {
     if out.len() == k { d2 < out[k - 1].dist2 } else { d2 <= bound }
 }
 
-/// Where the box of split `bbox` lies in [`KdTree::boxes`].
-#[inline]
-fn box_span(bbox: u32, dims: usize) -> std::ops::Range<usize> {
-    let w = 2 * dims;
-    bbox as usize * w..(bbox as usize + 1) * w
-}
-
 /// Squared distance from `q` to the box `bounds` (minima, then maxima).
 #[inline]
 fn box_distance2(bounds: &[f64], q: &[f64]) -> f64 {
@@ -441,6 +506,20 @@ fn box_distance2(bounds: &[f64], q: &[f64]) -> f64 {
         to_box += e * e;
     }
     to_box
+}
+
+/// Whether growing the box `bounds` to hold `p` would change none of its
+/// bits: `p` is inside, and has no coordinate ±0, which the box's bounds
+/// may equal with the other sign (then [`grow`] decides, as it always did).
+#[inline]
+fn holds(bounds: &[f64], p: &[f64]) -> bool {
+    let d = p.len();
+    let (lo, hi) = (&bounds[..d], &bounds[d..2 * d]);
+    let mut inside = true;
+    for i in 0..d {
+        inside &= (lo[i] <= p[i]) & (p[i] <= hi[i]) & (p[i] != 0.0);
+    }
+    inside
 }
 
 /// Grows the box `bounds` (minima, then maxima) to hold `p`.
@@ -529,7 +608,7 @@ impl NeighbourIndex for KdTree {
     fn replace(&mut self, id: usize, old: &[f64], new: &[f64]) {
         let dims = self.dims;
         let (_, leaf) = self.leaf_of(old);
-        let leaf = &mut self.leaves[leaf as usize];
+        let leaf = self.leaves.get_mut(leaf as usize);
         let at = leaf.ids.iter().position(|&i| i as usize == id).expect("the point is in the leaf its coordinates lead to");
         leaf.ids.swap_remove(at);
         let last = leaf.ids.len();
@@ -553,12 +632,7 @@ impl NeighbourIndex for KdTree {
     }
 
     fn heap_bytes(&self) -> usize {
-        let leaves: usize = self
-            .leaves
-            .iter()
-            .map(|l| 4 * l.ids.capacity() + 8 * (l.points.capacity() + l.bounds.capacity()) + size_of::<Leaf>())
-            .sum();
-        leaves + self.nodes.capacity() * size_of::<Node>() + 8 * self.boxes.capacity()
+        self.bytes(false)
     }
 
     fn work(&self) -> SearchWork {
@@ -763,7 +837,7 @@ mod tests {
             match tree.nodes[at] {
                 Node::Split { below, above, bbox, .. } => {
                     let mut boxes = inside.to_vec();
-                    boxes.push(&tree.boxes[box_span(bbox, tree.dims)]);
+                    boxes.push(tree.boxes.row(bbox as usize));
                     check(tree, below as usize, &boxes) + check(tree, above as usize, &boxes)
                 }
                 Node::Leaf(leaf) => {
@@ -777,12 +851,91 @@ mod tests {
         let mut rng = crate::Rng::seed_from_u64(9);
         let (mut tree, _, points) = walks_from_rest(dims, &mut rng);
         assert_eq!(check(&tree, 0, &[]), points.len());
-        assert!(tree.boxes.len() > 100 * 2 * dims, "the tree has splits");
+        assert!(tree.boxes.len() > 100, "the tree has splits");
         for id in (0..points.len()).step_by(7) {
             let to: Vec<f64> = points[id].iter().map(|x| x + rng.random_range(-0.3..0.3)).collect();
             tree.replace(id, &points[id], &to);
         }
         assert_eq!(check(&tree, 0, &[]), points.len());
+    }
+
+    /// A copy answers as the tree did when it was taken, bit for bit, however
+    /// the tree changes after (points added, leaves split, boxes grown,
+    /// points moved): as a tree built from the points of then, for every
+    /// search, approximate and capped ones included. The tree itself answers
+    /// as one built from its points of now.
+    #[test]
+    fn a_copy_is_unaffected_by_later_changes() {
+        let dims = 15;
+        let mut rng = crate::Rng::seed_from_u64(11);
+        let (mut tree, _, mut points) = walks_from_rest(dims, &mut rng);
+        let copy = tree.copy();
+        assert!(copy.unshared_heap_bytes() < copy.heap_bytes() / 100, "{} of {}", copy.unshared_heap_bytes(), copy.heap_bytes());
+        let searches: Vec<Approximation> = ORDERS
+            .into_iter()
+            .flat_map(|order| [(0.0, usize::MAX), (1.0, usize::MAX), (0.0, 4), (1.0, 16)].map(|(epsilon, max_leaves)| Approximation { epsilon, max_leaves, order }))
+            .collect();
+        let queries: Vec<Vec<f64>> = (0..200).map(|_| (0..dims).map(|_| rng.random_range(-0.1..0.1)).collect()).collect();
+        let answers = |t: &KdTree| {
+            let mut out = Vec::new();
+            let mut all = Vec::new();
+            for (q, a) in queries.iter().zip(searches.iter().cycle()) {
+                t.nearest_within(q, 20, f64::INFINITY, *a, &mut out);
+                all.push(out.clone());
+            }
+            all
+        };
+        let (before, then) = (answers(&tree), points.clone());
+        // Walks that leave the box of the first points, moves of some of
+        // them, and walks again.
+        let mut walk = vec![0.0; dims];
+        for t in 0..5000 {
+            walk.iter_mut().for_each(|x| *x += rng.random_range(-0.02..0.03));
+            tree.insert(&walk);
+            points.push(walk.clone());
+            if t % 5 == 4 {
+                let id = rng.random_range(0..points.len());
+                let to: Vec<f64> = points[id].iter().map(|x| x + rng.random_range(-0.05..0.05)).collect();
+                tree.replace(id, &points[id], &to);
+                points[id] = to;
+            }
+        }
+        let mut first = KdTree::new(dims);
+        then.iter().for_each(|p| first.insert(p));
+        assert_eq!(answers(&copy), before);
+        assert_eq!(answers(&first), before);
+        assert_eq!(copy.len(), 20_000);
+        let (mut scan, mut want, mut got) = (BruteForce::new(dims), Vec::new(), Vec::new());
+        points.iter().for_each(|p| scan.insert(p));
+        for q in &queries {
+            scan.nearest(q, 20, &mut want);
+            tree.nearest(q, 20, &mut got);
+            assert_eq!(ids(&got), ids(&want));
+        }
+    }
+
+    /// Apart from the tree, a copy holds only the blocks written since it
+    /// was taken: after one insertion, into a tree of 200 000 points, a
+    /// block of leaves, one of nodes and a few of boxes, a few percent of it.
+    #[test]
+    fn a_copy_shares_what_the_tree_did_not_write() {
+        let dims = 15;
+        let mut rng = crate::Rng::seed_from_u64(12);
+        let mut tree = KdTree::new(dims);
+        let mut walk = vec![0.0; dims];
+        let mut step = |tree: &mut KdTree, t: usize| {
+            if t.is_multiple_of(300) {
+                walk.fill(0.0);
+            }
+            walk.iter_mut().for_each(|x| *x += rng.random_range(-0.01..0.01));
+            tree.insert(&walk);
+        };
+        (0..200_000).for_each(|t| step(&mut tree, t));
+        let copy = tree.copy();
+        let own = |copy: &KdTree| copy.unshared_heap_bytes() as f64 / copy.heap_bytes() as f64;
+        assert!(own(&copy) < 0.001, "{}", own(&copy));
+        step(&mut tree, 200_000);
+        assert!(own(&copy) < 0.05, "{}", own(&copy));
     }
 
     /// A bucket of equal points is not split, and still answers.

@@ -8,6 +8,7 @@
 pub mod index;
 pub mod kd_tree;
 
+mod blocks;
 mod cursor;
 mod saved;
 
@@ -181,6 +182,13 @@ impl Memory {
     /// answer of now even when approximate; until [`Self::thaw`]. Only for
     /// a memory that keeps every sample and uses the k-d tree: the other
     /// indexes are exact, and answer the same among the first samples.
+    ///
+    /// The copy shares the tree's storage ([`KdTree::copy`]): it costs a
+    /// pointer per block of nodes, leaves or boxes, and a block for each
+    /// that later samples write to (the tree copies it first). For the arm
+    /// at 2 000 000 samples that was 0.1 ms, and up to 31 MB of blocks by
+    /// the end of the round it was taken in, where copying the whole tree
+    /// (400 MB) took 0.2–0.6 s.
     pub fn freeze(&mut self) {
         if let (true, AnyIndex::KdTree(tree)) = (self.keeps_all(), &self.index) {
             self.frozen.push((self.len(), tree.copy()));
@@ -188,8 +196,9 @@ impl Memory {
     }
 
     /// Lets go the copy [`Self::freeze`] kept at `len` samples, if any. It is
-    /// freed on a pool thread: a large tree's leaves take tens of
-    /// milliseconds to free, which the caller need not wait for.
+    /// dropped on a pool thread: the blocks it shares with the tree cost a
+    /// decrement each, but those it alone holds (each one the tree wrote to
+    /// since) are freed leaf by leaf, which the caller need not wait for.
     pub fn thaw(&mut self, len: usize) {
         if let Some(i) = self.frozen.iter().position(|(n, _)| *n == len) {
             let (_, tree) = self.frozen.remove(i);
@@ -227,9 +236,10 @@ impl Memory {
         &self.outcomes[i * self.outcome_dims..(i + 1) * self.outcome_dims]
     }
 
-    /// Approximate heap bytes held (samples and index), for benchmarks.
+    /// Approximate heap bytes held (samples and index, and what copies of
+    /// the index do not share with it), for benchmarks.
     pub fn heap_bytes(&self) -> usize {
-        let frozen: usize = self.frozen.iter().map(|(_, t)| t.heap_bytes()).sum();
+        let frozen: usize = self.frozen.iter().map(|(_, t)| t.unshared_heap_bytes()).sum();
         8 * (self.keys.capacity() + self.commands.capacity() + self.outcomes.capacity()) + self.index.heap_bytes() + frozen
     }
 }
