@@ -114,6 +114,20 @@ impl<T: Clone, const ROWS: usize> Blocks<T, ROWS> {
         (0..self.blocks.len()).filter(|&b| Arc::strong_count(&self.blocks[b]) == 1).flat_map(|b| self.held(b))
     }
 
+    /// Shares `other`'s block wherever it holds the same rows as this one
+    /// (by `same`), so that equal blocks are stored once.
+    pub(super) fn share_with(&mut self, other: &Self, same: impl Fn(&T, &T) -> bool) {
+        if self.width != other.width {
+            return;
+        }
+        for b in 0..self.blocks.len().min(other.blocks.len()) {
+            let (mine, theirs) = (self.held(b), other.held(b));
+            // The rows past those held are `fill` in both.
+            if mine.len() == theirs.len() && mine.iter().zip(theirs).all(|(x, y)| same(x, y)) && same(&self.fill, &other.fill) {
+                self.blocks[b] = Arc::clone(&other.blocks[b]);
+            }
+        }
+    }
 }
 
 impl<T, const ROWS: usize> std::ops::Index<usize> for Blocks<T, ROWS> {
@@ -164,8 +178,10 @@ mod tests {
         let shared = |x: &Blocks<u32, 4>| x.blocks.iter().zip(&b.blocks).map(|(p, q)| Arc::ptr_eq(p, q)).collect::<Vec<_>>();
         assert_eq!(shared(&a), [true, false, false]);
         assert_eq!(b.unshared().count(), 3 * 4 + 3 * 2);
-        let c = Blocks::<u32, 4>::from_vec(3, b.iter().copied().collect(), 0);
+        let mut c = Blocks::<u32, 4>::from_vec(3, b.iter().copied().collect(), 0);
         assert_eq!(c.iter().collect::<Vec<_>>(), b.iter().collect::<Vec<_>>());
+        c.share_with(&a, |x, y| x == y);
+        assert_eq!(shared(&c), [true, false, false]);
     }
 
     /// Serialised as the flat `Vec` of its elements, byte for byte.

@@ -203,6 +203,22 @@ impl KdTree {
         *self.nodes.get_mut(at) = Node::Split { axis: axis as u32, value, below: below_node, above: below_node + 1, bbox };
     }
 
+    /// Shares `other`'s blocks wherever they hold, bit for bit, what this
+    /// tree's do: a copy read back from a snapshot, which holds all its own,
+    /// then shares with the tree what it shared when it was written.
+    pub(super) fn share_with(&mut self, other: &Self) {
+        let bits = |a: &[f64], b: &[f64]| a.len() == b.len() && a.iter().zip(b).all(|(x, y)| x.to_bits() == y.to_bits());
+        self.nodes.share_with(&other.nodes, |a, b| match (*a, *b) {
+            (Node::Split { axis, value, below, above, bbox }, Node::Split { axis: a2, value: v2, below: b2, above: o2, bbox: x2 }) => {
+                (axis, value.to_bits(), below, above, bbox) == (a2, v2.to_bits(), b2, o2, x2)
+            }
+            (Node::Leaf(x), Node::Leaf(y)) => x == y,
+            _ => false,
+        });
+        self.leaves.share_with(&other.leaves, |a, b| a.ids == b.ids && bits(&a.points, &b.points) && bits(&a.bounds, &b.bounds));
+        self.boxes.share_with(&other.boxes, |a, b| a.to_bits() == b.to_bits());
+    }
+
     /// The heap bytes that only this tree holds, none of its copies (see
     /// [`Self::copy`]) sharing them.
     pub fn unshared_heap_bytes(&self) -> usize {

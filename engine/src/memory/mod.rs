@@ -249,6 +249,43 @@ mod tests {
     use super::*;
     use rand::{Rng as _, SeedableRng};
 
+    /// A memory that froze its tree, learned on and was saved: read back,
+    /// its copy answers as the copy did, ε-approximate and capped, and
+    /// shares with the tree the blocks it shared before it was written.
+    #[test]
+    fn a_frozen_copy_is_read_back_sharing_the_tree() {
+        let dims = 15;
+        let mut rng = crate::Rng::seed_from_u64(3);
+        let mut memory = Memory::new(IndexKind::KdTree, dims, 1, 1);
+        let mut walk = vec![0.0; dims];
+        let mut push = |memory: &mut Memory, rng: &mut crate::Rng, t: usize| {
+            if t.is_multiple_of(300) {
+                walk.fill(0.0);
+            }
+            walk.iter_mut().for_each(|x| *x += rng.random_range(-0.01..0.01));
+            memory.push(&walk, &[0.0], &[0.0]);
+        };
+        (0..100_000).for_each(|t| push(&mut memory, &mut rng, t));
+        memory.freeze();
+        (100_000..100_010).for_each(|t| push(&mut memory, &mut rng, t));
+        let search = Approximation { epsilon: 1.0, max_leaves: 8, order: SearchOrder::BestFirst };
+        let queries: Vec<Vec<f64>> = (0..100).map(|_| (0..dims).map(|_| rng.random_range(-0.1..0.1)).collect()).collect();
+        let answers = |m: &Memory| {
+            let mut out = Vec::new();
+            queries.iter().map(|q| {
+                m.nearest_hinted_below(q, 20, 100_000, search, &[], &mut out);
+                out.clone()
+            }).collect::<Vec<_>>()
+        };
+        let own = |m: &Memory| m.frozen[0].1.unshared_heap_bytes();
+        let back: Memory = postcard::from_bytes(&postcard::to_allocvec(&memory).expect("writes")).expect("reads");
+        assert_eq!(answers(&back), answers(&memory));
+        // Read back, vectors hold no spare capacity: a copy that shares the
+        // same blocks holds no more bytes of its own.
+        assert!(own(&back) <= own(&memory), "{} against {}", own(&back), own(&memory));
+        assert!(own(&memory) < memory.frozen[0].1.heap_bytes() / 2, "{} of {}", own(&memory), memory.frozen[0].1.heap_bytes());
+    }
+
     /// A memory bounded to 1 000 samples, fed 5 000 along random walks from
     /// the origin: it holds the latest 1 000, each in the slot of the one it
     /// replaced, and every index answers over them as a linear scan of those

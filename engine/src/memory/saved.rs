@@ -1,7 +1,9 @@
 //! A memory as a run's snapshot saves it (see [`crate::run::Run::snapshot`]):
 //! without the copies of its keys that its index holds. The k-d tree's
 //! leaves keep only their ids and get their points back from the keys; a
-//! linear scan's points are the keys themselves.
+//! linear scan's points are the keys themselves. The copies of the tree a
+//! memory keeps ([`Memory::freeze`]) are written whole, and read back
+//! sharing with the tree the blocks they hold alike, as they did.
 
 use serde::{Deserialize, Serialize, Serializer};
 
@@ -81,7 +83,11 @@ impl TryFrom<Saved> for Memory {
             if len > n {
                 return Err(format!("a copy of the k-d tree at {len} samples, of {n}"));
             }
-            frozen.push((len, KdTree::from_skeleton(s, m.key_dims, &m.keys[..len * m.key_dims])?));
+            let mut tree = KdTree::from_skeleton(s, m.key_dims, &m.keys[..len * m.key_dims])?;
+            if let AnyIndex::KdTree(now) = &index {
+                tree.share_with(now);
+            }
+            frozen.push((len, tree));
         }
         Ok(Memory {
             key_dims: m.key_dims,
