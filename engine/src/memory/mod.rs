@@ -8,6 +8,7 @@
 pub mod index;
 pub mod kd_tree;
 
+mod blocks;
 mod cursor;
 mod saved;
 
@@ -181,6 +182,13 @@ impl Memory {
     /// answer of now even when approximate; until [`Self::thaw`]. Only for
     /// a memory that keeps every sample and uses the k-d tree: the other
     /// indexes are exact, and answer the same among the first samples.
+    ///
+    /// The copy shares the tree's storage ([`KdTree::copy`]): it costs a
+    /// pointer per block of nodes, leaves or boxes, and a block for each
+    /// that later samples write to (the tree copies it first). For the arm
+    /// at 2 000 000 samples that was 0.1 ms, and up to 31 MB of blocks by
+    /// the end of the round it was taken in, where copying the whole tree
+    /// (400 MB) took 0.2–0.6 s.
     pub fn freeze(&mut self) {
         if let (true, AnyIndex::KdTree(tree)) = (self.keeps_all(), &self.index) {
             self.frozen.push((self.len(), tree.copy()));
@@ -188,8 +196,9 @@ impl Memory {
     }
 
     /// Lets go the copy [`Self::freeze`] kept at `len` samples, if any. It is
-    /// freed on a pool thread: a large tree's leaves take tens of
-    /// milliseconds to free, which the caller need not wait for.
+    /// dropped on a pool thread: the blocks it shares with the tree cost a
+    /// decrement each, but those it alone holds (each one the tree wrote to
+    /// since) are freed leaf by leaf, which the caller need not wait for.
     pub fn thaw(&mut self, len: usize) {
         if let Some(i) = self.frozen.iter().position(|(n, _)| *n == len) {
             let (_, tree) = self.frozen.remove(i);
@@ -227,9 +236,10 @@ impl Memory {
         &self.outcomes[i * self.outcome_dims..(i + 1) * self.outcome_dims]
     }
 
-    /// Approximate heap bytes held (samples and index), for benchmarks.
+    /// Approximate heap bytes held (samples and index, and what copies of
+    /// the index do not share with it), for benchmarks.
     pub fn heap_bytes(&self) -> usize {
-        let frozen: usize = self.frozen.iter().map(|(_, t)| t.heap_bytes()).sum();
+        let frozen: usize = self.frozen.iter().map(|(_, t)| t.unshared_heap_bytes()).sum();
         8 * (self.keys.capacity() + self.commands.capacity() + self.outcomes.capacity()) + self.index.heap_bytes() + frozen
     }
 }
@@ -238,6 +248,43 @@ impl Memory {
 mod tests {
     use super::*;
     use rand::{Rng as _, SeedableRng};
+
+    /// A memory that froze its tree, learned on and was saved: read back,
+    /// its copy answers as the copy did, ε-approximate and capped, and
+    /// shares with the tree the blocks it shared before it was written.
+    #[test]
+    fn a_frozen_copy_is_read_back_sharing_the_tree() {
+        let dims = 15;
+        let mut rng = crate::Rng::seed_from_u64(3);
+        let mut memory = Memory::new(IndexKind::KdTree, dims, 1, 1);
+        let mut walk = vec![0.0; dims];
+        let mut push = |memory: &mut Memory, rng: &mut crate::Rng, t: usize| {
+            if t.is_multiple_of(300) {
+                walk.fill(0.0);
+            }
+            walk.iter_mut().for_each(|x| *x += rng.random_range(-0.01..0.01));
+            memory.push(&walk, &[0.0], &[0.0]);
+        };
+        (0..100_000).for_each(|t| push(&mut memory, &mut rng, t));
+        memory.freeze();
+        (100_000..100_010).for_each(|t| push(&mut memory, &mut rng, t));
+        let search = Approximation { epsilon: 1.0, max_leaves: 8, order: SearchOrder::BestFirst };
+        let queries: Vec<Vec<f64>> = (0..100).map(|_| (0..dims).map(|_| rng.random_range(-0.1..0.1)).collect()).collect();
+        let answers = |m: &Memory| {
+            let mut out = Vec::new();
+            queries.iter().map(|q| {
+                m.nearest_hinted_below(q, 20, 100_000, search, &[], &mut out);
+                out.clone()
+            }).collect::<Vec<_>>()
+        };
+        let own = |m: &Memory| m.frozen[0].1.unshared_heap_bytes();
+        let back: Memory = postcard::from_bytes(&postcard::to_allocvec(&memory).expect("writes")).expect("reads");
+        assert_eq!(answers(&back), answers(&memory));
+        // Read back, vectors hold no spare capacity: a copy that shares the
+        // same blocks holds no more bytes of its own.
+        assert!(own(&back) <= own(&memory), "{} against {}", own(&back), own(&memory));
+        assert!(own(&memory) < memory.frozen[0].1.heap_bytes() / 2, "{} of {}", own(&memory), memory.frozen[0].1.heap_bytes());
+    }
 
     /// A memory bounded to 1 000 samples, fed 5 000 along random walks from
     /// the origin: it holds the latest 1 000, each in the slot of the one it
