@@ -218,6 +218,7 @@ impl Config {
             ("reaching.error_threshold", r.error_threshold),
             ("reaching.tolerance", r.tolerance),
             ("reaching.approximation", r.approximation),
+            ("reaching.ridge", r.ridge),
             ("reaching.max_joint_step", r.max_joint_step),
         ] {
             magnitude(field, v)?;
@@ -232,6 +233,9 @@ impl Config {
         }
         if !(r.approximation.is_finite() && r.approximation >= 0.0) {
             return Err(err("reaching.approximation", format!("{} must be a finite number ≥ 0 (0: exact neighbours)", r.approximation)));
+        }
+        if !(r.ridge.is_finite() && r.ridge >= 0.0) {
+            return Err(err("reaching.ridge", format!("{} must be a finite number ≥ 0 (0: plain least squares)", r.ridge)));
         }
         at_least("reaching.rest_every", r.rest_every.into(), 1)?;
         if r.neighbours == 0 || r.neighbours > 1000 {

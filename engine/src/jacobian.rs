@@ -13,11 +13,20 @@ use crate::memory::{Approximation, Memory, Neighbour};
 /// straight arm at rest, say) would otherwise ask for huge joint moves.
 const RCOND: f64 = 1e-2;
 
-/// Ridge added to the normal equations, relative to their mean diagonal: keeps
-/// them solvable when samples are collinear, and shrinks to zero the directions
-/// the samples barely excite (σ below ~1e-3 of the typical σ). Of 1e-12, 1e-6
-/// and 1e-3 tried on two 20 000-step 15-DOF runs, 1e-6 gave the lowest errors.
-const RIDGE: f64 = 1e-6;
+
+/// How a Jacobian is fitted: from which neighbours, and how regularised.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Fit {
+    /// k, the samples the fit uses (nearest in θ).
+    pub neighbours: usize,
+    /// The neighbour search (exact or approximate, capped or not).
+    pub search: Approximation,
+    /// Whether the previous estimate's neighbours bound the search.
+    pub bounded: bool,
+    /// λ of the ridge, relative to the mean diagonal of the normal
+    /// equations (see [`LocalJacobian::estimate`]).
+    pub ridge: f64,
+}
 
 /// Scratch space and result of one Jacobian estimate.
 #[derive(Debug)]
@@ -58,20 +67,29 @@ impl LocalJacobian {
         self
     }
 
-    /// Estimates J at `key` from the `k` nearest samples (Δθ_i, Δx_i) of `memory`,
-    /// minimising Σ‖J Δθ_i − Δx_i‖², the minimum-norm solution when the samples
-    /// do not determine J (fewer than n of them: q = 20 explorations of a
-    /// 30-joint arm), so that J stays within the span that was explored.
+    /// Estimates J at `key` from the k nearest samples (Δθ_i, Δx_i) of `memory`,
+    /// minimising Σ‖J Δθ_i − Δx_i‖² + λ‖J‖², which is the minimum-norm
+    /// solution as λ → 0 when the samples do not determine J (fewer than n
+    /// of them: q = 20 explorations of a 30-joint arm), so that J stays
+    /// within the span that was explored.
+    ///
+    /// The ridge λ matters most where k ≈ n: there the k Δθ_i barely span
+    /// the joint space, the least-squares fit amplifies the spread of the
+    /// neighbours' Jacobians by 1/σ_min of their Δθ, and an arm of 18–22
+    /// joints learnt with k = 20 no better than random (docs/arm-comparison.md,
+    /// "The Jacobian's ridge"). It also shrinks to zero the directions the
+    /// samples barely excite.
+    ///
     /// The neighbours may be approximate (see [`Approximation`]); with
-    /// `bounded`, the previous estimate's neighbours bound the search.
+    /// `fit.bounded`, the previous estimate's neighbours bound the search.
     /// Returns false when the memory holds fewer than `min_samples` samples.
-    pub fn estimate(&mut self, memory: &Memory, key: &[f64], k: usize, approximation: Approximation, bounded: bool, min_samples: usize) -> bool {
+    pub fn estimate(&mut self, memory: &Memory, key: &[f64], fit: Fit, min_samples: usize) -> bool {
         if memory.len().min(self.among) < min_samples.max(1) {
             return false;
         }
         std::mem::swap(&mut self.previous, &mut self.neighbours);
-        let hints = if bounded { self.previous.as_slice() } else { &[] };
-        memory.nearest_hinted_below(key, k, self.among, approximation, hints, &mut self.neighbours);
+        let hints = if fit.bounded { self.previous.as_slice() } else { &[] };
+        memory.nearest_hinted_below(key, fit.neighbours, self.among, fit.search, hints, &mut self.neighbours);
         let (m, n) = self.j.shape();
         let rows = self.neighbours.len();
         self.a.resize_mut(rows, n, 0.0);
@@ -89,12 +107,12 @@ impl LocalJacobian {
         // the same ridge solution either way (push-through identity).
         let jt = if rows >= n {
             let mut g = self.a.tr_mul(&self.a);
-            regularise(&mut g);
+            regularise(&mut g, fit.ridge);
             let Some(ch) = g.cholesky() else { return false };
             ch.solve(&self.a.tr_mul(&self.b))
         } else {
             let mut g = &self.a * self.a.transpose();
-            regularise(&mut g);
+            regularise(&mut g, fit.ridge);
             let Some(ch) = g.cholesky() else { return false };
             self.a.tr_mul(&ch.solve(&self.b))
         };
@@ -185,9 +203,13 @@ impl<'de> Deserialize<'de> for LocalJacobian {
     }
 }
 
-fn regularise(g: &mut DMatrix<f64>) {
+/// Adds λ = `ridge` × the mean diagonal of `g` (AᵀA or AAᵀ, whichever
+/// is solved) to its diagonal (and the
+/// smallest positive number, so that a zero `ridge` still leaves `g`
+/// positive definite wherever its samples are not all zero).
+fn regularise(g: &mut DMatrix<f64>, ridge: f64) {
     let n = g.nrows();
-    let lambda = RIDGE * g.trace() / n as f64 + f64::MIN_POSITIVE;
+    let lambda = ridge * g.trace() / n as f64 + f64::MIN_POSITIVE;
     for i in 0..n {
         g[(i, i)] += lambda;
     }
@@ -199,6 +221,60 @@ mod tests {
     use crate::memory::IndexKind;
     use nalgebra::DVector;
     use rand::{Rng as _, SeedableRng};
+
+    fn fit(neighbours: usize, ridge: f64) -> Fit {
+        Fit { neighbours, search: Approximation::EXACT, bounded: true, ridge }
+    }
+
+    /// One joint, one sample (Δθ = 2, Δx = 3): J minimises (2J − 3)² + λJ²
+    /// with λ = ridge · 2², so J = 6 / (4 + 4 · ridge): 1.5 without the
+    /// ridge, 0.75 with ridge 1.
+    #[test]
+    fn the_ridge_shrinks_as_worked_by_hand() {
+        let mut memory = Memory::new(IndexKind::BruteForce, 1, 1, 1);
+        memory.push(&[0.0], &[2.0], &[3.0]);
+        let mut jac = LocalJacobian::new(1, 1);
+        for (ridge, want) in [(0.0, 1.5), (1.0, 0.75), (0.5, 1.0)] {
+            assert!(jac.estimate(&memory, &[0.0], fit(1, ridge), 1));
+            assert!((jac.matrix()[(0, 0)] - want).abs() < 1e-12, "ridge {ridge}: {}", jac.matrix()[(0, 0)]);
+        }
+    }
+
+    /// As many samples as joints (k = n = 20), each seeing a Jacobian a
+    /// little off the true one (as neighbours at other postures do): the
+    /// plain least-squares fit is far off, by the amplification 1/σ_min of
+    /// the nearly singular Δθ, and a ridge of 1e-3 brings it back near.
+    #[test]
+    fn a_ridge_holds_the_fit_where_samples_barely_span_the_joints() {
+        let n = 20;
+        let mut rng = crate::Rng::seed_from_u64(21);
+        let truth: Vec<f64> = (0..2 * n).map(|_| rng.random_range(-1.0..1.0)).collect();
+        let (mut worse, trials) = (0, 20);
+        let mut errors = [0.0; 2];
+        for _ in 0..trials {
+            let mut memory = Memory::new(IndexKind::BruteForce, n, n, 2);
+            for _ in 0..n {
+                let dt: Vec<f64> = (0..n).map(|_| rng.random_range(-0.01..0.01)).collect();
+                let dx: Vec<f64> = (0..2).map(|r| (0..n).map(|c| (truth[r * n + c] + rng.random_range(-0.2..0.2)) * dt[c]).sum()).collect();
+                memory.push(&[0.0; 20], &dt, &dx);
+            }
+            let mut e = [0.0; 2];
+            for (i, ridge) in [0.0, 1e-3].into_iter().enumerate() {
+                let mut jac = LocalJacobian::new(n, 2);
+                assert!(jac.estimate(&memory, &[0.0; 20], fit(n, ridge), 1));
+                e[i] = jac.matrix().iter().zip(&truth_matrix(&truth, n)).map(|(a, b)| (a - b).powi(2)).sum::<f64>().sqrt();
+            }
+            worse += usize::from(e[1] >= e[0]);
+            errors[0] += e[0] / f64::from(trials);
+            errors[1] += e[1] / f64::from(trials);
+        }
+        assert!(worse <= 2 && errors[1] < 0.5 * errors[0], "{worse} of {trials} worse; mean errors {errors:?}");
+    }
+
+    /// `truth` (row-major, 2 × n) in nalgebra's column-major order.
+    fn truth_matrix(truth: &[f64], n: usize) -> Vec<f64> {
+        DMatrix::from_row_slice(2, n, truth).as_slice().to_vec()
+    }
 
     /// On samples of an exact linear map the estimate recovers it, and J⁺ gives
     /// a command whose predicted effect is the wanted displacement.
@@ -213,7 +289,7 @@ mod tests {
             memory.push(&[0.0, 0.0, 0.0], &dt, dx.as_slice());
         }
         let mut jac = LocalJacobian::new(3, 2);
-        assert!(jac.estimate(&memory, &[0.0; 3], 20, Approximation::EXACT, true, 5));
+        assert!(jac.estimate(&memory, &[0.0; 3], fit(20, 1e-9), 5));
         assert!((jac.matrix() - &truth).abs().max() < 1e-5);
         let mut dtheta = [0.0; 3];
         jac.command(&[0.3, -0.4], &mut dtheta);
@@ -236,7 +312,7 @@ mod tests {
             samples.push((dt, dx));
         }
         let mut jac = LocalJacobian::new(6, 2);
-        assert!(jac.estimate(&memory, &[0.0; 6], 20, Approximation::EXACT, true, 1));
+        assert!(jac.estimate(&memory, &[0.0; 6], fit(20, 1e-9), 1));
         let mut dx = [0.0; 2];
         for (dt, want) in &samples {
             jac.predict(dt, &mut dx);
@@ -247,6 +323,6 @@ mod tests {
     #[test]
     fn empty_memory_gives_no_estimate() {
         let memory = Memory::new(IndexKind::KdTree, 3, 3, 2);
-        assert!(!LocalJacobian::new(3, 2).estimate(&memory, &[0.0; 3], 20, Approximation::EXACT, true, 1));
+        assert!(!LocalJacobian::new(3, 2).estimate(&memory, &[0.0; 3], fit(20, 1e-9), 1));
     }
 }

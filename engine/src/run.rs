@@ -380,7 +380,7 @@ pub enum Work {
 /// What [`Run::snapshot`] bytes begin with, before the format's version.
 const SNAPSHOT_MAGIC: &[u8] = b"BABBLESNAP";
 /// Changes with anything that changes the bytes of a snapshot.
-const SNAPSHOT_VERSION: u32 = 5;
+const SNAPSHOT_VERSION: u32 = 6;
 
 /// Why bytes are not a run [`Run::restore`] can give back.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
@@ -956,10 +956,13 @@ mod tests {
     fn an_intervention_mid_evaluation_does_not_change_it() {
         let evaluation = |events: &[Event], step: u64| events.iter().find(|e| matches!(e, Event::Evaluation(p) if p.step == step)).cloned();
         let plain = by_work(Run::new(config("sagg-riac", 3000, 6), many_goals()).unwrap(), |_, run| run);
+        // The evaluation under way is the last one due by now: it fell due
+        // within the round that ended, which may have gone on past it.
+        let due: Vec<u64> = plain.iter().filter_map(|e| if let Event::Evaluation(p) = e { Some(p.step) } else { None }).collect();
         let mut at = None;
         let guided = by_work(Run::new(config("sagg-riac", 3000, 6), many_goals()).unwrap(), |w, mut run| {
             if at.is_none() && matches!(w, Work::Evaluating { done, total } if done < total) {
-                at = Some(run.steps());
+                at = due.iter().copied().filter(|&s| s <= run.steps()).max();
                 run.inject_goal(vec![25.0, 30.0]).unwrap();
                 run.set_modes(ModeProbabilities { p1: 0.0, p2: 1.0, p3: 0.0 }).unwrap();
             }

@@ -422,6 +422,23 @@ fn compare_runs_the_seed_range_from_first_seed() {
     assert!(err.contains("--first-seed"), "{err}");
 }
 
+/// A template without {dofs} serves every size: --dofs sets `arm.dofs` on
+/// it, each size its own run folders and rows.
+#[test]
+fn compare_sizes_one_preset_when_the_template_has_no_dofs() {
+    let tmp = TempDir::new("compare-sized");
+    let out = tmp.join("cmp");
+    let o = out.to_str().unwrap();
+    ok(&tmp.0, &["compare", "--template", "arm15-{strategy}", "--strategies", "sagg-riac", "--dofs", "3,20", "--seeds", "1", "--steps", "300", "--out", o, "-q"]);
+    let (_, rows) = read_csv(&out.join("runs.csv"));
+    let dofs: BTreeSet<String> = rows.iter().map(|r| r[1].clone()).collect();
+    assert_eq!(dofs, ["20", "3"].map(String::from).into(), "{rows:?}");
+    for d in [3, 20] {
+        let config = std::fs::read_to_string(out.join(format!("runs/arm15-sagg-riac-{d}dof-s1/config.toml"))).unwrap();
+        assert!(config.contains(&format!("dofs = {d}\n")), "{config}");
+    }
+}
+
 #[test]
 fn compare_refuses_unknown_strategy_and_missing_presets() {
     let tmp = TempDir::new("compare-bad");

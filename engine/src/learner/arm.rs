@@ -13,7 +13,7 @@ use crate::Rng;
 use crate::body::{ArmConfig, PlanarArm};
 use crate::competence::{CompetenceParams, competence};
 use crate::evaluation::{Evaluation, EvaluationConfig, Schedule};
-use crate::jacobian::LocalJacobian;
+use crate::jacobian::{Fit, LocalJacobian};
 use crate::config::MemoryConfig;
 use crate::memory::{Approximation, Memory, SearchOrder, SearchWork};
 use crate::space::{Bounds, distance};
@@ -42,6 +42,12 @@ pub struct ReachingParams {
     pub rest_every: u32,
     /// Samples the Jacobian is estimated from (nearest in θ).
     pub neighbours: usize,
+    /// λ of the Jacobian's ridge fit, relative to the mean diagonal of its
+    /// normal equations ([`LocalJacobian::estimate`]). Default 1e-3: of
+    /// 1e-6, 1e-3, 3e-3 and 1e-2, measured from 3 to 64 joints, the one
+    /// with no bump where the joints near `neighbours` (docs/arm-comparison.md,
+    /// "The Jacobian's ridge").
+    pub ridge: f64,
     /// ε of the neighbour search: with the k-d tree, each of the `neighbours`
     /// may be up to 1 + ε times as far from θ as the exact one of its rank
     /// (0, the default: exact within the leaf cap). Without the previous
@@ -87,6 +93,7 @@ impl Default for ReachingParams {
             tolerance: 0.1,
             rest_every: 2,
             neighbours: 20,
+            ridge: 1e-3,
             approximation: 0.0,
             max_leaves: 64,
             search: SearchOrder::BestFirst,
@@ -98,6 +105,11 @@ impl Default for ReachingParams {
 }
 
 impl ReachingParams {
+    /// The Jacobian fit these parameters ask for.
+    pub fn fit(&self) -> Fit {
+        Fit { neighbours: self.neighbours, search: self.search(), bounded: self.bound_by_previous, ridge: self.ridge }
+    }
+
     /// The neighbour search that `approximation` and `max_leaves` ask for.
     pub fn search(&self) -> Approximation {
         let max_leaves = if self.max_leaves == 0 { usize::MAX } else { self.max_leaves };
@@ -512,7 +524,7 @@ fn plan(
     if d <= tolerance {
         return Plan::Reached;
     }
-    if !jacobian.estimate(memory, theta, params.neighbours, params.search(), params.bound_by_previous, min_samples) {
+    if !jacobian.estimate(memory, theta, params.fit(), min_samples) {
         return Plan::NoModel;
     }
     let speed = params.velocity.min(d / f64::from(horizon)) / d;
@@ -594,7 +606,7 @@ impl Learner for ArmLearner {
         }
         self.babbles_since_rest += 1;
         let mut predicted = [0.0; 2];
-        if predict && self.jacobian.estimate(&self.memory, &self.theta, self.params.neighbours, self.params.search(), self.params.bound_by_previous, 1) {
+        if predict && self.jacobian.estimate(&self.memory, &self.theta, self.params.fit(), 1) {
             self.jacobian.predict(command, &mut predicted);
         }
         self.command.copy_from_slice(command);

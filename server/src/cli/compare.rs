@@ -26,7 +26,8 @@ pub struct CompareArgs {
     /// mcsagg-control, mcsagg-all name McSAGG-RIAC and its variants).
     #[arg(long, value_delimiter = ',', default_value = "sagg-riac,sagg-random,actuator-random,actuator-riac")]
     pub strategies: Vec<String>,
-    /// Arm sizes, comma-separated.
+    /// Arm sizes, comma-separated. With a --template that has no {dofs},
+    /// each size is set as `arm.dofs` on that preset (any size from 1 to 64).
     #[arg(long, value_delimiter = ',', default_value = "7,15,30")]
     pub dofs: Vec<usize>,
     /// Number of seeds per strategy and DOF: --first-seed and the N − 1 after it.
@@ -39,7 +40,8 @@ pub struct CompareArgs {
     /// Step budget of every run (default: the presets').
     #[arg(long)]
     pub steps: Option<u64>,
-    /// Preset name pattern; {dofs} and {strategy} are filled in.
+    /// Preset name pattern; {dofs} and {strategy} are filled in. Without
+    /// {dofs} (say `arm15-{strategy}`), --dofs sets `arm.dofs` instead.
     #[arg(long, default_value = "arm{dofs}-{strategy}")]
     pub template: String,
     /// Output folder: runs/ with one run folder per run, then the table and plots.
@@ -100,6 +102,8 @@ pub fn main(args: CompareArgs) -> Result<()> {
     };
     let mut cells = Vec::new();
     let mut configs = Vec::new();
+    // Without {dofs} in the template, one preset serves every size.
+    let sized = !args.template.contains("{dofs}");
     for &dofs in &args.dofs {
         for strategy in &args.strategies {
             let preset = args.template.replace("{dofs}", &dofs.to_string()).replace("{strategy}", strategy);
@@ -108,10 +112,14 @@ pub fn main(args: CompareArgs) -> Result<()> {
                 if let Some(steps) = args.steps {
                     o.push(format!("steps={steps}"));
                 }
+                if sized {
+                    o.push(format!("arm.dofs={dofs}"));
+                }
                 o.extend(args.overrides.iter().cloned());
                 let config = assets::load_config(&assets, &preset, &o)?;
                 let goals = assets::test_goals(&assets, &config.evaluation.test_goals)?;
-                let dir = args.out.join("runs").join(format!("{preset}-s{seed}"));
+                let name = if sized { format!("{preset}-{dofs}dof-s{seed}") } else { format!("{preset}-s{seed}") };
+                let dir = args.out.join("runs").join(name);
                 let finished = args.resume.then(|| finished_run(&dir, &config)).flatten();
                 if finished.is_none() {
                     RunFolder::new(&dir).prepare(args.force || args.resume)?;
