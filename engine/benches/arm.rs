@@ -16,8 +16,8 @@
 use std::time::Instant;
 
 use babble_engine::evaluation::EvaluationPoint;
-use babble_engine::learner::arm::{ArmLearner, ReachingParams};
 use babble_engine::learner::Learner;
+use babble_engine::learner::arm::{ArmLearner, ReachingParams};
 use babble_engine::memory::index::{self, IndexKind, Neighbour};
 use babble_engine::memory::{Approximation, Memory, NeighbourCursor, SearchOrder};
 use babble_engine::run::Work;
@@ -94,15 +94,7 @@ fn trajectory_runs(n: usize) -> impl Iterator<Item = usize> {
 /// A SAGG-RIAC learner driven for `steps` micro-actions, without evaluations.
 fn learned_arm(dofs: usize, steps: u64) -> ArmLearner {
     let c = config("sagg-riac", dofs, steps, "kd-tree", 0, "arm");
-    let mut learner = ArmLearner::new(
-        &c.arm,
-        ReachingParams::default(),
-        c.competence,
-        &c.memory,
-        steps,
-        vec![],
-        &c.evaluation,
-    );
+    let mut learner = ArmLearner::new(&c.arm, ReachingParams::default(), c.competence, &c.memory, steps, vec![], &c.evaluation);
     let mut strategy = strategy::build(&c, &learner);
     let mut rng = Rng::seed_from_u64(1);
     let mut events = Vec::new();
@@ -120,7 +112,9 @@ fn index_section() {
     println!("consecutive postures), as the controller asks them: plain, through a cursor,");
     println!("and as the Jacobian asks them (bounded by the previous answer), exact and with");
     println!("ε = {} (`reaching.approximation`, the default; exact indexes ignore it).\n", ReachingParams::default().approximation);
-    println!("| samples | index | insert all (ms) | scattered query (µs) | along paths (µs) | with cursor (µs) | cursor hits | bounded (µs) | bounded, ε (µs) | same neighbours as brute force |");
+    println!(
+        "| samples | index | insert all (ms) | scattered query (µs) | along paths (µs) | with cursor (µs) | cursor hits | bounded (µs) | bounded, ε (µs) | same neighbours as brute force |"
+    );
     println!("|---|---|---|---|---|---|---|---|---|---|");
     for steps in [20_000u64, 200_000] {
         let learner = learned_arm(15, steps);
@@ -185,7 +179,9 @@ fn index_section() {
                 let agree = found.iter().zip(&reference).filter(|(a, b)| a == b).count();
                 format!("{agree}/{}", queries.len())
             };
-            println!("| {n} | {kind:?} | {insert_ms:.1} | {query_us:.2} | {plain_us:.2} | {cursor_us:.2} | {hits} | {bounded_us:.2} | {approx_us:.2} | {same} |");
+            println!(
+                "| {n} | {kind:?} | {insert_ms:.1} | {query_us:.2} | {plain_us:.2} | {cursor_us:.2} | {hits} | {bounded_us:.2} | {approx_us:.2} | {same} |"
+            );
         }
     }
 }
@@ -213,12 +209,7 @@ fn scaling_section() {
             c.reaching.approximation = eps;
             c.reaching.max_leaves = leaves;
             let (secs, done) = learning_only(c);
-            println!(
-                "| {eps} | {leaves} | {done} | {secs:.2} | {:.0} | {:.2} | {:.0} |",
-                done as f64 / secs,
-                secs * 1e6 / done as f64,
-                peak_rss_mib()
-            );
+            println!("| {eps} | {leaves} | {done} | {secs:.2} | {:.0} | {:.2} | {:.0} |", done as f64 / secs, secs * 1e6 / done as f64, peak_rss_mib());
         }
     }
 }
@@ -246,10 +237,7 @@ impl Search {
 fn growth_section() {
     println!("\n## Marginal cost per micro-action as the memory grows, preset arm15-sagg-riac, learning only\n");
     let max = bench_max_or(2_000_000);
-    let marks: Vec<u64> = [20_000, 50_000, 100_000, 200_000, 500_000, 1_000_000, 2_000_000, 4_000_000, 8_000_000]
-        .into_iter()
-        .filter(|&m| m <= max)
-        .collect();
+    let marks: Vec<u64> = [20_000, 50_000, 100_000, 200_000, 500_000, 1_000_000, 2_000_000, 4_000_000, 8_000_000].into_iter().filter(|&m| m <= max).collect();
     let default = preset("arm15-sagg-riac", 0);
     let r = &default.reaching;
     let preset_search = Search { order: r.search, epsilon: r.approximation, max_leaves: r.max_leaves, bounded: r.bound_by_previous };
@@ -260,12 +248,8 @@ fn growth_section() {
     // without) a bounded memory.
     let other_capacity = if capacity == 0 { 200_000 } else { 0 };
     let previous_default = Search { order: SearchOrder::DepthFirst, epsilon: 1.0, max_leaves: 32, bounded: true };
-    let variants = [
-        (preset_search, capacity),
-        (Search { max_leaves: 0, ..preset_search }, capacity),
-        (previous_default, capacity),
-        (preset_search, other_capacity),
-    ];
+    let variants =
+        [(preset_search, capacity), (Search { max_leaves: 0, ..preset_search }, capacity), (previous_default, capacity), (preset_search, other_capacity)];
     let header: Vec<String> = marks.iter().map(|m| format!("≤ {m}")).collect();
     println!("| reaching.search | approximation | max_leaves | bound_by_previous | memory.capacity | µs per micro-action over steps {} |", header.join(" | "));
     println!("|---|---|---|---|---|{}", "---|".repeat(marks.len()));
@@ -273,11 +257,14 @@ fn growth_section() {
     let rows: Option<Vec<usize>> = std::env::var("BABBLE_BENCH_ROWS").ok().map(|v| v.split(',').filter_map(|r| r.trim().parse().ok()).collect());
     let (mut work_rows, mut fit_rows) = (Vec::new(), Vec::new());
     // The memory's mean size over each interval, the x of the fits below.
-    let sizes: Vec<f64> = marks.iter().scan(0.0, |prev, &m| {
-        let mid = (*prev + m as f64) / 2.0;
-        *prev = m as f64;
-        Some(mid)
-    }).collect();
+    let sizes: Vec<f64> = marks
+        .iter()
+        .scan(0.0, |prev, &m| {
+            let mid = (*prev + m as f64) / 2.0;
+            *prev = m as f64;
+            Some(mid)
+        })
+        .collect();
     for (row, (search, capacity)) in variants.into_iter().enumerate() {
         if rows.as_ref().is_some_and(|r| !r.contains(&(row + 1))) {
             continue;
@@ -319,7 +306,10 @@ fn growth_section() {
         }
     }
     // Counted in the same runs: nodes entered / leaves read per search.
-    println!("\n| reaching.search | approximation | max_leaves | bound_by_previous | memory.capacity | tree nodes / leaves read per search over steps {} |", header.join(" | "));
+    println!(
+        "\n| reaching.search | approximation | max_leaves | bound_by_previous | memory.capacity | tree nodes / leaves read per search over steps {} |",
+        header.join(" | ")
+    );
     println!("|---|---|---|---|---|{}", "---|".repeat(marks.len()));
     for row in work_rows {
         println!("{row}");
@@ -385,29 +375,17 @@ fn maturation_section() {
     println!("|---|---|---|---|---|");
     let off = "[maturation.period]\nenabled = false\n[maturation.tolerance]\nenabled = false\n[maturation.ranges]\nenabled = false\n[maturation.goal_space]\nenabled = false\n";
     let goal_only = "[maturation.period]\nenabled = false\n[maturation.tolerance]\nenabled = false\n[maturation.ranges]\nenabled = false\n";
-    let cases = [
-        ("sagg-riac", "—", ""),
-        ("mcsagg-riac", "none (clock only)", off),
-        ("mcsagg-riac", "goal space", goal_only),
-        ("mcsagg-riac", "all four", ""),
-    ];
+    let cases = [("sagg-riac", "—", ""), ("mcsagg-riac", "none (clock only)", off), ("mcsagg-riac", "goal space", goal_only), ("mcsagg-riac", "all four", "")];
     for (strategy, label, extra) in cases {
         let mut times: Vec<f64> = (0..repeat)
             .map(|_| {
-                let base = format!(
-                    "strategy = \"{strategy}\"\nsteps = {steps}\nseed = 1\n[arm]\ndofs = 15\n[evaluation]\nevery = 0\n{extra}"
-                );
+                let base = format!("strategy = \"{strategy}\"\nsteps = {steps}\nseed = 1\n[arm]\ndofs = 15\n[evaluation]\nevery = 0\n{extra}");
                 learning_only(toml::from_str(&base).expect("bench config")).0
             })
             .collect();
         times.sort_by(f64::total_cmp);
         let median = times[times.len() / 2];
-        println!(
-            "| {strategy} | {label} | {median:.2} | {:.0} | {:.2}–{:.2} |",
-            steps as f64 / median,
-            times[0],
-            times[times.len() - 1]
-        );
+        println!("| {strategy} | {label} | {median:.2} | {:.0} | {:.2}–{:.2} |", steps as f64 / median, times[0], times[times.len() - 1]);
     }
 }
 
@@ -431,13 +409,7 @@ fn snapshot_section() {
         let read = start.elapsed().as_secs_f64();
         assert_eq!(restored.steps(), run.steps());
         let samples = run.learner().memory_len();
-        println!(
-            "| {steps} | {samples} | {} | {:.0} | {:.0} | {:.0} |",
-            bytes.len(),
-            bytes.len() as f64 / samples as f64,
-            saved * 1e3,
-            read * 1e3
-        );
+        println!("| {steps} | {samples} | {} | {:.0} | {:.0} | {:.0} |", bytes.len(), bytes.len() as f64 / samples as f64, saved * 1e3, read * 1e3);
     }
 }
 
@@ -489,7 +461,8 @@ fn work_section() {
     let later: Vec<EvaluationPoint> = events.iter().filter_map(|e| if let Event::Evaluation(p) = e { Some(p.point()) } else { None }).collect();
     let mut c = config();
     c.memory.capacity = steps + 1;
-    let at_once: Vec<EvaluationPoint> = Run::new(c, test_goals()).expect("valid").filter_map(|e| if let Event::Evaluation(p) = e { Some(p.point()) } else { None }).collect();
+    let at_once: Vec<EvaluationPoint> =
+        Run::new(c, test_goals()).expect("valid").filter_map(|e| if let Event::Evaluation(p) = e { Some(p.point()) } else { None }).collect();
     println!("\n| step | mean error, evaluated later (the default) | evaluated at once |");
     println!("|---|---|---|");
     for (a, b) in later.iter().zip(&at_once) {
@@ -513,9 +486,7 @@ fn search_section() {
         let memory = learner.memory();
         let n = memory.len();
         let mut rng = Rng::seed_from_u64(5);
-        let queries: Vec<Vec<f64>> = trajectory_runs(n)
-            .map(|j| memory.key(j).iter().map(|k| k + rng.random_range(-0.005..0.005)).collect())
-            .collect();
+        let queries: Vec<Vec<f64>> = trajectory_runs(n).map(|j| memory.key(j).iter().map(|k| k + rng.random_range(-0.005..0.005)).collect()).collect();
         let mut exact = Vec::new();
         let reference: Vec<Vec<Neighbour>> = queries
             .iter()

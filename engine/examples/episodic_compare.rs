@@ -111,11 +111,7 @@ fn config(strategy: &str, dofs: usize, seed: u64, o: &Options) -> Config {
 fn test_goals(config: &Config) -> Vec<Vec<f64>> {
     let path = assets().join("test-goals").join(&config.evaluation.test_goals);
     let text = std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
-    text.lines()
-        .skip(1)
-        .filter(|l| !l.trim().is_empty())
-        .map(|l| l.split(',').map(|v| v.trim().parse().expect("a number")).collect())
-        .collect()
+    text.lines().skip(1).filter(|l| !l.trim().is_empty()).map(|l| l.split(',').map(|v| v.trim().parse().expect("a number")).collect()).collect()
 }
 
 /// One run's final mean error, its steps per second and the fraction of its

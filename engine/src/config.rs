@@ -133,11 +133,7 @@ fn magnitude(field: &str, v: f64) -> Result<(), ConfigError> {
 }
 
 fn interval(field: &str, [lo, hi]: [f64; 2]) -> Result<(), ConfigError> {
-    if lo.is_finite() && hi.is_finite() && lo < hi {
-        Ok(())
-    } else {
-        Err(err(field, format!("[{lo}, {hi}] must be finite with lo < hi")))
-    }
+    if lo.is_finite() && hi.is_finite() && lo < hi { Ok(()) } else { Err(err(field, format!("[{lo}, {hi}] must be finite with lo < hi"))) }
 }
 
 impl Config {
@@ -295,11 +291,14 @@ impl Config {
         let m = &self.maturation;
         m.validate().map_err(|(field, message)| err(&format!("maturation.{field}"), message))?;
         if self.strategy == StrategyKind::McsaggRiac && self.body != BodyKind::Arm && m.constrains_micro_actions() {
-            let which = if m.period.enabled { "period" } else if m.tolerance.enabled { "tolerance" } else { "ranges" };
-            return Err(err(
-                &format!("maturation.{which}.enabled"),
-                "this constraint needs the micro-action arm (body = \"arm\"); switch it off",
-            ));
+            let which = if m.period.enabled {
+                "period"
+            } else if m.tolerance.enabled {
+                "tolerance"
+            } else {
+                "ranges"
+            };
+            return Err(err(&format!("maturation.{which}.enabled"), "this constraint needs the micro-action arm (body = \"arm\"); switch it off"));
         }
         if self.strategy == StrategyKind::McsaggRiac && m.window.enabled {
             if self.body != BodyKind::Quadruped {

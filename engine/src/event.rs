@@ -69,16 +69,7 @@ pub enum Event {
 
 impl Event {
     pub fn attempt(a: Attempt, mode: Mode, region: Option<RegionId>) -> Self {
-        Event::AttemptFinished {
-            step: a.step,
-            goal: a.goal,
-            start: a.start,
-            reached: a.reached,
-            competence: a.competence,
-            subgoal: a.subgoal,
-            mode,
-            region,
-        }
+        Event::AttemptFinished { step: a.step, goal: a.goal, start: a.start, reached: a.reached, competence: a.competence, subgoal: a.subgoal, mode, region }
     }
 
     pub fn split(space: TreeSpace, parent: RegionId, s: Split) -> Self {

@@ -149,13 +149,7 @@ impl GoalSelector {
     /// constraint): the modes only consider leaves that meet the domain, and
     /// the goal is drawn uniformly in leaf ∩ domain. With [`WholeSpace`] this is
     /// SAGG-RIAC's choice, random draws included.
-    pub fn choose_within(
-        &mut self,
-        tree: &RegionTree,
-        domain: &impl GoalDomain,
-        rng: &mut Rng,
-        goal: &mut Vec<f64>,
-    ) -> GoalChoice {
+    pub fn choose_within(&mut self, tree: &RegionTree, domain: &impl GoalDomain, rng: &mut Rng, goal: &mut Vec<f64>) -> GoalChoice {
         self.candidates.clear();
         self.candidates.extend(tree.leaves().iter().copied().filter(|&l| domain.meets(&tree.region(l).bounds)));
         let leaves = &self.candidates;

@@ -13,7 +13,6 @@ use crate::memory::{Approximation, Memory, Neighbour};
 /// straight arm at rest, say) would otherwise ask for huge joint moves.
 const RCOND: f64 = 1e-2;
 
-
 /// How a Jacobian is fitted: from which neighbours, and how regularised.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Fit {

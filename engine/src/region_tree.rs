@@ -161,15 +161,7 @@ pub struct CutChoice {
 /// every goal failed the same way), the box is halved along its widest
 /// dimension relative to `scale`: unreachable areas keep being split into
 /// smaller boxes, as the chapter observes, rather than never.
-pub fn choose_cut(
-    points: &[f64],
-    values: &[f64],
-    bounds: &Bounds,
-    scale: &Bounds,
-    zeta: usize,
-    candidate_cuts: usize,
-    mean_weight: f64,
-) -> CutChoice {
+pub fn choose_cut(points: &[f64], values: &[f64], bounds: &Bounds, scale: &Bounds, zeta: usize, candidate_cuts: usize, mean_weight: f64) -> CutChoice {
     let dims = bounds.dims();
     let n = values.len();
     let mut best: Option<CutChoice> = None;
@@ -402,11 +394,8 @@ pub(crate) mod whole {
     type Saved = (RegionId, Option<RegionId>, u32, Bounds, u64, Option<Split>, Vec<f64>, Vec<f64>, f64, f64);
 
     pub fn serialize<S: Serializer>(tree: &RegionTree, s: S) -> Result<S::Ok, S::Error> {
-        let regions: Vec<_> = tree
-            .regions
-            .iter()
-            .map(|r| (r.id, r.parent, r.depth, &r.bounds, r.created_at, r.split, &r.values, &r.points, r.interest, r.sum))
-            .collect();
+        let regions: Vec<_> =
+            tree.regions.iter().map(|r| (r.id, r.parent, r.depth, &r.bounds, r.created_at, r.split, &r.values, &r.points, r.interest, r.sum)).collect();
         (&tree.space, tree.params, regions, &tree.leaves).serialize(s)
     }
 

@@ -7,14 +7,14 @@ use rand::SeedableRng;
 use serde::{Deserialize, Serialize};
 
 use crate::Rng;
+use crate::body::Quadruped;
 use crate::config::{BodyKind, Config, ConfigError};
 use crate::event::Event;
 use crate::goal_selection::ModeProbabilities;
 use crate::learner::arm::ArmLearner;
-use crate::learner::{AnyLearner, Learner};
-use crate::body::Quadruped;
 use crate::learner::episodic_arm::EpisodicArmLearner;
 use crate::learner::synergy::SynergyLearner;
+use crate::learner::{AnyLearner, Learner};
 use crate::region_tree::RegionParams;
 use crate::space::Bounds;
 use crate::strategy::{AnyStrategy, Strategy, Unsupported};
@@ -555,7 +555,9 @@ mod tests {
     #[test]
     fn the_search_order_is_a_config_field() {
         let with = |order: &str, extra: &str| -> Vec<Event> {
-            let text = format!("strategy = \"sagg-riac\"\nsteps = 6000\nseed = 2\n[arm]\ndofs = 15\n[reaching]\nsearch = \"{order}\"\n{extra}[evaluation]\nevery = 2000\n");
+            let text = format!(
+                "strategy = \"sagg-riac\"\nsteps = 6000\nseed = 2\n[arm]\ndofs = 15\n[reaching]\nsearch = \"{order}\"\n{extra}[evaluation]\nevery = 2000\n"
+            );
             Run::new(toml::from_str(&text).unwrap(), goals()).unwrap().collect()
         };
         let capped = "approximation = 1.0\nmax_leaves = 32\nbound_by_previous = true\n";
@@ -596,8 +598,7 @@ mod tests {
         c.maturation.goal_space.enabled = false;
         let mc: Vec<Event> = Run::new(c, goals()).unwrap().collect();
         let sagg: Vec<Event> = Run::new(config("sagg-riac", 4000, 5), goals()).unwrap().collect();
-        let clockless: Vec<&Event> =
-            mc.iter().filter(|e| !matches!(e, Event::Maturation { .. } | Event::Stage { .. })).collect();
+        let clockless: Vec<&Event> = mc.iter().filter(|e| !matches!(e, Event::Maturation { .. } | Event::Stage { .. })).collect();
         assert_eq!(clockless, sagg.iter().collect::<Vec<_>>());
         let attempts = sagg.iter().filter(|e| matches!(e, Event::AttemptFinished { .. })).count();
         let ticks = mc.iter().filter(|e| matches!(e, Event::Maturation { .. })).count();

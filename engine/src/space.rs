@@ -52,11 +52,7 @@ impl Bounds {
 
     /// Whether `point` lies in the closed box.
     pub fn contains(&self, point: &[f64]) -> bool {
-        point.len() == self.dims()
-            && point
-                .iter()
-                .zip(&self.0)
-                .all(|(x, [lo, hi])| *lo <= *x && *x <= *hi)
+        point.len() == self.dims() && point.iter().zip(&self.0).all(|(x, [lo, hi])| *lo <= *x && *x <= *hi)
     }
 
     /// The two halves of the box cut at `cut` along `dim`: `(lower, upper)`.

@@ -90,11 +90,7 @@ pub fn apply_overrides(table: &mut toml::Table, overrides: &[String]) -> Result<
 }
 
 fn parse_value(raw: &str) -> toml::Value {
-    format!("v = {raw}")
-        .parse::<toml::Table>()
-        .ok()
-        .and_then(|mut t| t.remove("v"))
-        .unwrap_or_else(|| toml::Value::String(raw.to_owned()))
+    format!("v = {raw}").parse::<toml::Table>().ok().and_then(|mut t| t.remove("v")).unwrap_or_else(|| toml::Value::String(raw.to_owned()))
 }
 
 /// A config that cannot be built, with the dotted path of the field to blame.
@@ -120,10 +116,7 @@ pub fn to_config(table: toml::Table) -> Result<Config, FieldError> {
 /// Applies overrides given as JSON (the server's `overrides` object): keys are
 /// field names or dotted paths, nested objects merge into tables. Errors name
 /// the override (`overrides.modes.p1`).
-pub fn apply_json_overrides(
-    table: &mut toml::Table,
-    overrides: &serde_json::Map<String, serde_json::Value>,
-) -> Result<(), FieldError> {
+pub fn apply_json_overrides(table: &mut toml::Table, overrides: &serde_json::Map<String, serde_json::Value>) -> Result<(), FieldError> {
     fn to_toml(field: &str, v: &serde_json::Value) -> Result<toml::Value, FieldError> {
         use serde_json::Value as J;
         let bad = |m: &str| FieldError { field: field.to_owned(), message: m.to_owned() };
@@ -135,9 +128,7 @@ pub fn apply_json_overrides(
                 None => toml::Value::Float(n.as_f64().ok_or_else(|| bad("number out of range"))?),
             },
             J::String(s) => toml::Value::String(s.clone()),
-            J::Array(a) => toml::Value::Array(
-                a.iter().enumerate().map(|(i, x)| to_toml(&format!("{field}[{i}]"), x)).collect::<Result<_, _>>()?,
-            ),
+            J::Array(a) => toml::Value::Array(a.iter().enumerate().map(|(i, x)| to_toml(&format!("{field}[{i}]"), x)).collect::<Result<_, _>>()?),
             J::Object(o) => {
                 let mut t = toml::Table::new();
                 merge(&mut t, field, o)?;
@@ -145,11 +136,7 @@ pub fn apply_json_overrides(
             }
         })
     }
-    fn merge(
-        table: &mut toml::Table,
-        prefix: &str,
-        o: &serde_json::Map<String, serde_json::Value>,
-    ) -> Result<(), FieldError> {
+    fn merge(table: &mut toml::Table, prefix: &str, o: &serde_json::Map<String, serde_json::Value>) -> Result<(), FieldError> {
         for (key, v) in o {
             let field = format!("{prefix}.{key}");
             let mut at = &mut *table;
@@ -159,9 +146,7 @@ pub fn apply_json_overrides(
             }
             for part in &parts[..parts.len() - 1] {
                 let next = at.entry(*part).or_insert_with(|| toml::Value::Table(toml::Table::new()));
-                at = next
-                    .as_table_mut()
-                    .ok_or_else(|| FieldError { field: field.clone(), message: format!("`{part}` is not a table") })?;
+                at = next.as_table_mut().ok_or_else(|| FieldError { field: field.clone(), message: format!("`{part}` is not a table") })?;
             }
             let last = parts[parts.len() - 1];
             match (v, at.get_mut(last)) {
@@ -223,10 +208,8 @@ const MAX_TEST_GOALS_BYTES: u64 = 4 << 20;
 
 /// The test-goal sets of `assets/test-goals/`.
 pub fn test_goal_names(assets: &Path) -> Result<Vec<String>> {
-    let mut names: Vec<String> = std::fs::read_dir(assets.join("test-goals"))?
-        .filter_map(|e| e.ok()?.file_name().into_string().ok())
-        .filter(|n| n.ends_with(".csv"))
-        .collect();
+    let mut names: Vec<String> =
+        std::fs::read_dir(assets.join("test-goals"))?.filter_map(|e| e.ok()?.file_name().into_string().ok()).filter(|n| n.ends_with(".csv")).collect();
     names.sort();
     Ok(names)
 }
@@ -238,8 +221,7 @@ mod tests {
     #[test]
     fn json_overrides_merge_and_name_the_field() {
         let mut t: toml::Table = "strategy = \"sagg-riac\"\nsteps = 10\n[modes]\np1 = 0.7\np2 = 0.2\n".parse().unwrap();
-        let o: serde_json::Value =
-            serde_json::json!({"steps": 20, "modes": {"p1": 0.5}, "arm.dofs": 7, "arm.segments": "golden"});
+        let o: serde_json::Value = serde_json::json!({"steps": 20, "modes": {"p1": 0.5}, "arm.dofs": 7, "arm.segments": "golden"});
         apply_json_overrides(&mut t, o.as_object().unwrap()).unwrap();
         assert_eq!(t["steps"].as_integer(), Some(20));
         assert_eq!(t["modes"]["p1"].as_float(), Some(0.5));

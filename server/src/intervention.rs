@@ -12,9 +12,9 @@ use std::io::{BufRead, BufReader, Write};
 use std::path::Path;
 
 use anyhow::{Context, Result, bail};
+use babble_engine::Run;
 use babble_engine::goal_selection::ModeProbabilities;
 use babble_engine::region_tree::RegionParams;
-use babble_engine::Run;
 use serde::{Deserialize, Serialize};
 
 /// The log's file name in a run folder.
@@ -38,17 +38,27 @@ pub enum Action {
     Pause,
     Resume,
     /// Run this many rounds, then pause.
-    Step { rounds: u64 },
+    Step {
+        rounds: u64,
+    },
     /// End the run here; its folder is finished as if the budget were spent.
     Stop,
     /// Cap the pace (micro-actions or experimentations per second); `None` = as fast as possible.
-    Speed { steps_per_s: Option<f64> },
+    Speed {
+        steps_per_s: Option<f64>,
+    },
     /// New goal-selection probabilities.
-    Modes { modes: ModeProbabilities },
+    Modes {
+        modes: ModeProbabilities,
+    },
     /// New region-tree parameters (g_max, ζ, candidate cuts).
-    Regions { params: RegionParams },
+    Regions {
+        params: RegionParams,
+    },
     /// Social-guidance goals, attempted next in this order.
-    Goals { goals: Vec<Vec<f64>> },
+    Goals {
+        goals: Vec<Vec<f64>>,
+    },
 }
 
 impl Action {
@@ -84,9 +94,10 @@ pub fn check(run: &Run, action: &Action) -> Result<(), String> {
             modes.validate().map_err(|e| e.to_string())
         }
         Action::Regions { .. } if run.strategy().regions().is_none() => Err(format!("{strategy} has no region tree")),
-        Action::Goals { goals } => goals.iter().enumerate().try_for_each(|(i, g)| {
-            babble_engine::run::check_goal(run.learner().goal_space(), g).map_err(|e| format!("goals[{i}]: {e}"))
-        }),
+        Action::Goals { goals } => goals
+            .iter()
+            .enumerate()
+            .try_for_each(|(i, g)| babble_engine::run::check_goal(run.learner().goal_space(), g).map_err(|e| format!("goals[{i}]: {e}"))),
         _ => Ok(()),
     }
 }
@@ -142,12 +153,7 @@ pub struct LogWriter {
 impl LogWriter {
     /// Starts an empty log at `path`.
     pub fn create(path: &Path) -> Result<Self> {
-        let file = OpenOptions::new()
-            .create(true)
-            .write(true)
-            .truncate(true)
-            .open(path)
-            .with_context(|| format!("creating {}", path.display()))?;
+        let file = OpenOptions::new().create(true).write(true).truncate(true).open(path).with_context(|| format!("creating {}", path.display()))?;
         Ok(Self { file })
     }
 

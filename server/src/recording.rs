@@ -117,11 +117,7 @@ impl Recorder {
     }
 
     fn open(file: File, id: &str, recording_id: String, first: bool, run: &Run, sinks: &Sinks) -> Result<Self> {
-        let rec = RecordingStreamBuilder::new("babble")
-            .recording_name(id.to_owned())
-            .recording_id(recording_id.clone())
-            .send_properties(first)
-            .buffered()?;
+        let rec = RecordingStreamBuilder::new("babble").recording_name(id.to_owned()).recording_id(recording_id.clone()).send_properties(first).buffered()?;
         let (sink, storage) = BinaryStreamSink::new(rec.clone());
         let mut all: Vec<Box<dyn LogSink>> = vec![Box::new(sink)];
         if let Some(url) = &sinks.connect {
@@ -172,10 +168,7 @@ impl Recorder {
                         [(r * a.cos()) as f32, (r * a.sin()) as f32]
                     })
                     .collect();
-                self.rec.log_static(
-                    "goal_space/reachable",
-                    &rerun::LineStrips2D::new([arc]).with_colors([rerun::Color::from_rgb(46, 125, 50)]),
-                )?;
+                self.rec.log_static("goal_space/reachable", &rerun::LineStrips2D::new([arc]).with_colors([rerun::Color::from_rgb(46, 125, 50)]))?;
             }
         }
         Ok(())
@@ -239,15 +232,9 @@ impl Recorder {
                         self.rec.log("goal_space/goals_3d", &rerun::Points3D::new(q).with_colors([c]).with_radii([0.15]))?;
                     }
                     if *mode == Mode::Social {
-                        self.rec.log(
-                            "goal_space/social",
-                            &rerun::Points2D::new(p).with_colors([rerun::Color::from_rgb(194, 24, 91)]).with_radii([1.5]),
-                        )?;
+                        self.rec.log("goal_space/social", &rerun::Points2D::new(p).with_colors([rerun::Color::from_rgb(194, 24, 91)]).with_radii([1.5]))?;
                     } else {
-                        self.rec.log(
-                            "goal_space/goals",
-                            &rerun::Points2D::new(p).with_colors([competence_colour(*competence)]).with_radii([0.8]),
-                        )?;
+                        self.rec.log("goal_space/goals", &rerun::Points2D::new(p).with_colors([competence_colour(*competence)]).with_radii([0.8]))?;
                     }
                     self.rec.log("curves/competence", &rerun::Scalars::new([*competence]))?;
                 }
@@ -267,10 +254,7 @@ impl Recorder {
                 Event::SeedAdded { point, radius, social, .. } if point.len() >= 2 => {
                     let p = [(point[0] as f32, point[1] as f32)];
                     let c = if *social { rerun::Color::from_rgb(194, 24, 91) } else { rerun::Color::from_rgb(106, 27, 154) };
-                    self.rec.log(
-                        "goal_space/seeds",
-                        &rerun::Points2D::new(p).with_colors([c]).with_radii([2.0]).with_labels([format!("R {radius:.1}")]),
-                    )?;
+                    self.rec.log("goal_space/seeds", &rerun::Points2D::new(p).with_colors([c]).with_radii([2.0]).with_labels([format!("R {radius:.1}")]))?;
                 }
                 _ => {}
             }

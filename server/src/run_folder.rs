@@ -65,8 +65,7 @@ pub mod file {
 pub const FILES: [&str; 6] = [file::CONFIG, file::GOALS, file::EVALUATION, file::EVALUATION_GOALS, file::REGIONS, file::SUMMARY];
 
 /// The extra files of a run with a maturational clock.
-pub const MATURATION_FILES: [&str; 5] =
-    [file::MATURATION, file::FIG10A_PNG, file::FIG10A_SVG, file::FIG10B_PNG, file::FIG10B_SVG];
+pub const MATURATION_FILES: [&str; 5] = [file::MATURATION, file::FIG10A_PNG, file::FIG10A_SVG, file::FIG10B_PNG, file::FIG10B_SVG];
 
 /// The extra file of a run on an episodic synergy body (the quadruped): every
 /// experimentation, step by step, with its command and its outcome.
@@ -146,8 +145,7 @@ impl RunFolder {
     pub fn read_config(&self) -> Result<Config> {
         let path = self.path(file::CONFIG);
         let text = std::fs::read_to_string(&path).with_context(|| format!("reading {}", path.display()))?;
-        crate::assets::to_config(text.parse().with_context(|| format!("parsing {}", path.display()))?)
-            .with_context(|| format!("{}", path.display()))
+        crate::assets::to_config(text.parse().with_context(|| format!("parsing {}", path.display()))?).with_context(|| format!("{}", path.display()))
     }
 
     /// `summary.json`, if the run finished.
@@ -531,8 +529,7 @@ impl RunWriter {
             steps: run.steps(),
             final_evaluation: s.last_evaluation,
             goals: s.own_goals,
-            goals_reachable_fraction: (self.reach.is_some() && s.own_goals > 0)
-                .then(|| s.own_goals_reachable as f64 / s.own_goals as f64),
+            goals_reachable_fraction: (self.reach.is_some() && s.own_goals > 0).then(|| s.own_goals_reachable as f64 / s.own_goals as f64),
             social_goals: s.social_goals,
             attempts: s.attempts,
             regions: tree.map_or(0, |t| t.regions().len()),
@@ -620,12 +617,7 @@ fn regions_json(tree: Option<&RegionTree>) -> RegionsFile {
             mean_value: r.mean(),
         })
         .collect();
-    RegionsFile {
-        space: Some(tree.space().intervals().to_vec()),
-        g_max: Some(tree.params().g_max),
-        zeta: Some(tree.params().zeta),
-        regions,
-    }
+    RegionsFile { space: Some(tree.space().intervals().to_vec()), g_max: Some(tree.params().g_max), zeta: Some(tree.params().zeta), regions }
 }
 
 #[cfg(test)]

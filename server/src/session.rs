@@ -174,14 +174,7 @@ impl Session {
         })
     }
 
-    fn assemble(
-        run: Run,
-        folder: RunFolder,
-        log: LogWriter,
-        landed: Vec<Intervention>,
-        writer: RunWriter,
-        recorder: Option<Recorder>,
-    ) -> Self {
+    fn assemble(run: Run, folder: RunFolder, log: LogWriter, landed: Vec<Intervention>, writer: RunWriter, recorder: Option<Recorder>) -> Self {
         Self { run, folder, log, landed, writer: Some(writer), recorder, viewers: Vec::new(), events: Vec::new(), checkpoint: None, snapshotted: None }
     }
 
@@ -274,8 +267,7 @@ impl Session {
 
     /// Applies a logged intervention and tells the sinks.
     fn apply(&mut self, x: &Intervention) -> Result<()> {
-        intervention::apply(&mut self.run, &x.action)
-            .with_context(|| format!("landing {} at round {}", x.action.name(), x.round))?;
+        intervention::apply(&mut self.run, &x.action).with_context(|| format!("landing {} at round {}", x.action.name(), x.round))?;
         if let Some(r) = self.recorder.as_ref() {
             r.intervention(x)?;
         }
@@ -291,13 +283,7 @@ impl Session {
     /// `write_log` the entries are appended to this session's log (a replay
     /// into a new folder); without, they are already in it (a resume).
     /// `progress` sees the run after each round.
-    pub fn replay(
-        &mut self,
-        log: &[Intervention],
-        until_round: Option<u64>,
-        write_log: bool,
-        mut progress: impl FnMut(&Run),
-    ) -> Result<End> {
+    pub fn replay(&mut self, log: &[Intervention], until_round: Option<u64>, write_log: bool, mut progress: impl FnMut(&Run)) -> Result<End> {
         let mut next = 0;
         loop {
             while let Some(x) = log.get(next).filter(|x| x.round <= self.run.rounds()) {
@@ -353,13 +339,7 @@ impl Session {
     pub fn snapshot(&mut self, paused: bool, speed: Option<f64>) -> Result<usize> {
         let writer = self.writer.as_mut().expect("a session writes until it finishes").state()?;
         let recorder = self.recorder.as_mut().map(Recorder::state).transpose()?;
-        let header = Header {
-            round: self.run.rounds(),
-            step: self.run.steps(),
-            landed: self.landed.len() as u64,
-            writer,
-            recorder,
-        };
+        let header = Header { round: self.run.rounds(), step: self.run.steps(), landed: self.landed.len() as u64, writer, recorder };
         let bytes = encode_snapshot(&header, &self.run.snapshot())?;
         write_atomic(&self.folder.path(file::SNAPSHOT), &bytes)?;
         self.snapshotted = Some((header.round, header.landed));

@@ -62,10 +62,7 @@ fn run_folder_holds_the_documented_files() {
 
     // goals.csv: one row per reaching attempt; 2-D goal space of the arm.
     let (header, rows) = read_csv(&dir.join("goals.csv"));
-    assert_eq!(
-        header,
-        ["step", "subgoal", "mode", "region", "goal_0", "goal_1", "start_0", "start_1", "reached_0", "reached_1", "competence"]
-    );
+    assert_eq!(header, ["step", "subgoal", "mode", "region", "goal_0", "goal_1", "start_0", "start_1", "reached_0", "reached_1", "competence"]);
     assert!(!rows.is_empty(), "no reaching attempt in 3000 steps");
     let mut last_step = 0;
     for r in &rows {
@@ -195,8 +192,7 @@ fn regions_split_and_keep_their_history() {
             r[2].clone()
         })
         .collect();
-    let known: BTreeSet<String> =
-        ["uniform", "interest", "random", "lowest-competence"].iter().map(|s| s.to_string()).collect();
+    let known: BTreeSet<String> = ["uniform", "interest", "random", "lowest-competence"].iter().map(|s| s.to_string()).collect();
     assert!(modes.is_subset(&known), "unexpected goal modes {modes:?}");
     assert!(modes.contains("interest"), "mode 1 (interest) never used after splits: {modes:?}");
 }
@@ -211,10 +207,7 @@ fn every_listed_preset_loads_with_show() {
     }
     for name in &names {
         let toml = ok(&tmp.0, &["show", name]);
-        assert!(
-            toml.lines().any(|l| l.trim() == format!("name = \"{name}\"")),
-            "`babble show {name}` does not print its name:\n{toml}"
-        );
+        assert!(toml.lines().any(|l| l.trim() == format!("name = \"{name}\"")), "`babble show {name}` does not print its name:\n{toml}");
         assert!(toml.contains("[modes]") && toml.contains("[evaluation]"), "`babble show {name}`:\n{toml}");
     }
 }
@@ -358,8 +351,22 @@ fn compare_writes_table_curves_and_figures() {
     let out = tmp.join("cmp");
     let o = out.to_str().unwrap();
     let args = [
-        "compare", "--strategies", "sagg-riac,actuator-random", "--dofs", "7", "--seeds", "2", "--steps", "2000", "--set",
-        EVERY, "--jobs", "2", "--out", o, "--quiet",
+        "compare",
+        "--strategies",
+        "sagg-riac,actuator-random",
+        "--dofs",
+        "7",
+        "--seeds",
+        "2",
+        "--steps",
+        "2000",
+        "--set",
+        EVERY,
+        "--jobs",
+        "2",
+        "--out",
+        o,
+        "--quiet",
     ];
     ok(&tmp.0, &args);
 
@@ -399,10 +406,7 @@ fn compare_writes_table_curves_and_figures() {
     let one = out.join("runs/arm7-sagg-riac-s2");
     assert_eq!(files_in(&one), folder_files());
     let single = tmp.join("single");
-    ok(
-        &tmp.0,
-        &["run", "--preset", "arm7-sagg-riac", "--steps", "2000", "--seed", "2", "--set", EVERY, "--out", single.to_str().unwrap(), "-q"],
-    );
+    ok(&tmp.0, &["run", "--preset", "arm7-sagg-riac", "--steps", "2000", "--seed", "2", "--set", EVERY, "--out", single.to_str().unwrap(), "-q"]);
     assert_same_run_files(&one, &single, "compare's run differs from `babble run`'s");
 }
 
@@ -429,7 +433,10 @@ fn compare_sizes_one_preset_when_the_template_has_no_dofs() {
     let tmp = TempDir::new("compare-sized");
     let out = tmp.join("cmp");
     let o = out.to_str().unwrap();
-    ok(&tmp.0, &["compare", "--template", "arm15-{strategy}", "--strategies", "sagg-riac", "--dofs", "3,20", "--seeds", "1", "--steps", "300", "--out", o, "-q"]);
+    ok(
+        &tmp.0,
+        &["compare", "--template", "arm15-{strategy}", "--strategies", "sagg-riac", "--dofs", "3,20", "--seeds", "1", "--steps", "300", "--out", o, "-q"],
+    );
     let (_, rows) = read_csv(&out.join("runs.csv"));
     let dofs: BTreeSet<String> = rows.iter().map(|r| r[1].clone()).collect();
     assert_eq!(dofs, ["20", "3"].map(String::from).into(), "{rows:?}");
@@ -489,7 +496,13 @@ fn mcsagg_run_writes_the_clock_and_its_figures_deterministically() {
         let psi = num(&r[1]);
         assert!(psi >= last && psi <= 10.0, "ψ {psi} after {last}");
         last = psi;
-        let period = if psi < 5.0 { 3.0 } else if psi < 10.0 { 2.0 } else { 1.0 };
+        let period = if psi < 5.0 {
+            3.0
+        } else if psi < 10.0 {
+            2.0
+        } else {
+            1.0
+        };
         assert_eq!(num(&r[2]), period, "{r:?}");
         assert!((num(&r[3]) - (5.0 - 0.4 * psi)).abs() < 1e-9, "{r:?}");
         assert!((num(&r[4]) - (10.0 + 10.0 * psi)).abs() < 1e-9, "{r:?}");

@@ -296,13 +296,7 @@ fn bad_input_is_answered_with_4xx_naming_the_field_and_the_run_goes_on() {
     let s2 = Server::start(&tmp.join("runs2"), &["--no-default"]);
     s2.refused("POST", "/api/experiments", r#"{"preset": "no-such-preset"}"#, 422, Some("preset"));
     s2.refused("POST", "/api/experiments", r#"{"preset": "../../etc"}"#, 422, Some("preset"));
-    s2.refused(
-        "POST",
-        "/api/experiments",
-        r#"{"preset": "arm7-sagg-riac", "overrides": {"modes": {"p1": 0.9}}}"#,
-        422,
-        Some("overrides.modes"),
-    );
+    s2.refused("POST", "/api/experiments", r#"{"preset": "arm7-sagg-riac", "overrides": {"modes": {"p1": 0.9}}}"#, 422, Some("overrides.modes"));
     s2.refused("POST", "/api/experiments", r#"{"preset": "arm7-sagg-riac", "overrides": {"arm.dofs": 0}}"#, 422, Some("overrides.arm.dofs"));
     s2.refused("POST", "/api/experiments", r#"{"preset": "arm7-sagg-riac", "seed": -1}"#, 422, Some("seed"));
 
@@ -494,10 +488,7 @@ fn free_port() -> u16 {
 fn rerun_web_serves_the_viewer_and_the_grpc_stream_on_loopback() {
     let tmp = TempDir::new("server-rerun-web");
     let (grpc, web) = (free_port(), free_port());
-    let s = Server::start(
-        &tmp.join("runs"),
-        &["--no-default", "--rerun-web", "--rerun-port", &grpc.to_string(), "--rerun-web-port", &web.to_string()],
-    );
+    let s = Server::start(&tmp.join("runs"), &["--no-default", "--rerun-web", "--rerun-port", &grpc.to_string(), "--rerun-web-port", &web.to_string()]);
     let health = s.get("/api/health");
     assert_eq!(health["rerun_proxy"], format!("rerun+http://127.0.0.1:{grpc}/proxy"));
     let viewer = health["rerun_viewer"].as_str().expect("a viewer URL").to_owned();
@@ -678,9 +669,7 @@ fn a_crash_during_a_resume_loses_nothing() {
     s.wait_for(&id, "10 rounds", |e| e["status"] == "paused" && e["rounds"] == 10);
     s.send("POST", &format!("/api/experiments/{id}/goals"), json!({"goals": [[40, -5]]}));
     s.send("POST", &format!("/api/experiments/{id}/resume"), json!(null));
-    s.wait_for(&id, "a checkpoint past 20 000 steps", |_| {
-        checkpoint(&runs.join(&id)).is_some_and(|c| c["step"].as_u64().unwrap() > 20_000)
-    });
+    s.wait_for(&id, "a checkpoint past 20 000 steps", |_| checkpoint(&runs.join(&id)).is_some_and(|c| c["step"].as_u64().unwrap() > 20_000));
     s.crash();
     let (log, check) = (read(&runs.join(&id).join("interventions.jsonl")), checkpoint(&runs.join(&id)).unwrap());
     for _ in 0..3 {
@@ -708,12 +697,7 @@ fn a_second_server_on_the_same_runs_folder_is_refused_naming_the_first() {
     let tmp = TempDir::new("server-lock");
     let runs = tmp.join("runs");
     let first = Server::start(&runs, &["--no-default"]);
-    let out = Command::new(babble_bin())
-        .args(["serve", "--port", "0", "--no-default", "--runs"])
-        .arg(&runs)
-        .env("BABBLE_ASSETS", assets())
-        .output()
-        .unwrap();
+    let out = Command::new(babble_bin()).args(["serve", "--port", "0", "--no-default", "--runs"]).arg(&runs).env("BABBLE_ASSETS", assets()).output().unwrap();
     assert!(!out.status.success(), "a second server started");
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(err.contains("in use") && err.contains(&first.child.id().to_string()), "{err}");

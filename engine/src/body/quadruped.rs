@@ -177,9 +177,7 @@ impl QuadrupedConfig {
         if size > 10.0 {
             return Err(("trunk".into(), format!("a part of {size} m: the body must fit in 10 m")));
         }
-        if self.goal_space.dims() != 3
-            || self.goal_space.intervals().iter().any(|[lo, hi]| !(lo.is_finite() && hi.is_finite() && lo < hi))
-        {
+        if self.goal_space.dims() != 3 || self.goal_space.intervals().iter().any(|[lo, hi]| !(lo.is_finite() && hi.is_finite() && lo < hi)) {
             return Err(("goal_space".into(), "three finite intervals [lo, hi] with lo < hi, over (u, v, θ)".into()));
         }
         if self.steps() > 100_000 || self.steps() == 0 {
@@ -371,22 +369,15 @@ impl Quadruped {
             physics.insert_collider(link, Some(hip));
             let thigh_at = hip_at - v(0.0, c.thigh.length / 2.0, 0.0);
             let thigh = physics.insert_body(RigidBodyBuilder::dynamic().translation(thigh_at).can_sleep(false));
-            physics.insert_collider(
-                collider(ColliderBuilder::capsule_y((c.thigh.length / 2.0) as Real, c.thigh.radius as Real), c.leg_density),
-                Some(thigh),
-            );
+            physics.insert_collider(collider(ColliderBuilder::capsule_y((c.thigh.length / 2.0) as Real, c.thigh.radius as Real), c.leg_density), Some(thigh));
             let shin_at = thigh_at - v(0.0, (c.thigh.length + c.shin.length) / 2.0, 0.0);
             let shin = physics.insert_body(RigidBodyBuilder::dynamic().translation(shin_at).can_sleep(false));
-            physics.insert_collider(
-                collider(ColliderBuilder::capsule_y((c.shin.length / 2.0) as Real, c.shin.radius as Real), c.leg_density),
-                Some(shin),
-            );
+            physics.insert_collider(collider(ColliderBuilder::capsule_y((c.shin.length / 2.0) as Real, c.shin.radius as Real), c.leg_density), Some(shin));
             let up = v(0.0, c.thigh.length / 2.0, 0.0);
             let [a_swing, a_abd, a_knee] = c.amplitude;
             let knee = motor(Vector::Z, -up, v(0.0, c.shin.length / 2.0, 0.0), a_knee);
-            let mut joint = |a: RigidBodyHandle, b: RigidBodyHandle, j: RevoluteJointBuilder| {
-                physics.insert_multibody_joint(a, b, j).expect("a tree of links: no cycle")
-            };
+            let mut joint =
+                |a: RigidBodyHandle, b: RigidBodyHandle, j: RevoluteJointBuilder| physics.insert_multibody_joint(a, b, j).expect("a tree of links: no cycle");
             joints.push(joint(trunk, hip, motor(Vector::Z, hip_local, Vector::ZERO, a_swing)));
             joints.push(joint(hip, thigh, motor(Vector::X, Vector::ZERO, up, a_abd)));
             joints.push(joint(thigh, shin, knee));

@@ -12,9 +12,9 @@ use super::{Attempt, Learner, MotorConstraints, MotorSpace};
 use crate::Rng;
 use crate::body::{ArmConfig, PlanarArm};
 use crate::competence::{CompetenceParams, competence};
+use crate::config::MemoryConfig;
 use crate::evaluation::{Evaluation, EvaluationConfig, Schedule};
 use crate::jacobian::{Fit, LocalJacobian};
-use crate::config::MemoryConfig;
 use crate::memory::{Approximation, Memory, SearchOrder, SearchWork};
 use crate::space::{Bounds, distance};
 
@@ -319,18 +319,8 @@ impl ArmLearner {
         let tolerance = self.perceived.unwrap_or(self.params.tolerance);
         let mut used = 0;
         while used < self.params.timeout && !self.exhausted() {
-            let planned = plan(
-                &self.params,
-                tolerance,
-                self.period,
-                &self.memory,
-                &mut self.jacobian,
-                &self.theta,
-                self.hand,
-                target,
-                min_samples,
-                &mut self.command,
-            );
+            let planned =
+                plan(&self.params, tolerance, self.period, &self.memory, &mut self.jacobian, &self.theta, self.hand, target, min_samples, &mut self.command);
             match planned {
                 Plan::Reached => return,
                 Plan::NoModel => self.explore(rng, &mut used),

@@ -394,7 +394,8 @@ mod tests {
     #[test]
     fn spread_and_rms_range() {
         let arm = ArmConfig { dofs: 4, ..ArmConfig::default() };
-        let l = EpisodicArmLearner::new(&arm, EpisodicParams::default(), CompetenceParams::default(), IndexKind::KdTree, 10, vec![], &EvaluationConfig::default());
+        let l =
+            EpisodicArmLearner::new(&arm, EpisodicParams::default(), CompetenceParams::default(), IndexKind::KdTree, 10, vec![], &EvaluationConfig::default());
         assert!(l.spread.iter().all(|s| (s - std::f64::consts::PI).abs() < 1e-15));
         assert!((l.range_rms - std::f64::consts::TAU).abs() < 1e-15);
     }

@@ -492,8 +492,8 @@ impl<B: EpisodicBody> Learner for SynergyLearner<B> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use rand::SeedableRng;
     use crate::space::distance;
+    use rand::SeedableRng;
 
     /// A synthetic body: outcome = A·𝒴 + b, on a 6-D command and a 2-D outcome.
     struct Linear;

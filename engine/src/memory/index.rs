@@ -338,8 +338,7 @@ mod tests {
     fn indexes_agree_with_brute_force() {
         let mut rng = crate::Rng::seed_from_u64(11);
         for dims in [2, 5, 15, 30] {
-            let mut all: Vec<Box<dyn NeighbourIndex>> =
-                [IndexKind::BruteForce, IndexKind::KdTree, IndexKind::KdtreeCrate].map(|k| build(k, dims)).into();
+            let mut all: Vec<Box<dyn NeighbourIndex>> = [IndexKind::BruteForce, IndexKind::KdTree, IndexKind::KdtreeCrate].map(|k| build(k, dims)).into();
             for _ in 0..3000 {
                 let p: Vec<f64> = (0..dims).map(|_| rng.random_range(-1.0..1.0)).collect();
                 all.iter_mut().for_each(|i| i.insert(&p));

@@ -75,7 +75,13 @@ enum Node {
     /// Points with `p[axis] < value` are under `below`, the others under
     /// `above`; `bbox` numbers the bounding box of every point ever stored
     /// below this node, in [`KdTree::boxes`].
-    Split { axis: u32, value: f64, below: u32, above: u32, bbox: u32 },
+    Split {
+        axis: u32,
+        value: f64,
+        below: u32,
+        above: u32,
+        bbox: u32,
+    },
     Leaf(u32),
 }
 
@@ -171,9 +177,7 @@ impl KdTree {
     fn split(&mut self, at: usize, leaf: u32) {
         let dims = self.dims;
         let old = &self.leaves[leaf as usize];
-        let (axis, spread) = (0..dims)
-            .map(|d| (d, old.bounds[dims + d] - old.bounds[d]))
-            .fold((0, 0.0), |best, c| if c.1 > best.1 { c } else { best });
+        let (axis, spread) = (0..dims).map(|d| (d, old.bounds[dims + d] - old.bounds[d])).fold((0, 0.0), |best, c| if c.1 > best.1 { c } else { best });
         if spread <= 0.0 || spread.is_nan() {
             return; // all points equal: nothing to cut
         }
@@ -417,14 +421,22 @@ impl KdTree {
             Node::Leaf(leaf) => (leaf as usize) < s.leaves.len(),
         };
         let ids: usize = s.leaves.iter().map(Vec::len).sum();
-        if dims == 0 || s.dims != dims || !s.boxes.len().is_multiple_of(w) || s.nodes.is_empty() || !s.nodes.iter().all(ok_node) || ids != s.len || s.leaves.iter().flatten().any(|&id| id as usize >= n) {
+        if dims == 0
+            || s.dims != dims
+            || !s.boxes.len().is_multiple_of(w)
+            || s.nodes.is_empty()
+            || !s.nodes.iter().all(ok_node)
+            || ids != s.len
+            || s.leaves.iter().flatten().any(|&id| id as usize >= n)
+        {
             return Err("a k-d tree that does not fit its memory".into());
         }
         let leaves = s
             .leaves
             .into_iter()
             .map(|ids| {
-                let mut leaf = Leaf { points: ids.iter().flat_map(|&id| &keys[id as usize * dims..(id as usize + 1) * dims]).copied().collect(), ids, bounds: Vec::new() };
+                let mut leaf =
+                    Leaf { points: ids.iter().flat_map(|&id| &keys[id as usize * dims..(id as usize + 1) * dims]).copied().collect(), ids, bounds: Vec::new() };
                 leaf.recompute_bounds(dims);
                 leaf
             })
@@ -518,7 +530,13 @@ fn box_distance2(bounds: &[f64], q: &[f64]) -> f64 {
     let (lo, hi) = bounds.split_at(q.len());
     let mut to_box = 0.0;
     for ((x, l), h) in q.iter().zip(lo).zip(hi) {
-        let e = if x < l { l - x } else if x > h { x - h } else { 0.0 };
+        let e = if x < l {
+            l - x
+        } else if x > h {
+            x - h
+        } else {
+            0.0
+        };
         to_box += e * e;
     }
     to_box
@@ -889,7 +907,9 @@ mod tests {
         assert!(copy.unshared_heap_bytes() < copy.heap_bytes() / 100, "{} of {}", copy.unshared_heap_bytes(), copy.heap_bytes());
         let searches: Vec<Approximation> = ORDERS
             .into_iter()
-            .flat_map(|order| [(0.0, usize::MAX), (1.0, usize::MAX), (0.0, 4), (1.0, 16)].map(|(epsilon, max_leaves)| Approximation { epsilon, max_leaves, order }))
+            .flat_map(|order| {
+                [(0.0, usize::MAX), (1.0, usize::MAX), (0.0, 4), (1.0, 16)].map(|(epsilon, max_leaves)| Approximation { epsilon, max_leaves, order })
+            })
             .collect();
         let queries: Vec<Vec<f64>> = (0..200).map(|_| (0..dims).map(|_| rng.random_range(-0.1..0.1)).collect()).collect();
         let answers = |t: &KdTree| {

@@ -102,10 +102,7 @@ impl Memory {
 
     /// Stores one sample; a full memory lets its oldest go to make room.
     pub fn push(&mut self, key: &[f64], command: &[f64], outcome: &[f64]) {
-        debug_assert_eq!(
-            (key.len(), command.len(), outcome.len()),
-            (self.key_dims, self.command_dims, self.outcome_dims)
-        );
+        debug_assert_eq!((key.len(), command.len(), outcome.len()), (self.key_dims, self.command_dims, self.outcome_dims));
         let n = self.len();
         if n < self.capacity {
             self.index.insert(key);
@@ -162,11 +159,8 @@ impl Memory {
     /// [`Self::nearest_hinted`] among the samples of ids below `below` only
     /// (see [`NeighbourIndex::nearest_below`]); `hints` must be among them.
     pub fn nearest_hinted_below(&self, key: &[f64], k: usize, below: usize, approximation: Approximation, hints: &[Neighbour], out: &mut Vec<Neighbour>) {
-        let bound = if k > 0 && hints.len() >= k {
-            hints[..k].iter().map(|h| crate::space::distance2(self.key(h.id), key)).fold(0.0, f64::max)
-        } else {
-            f64::INFINITY
-        };
+        let bound =
+            if k > 0 && hints.len() >= k { hints[..k].iter().map(|h| crate::space::distance2(self.key(h.id), key)).fold(0.0, f64::max) } else { f64::INFINITY };
         if below >= self.len() {
             self.index.nearest_within(key, k, bound, approximation, out);
         } else if let Some((_, tree)) = self.frozen.iter().find(|(n, _)| *n == below) {
@@ -272,10 +266,13 @@ mod tests {
         let queries: Vec<Vec<f64>> = (0..100).map(|_| (0..dims).map(|_| rng.random_range(-0.1..0.1)).collect()).collect();
         let answers = |m: &Memory| {
             let mut out = Vec::new();
-            queries.iter().map(|q| {
-                m.nearest_hinted_below(q, 20, 100_000, search, &[], &mut out);
-                out.clone()
-            }).collect::<Vec<_>>()
+            queries
+                .iter()
+                .map(|q| {
+                    m.nearest_hinted_below(q, 20, 100_000, search, &[], &mut out);
+                    out.clone()
+                })
+                .collect::<Vec<_>>()
         };
         let own = |m: &Memory| m.frozen[0].1.unshared_heap_bytes();
         let back: Memory = postcard::from_bytes(&postcard::to_allocvec(&memory).expect("writes")).expect("reads");

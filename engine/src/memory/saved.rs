@@ -7,9 +7,9 @@
 
 use serde::{Deserialize, Serialize, Serializer};
 
+use super::Memory;
 use super::index::{AnyIndex, BruteForce, DynKdTree, IndexKind, NeighbourIndex, SearchWork};
 use super::kd_tree::{KdTree, Skeleton, SkeletonRef};
-use super::Memory;
 
 /// How [`Memory`] writes its frozen copies of the k-d tree.
 pub(super) fn frozen<S: Serializer>(frozen: &[(usize, KdTree)], s: S) -> Result<S::Ok, S::Error> {

@@ -57,11 +57,7 @@ impl ActuatorRiac {
                 region_probabilities(&self.interests, &mut self.probabilities);
                 Some(c[draw_index(&self.probabilities, rng.random())])
             }
-            Mode::LowestCompetence => c
-                .iter()
-                .filter_map(|&l| self.tree.region(l).mean().map(|m| (l, m)))
-                .min_by(|a, b| a.1.total_cmp(&b.1))
-                .map(|(l, _)| l),
+            Mode::LowestCompetence => c.iter().filter_map(|&l| self.tree.region(l).mean().map(|m| (l, m))).min_by(|a, b| a.1.total_cmp(&b.1)).map(|(l, _)| l),
             _ => None,
         }
     }

@@ -40,13 +40,8 @@ pub enum StrategyKind {
 }
 
 impl StrategyKind {
-    pub const ALL: [StrategyKind; 5] = [
-        StrategyKind::SaggRiac,
-        StrategyKind::SaggRandom,
-        StrategyKind::ActuatorRandom,
-        StrategyKind::ActuatorRiac,
-        StrategyKind::McsaggRiac,
-    ];
+    pub const ALL: [StrategyKind; 5] =
+        [StrategyKind::SaggRiac, StrategyKind::SaggRandom, StrategyKind::ActuatorRandom, StrategyKind::ActuatorRiac, StrategyKind::McsaggRiac];
 
     pub fn as_str(self) -> &'static str {
         match self {

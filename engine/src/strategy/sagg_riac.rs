@@ -21,12 +21,7 @@ pub struct SaggRiac {
 
 impl SaggRiac {
     pub fn new(goal_space: Bounds, modes: ModeProbabilities, regions: RegionParams) -> Self {
-        Self {
-            tree: RegionTree::new(goal_space, regions),
-            selector: GoalSelector::new(modes),
-            goal: Vec::new(),
-            attempts: Vec::new(),
-        }
+        Self { tree: RegionTree::new(goal_space, regions), selector: GoalSelector::new(modes), goal: Vec::new(), attempts: Vec::new() }
     }
 
     fn run(&mut self, learner: &mut dyn Learner, mode: Mode, region: Option<usize>, rng: &mut Rng, events: &mut Vec<Event>) {

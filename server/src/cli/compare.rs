@@ -163,13 +163,7 @@ pub fn main(args: CompareArgs) -> Result<()> {
     if !args.quiet {
         print!("{}", report.markdown);
     }
-    eprintln!(
-        "{} runs ({reused} reused), {} steps run in {:.1} s; report in {}",
-        cells.len(),
-        total,
-        secs,
-        args.out.display()
-    );
+    eprintln!("{} runs ({reused} reused), {} steps run in {:.1} s; report in {}", cells.len(), total, secs, args.out.display());
     Ok(())
 }
 
@@ -184,9 +178,7 @@ fn finished_run(dir: &Path, config: &babble_engine::Config) -> Option<Summary> {
 
 fn read_curve(dir: &Path) -> Result<Vec<EvaluationPoint>> {
     let mut r = csv::Reader::from_path(dir.join("evaluation.csv"))?;
-    r.deserialize::<(u64, f64, f64)>()
-        .map(|row| row.map(|(step, mean, median)| EvaluationPoint { step, mean, median }).map_err(Into::into))
-        .collect()
+    r.deserialize::<(u64, f64, f64)>().map(|row| row.map(|(step, mean, median)| EvaluationPoint { step, mean, median }).map_err(Into::into)).collect()
 }
 
 /// The aggregated comparison.
@@ -267,11 +259,7 @@ impl Report {
             rows.sort_by(|a, b| a.2.total_cmp(&b.2));
             let best = rows.first().map(|r| r.1.clone()).unwrap_or_default();
             for (rank, (s, v, m, sd)) in rows.iter().enumerate() {
-                let p = if rank == 0 {
-                    "—".to_owned()
-                } else {
-                    welch_t_test(&best, v).map_or("n/a".into(), |t| format!("{:.3}", t.p))
-                };
+                let p = if rank == 0 { "—".to_owned() } else { welch_t_test(&best, v).map_or("n/a".into(), |t| format!("{:.3}", t.p)) };
                 let share = match self.shares.get(&(d, (*s).clone())) {
                     Some(f) if !f.is_empty() => {
                         let (lo, hi) = f.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), x| (lo.min(*x), hi.max(*x)));
@@ -283,11 +271,7 @@ impl Report {
             }
             let groups: Vec<&[f64]> = rows.iter().map(|r| r.1.as_slice()).collect();
             if let Some(a) = one_way_anova(&groups) {
-                let _ = writeln!(
-                    anovas,
-                    "- {d} DOF: one-way ANOVA across strategies F({}, {}) = {:.2}, p = {:.2e}",
-                    a.df_between, a.df_within, a.f, a.p
-                );
+                let _ = writeln!(anovas, "- {d} DOF: one-way ANOVA across strategies F({}, {}) = {:.2}, p = {:.2e}", a.df_between, a.df_within, a.f, a.p);
             }
         }
         if !anovas.is_empty() {
@@ -443,8 +427,7 @@ impl Extent {
             v.sort_by(f64::total_cmp);
             v.get(((v.len() as f64 - 1.0) * q).round() as usize).copied().unwrap_or(f64::NAN)
         };
-        let cells: std::collections::BTreeSet<(i64, i64)> =
-            reached.iter().map(|r| ((r[0] / 0.5).floor() as i64, (r[1] / 0.5).floor() as i64)).collect();
+        let cells: std::collections::BTreeSet<(i64, i64)> = reached.iter().map(|r| ((r[0] / 0.5).floor() as i64, (r[1] / 0.5).floor() as i64)).collect();
         Self {
             u: (pct(0, 0.01), pct(0, 0.99)),
             v: (pct(1, 0.01), pct(1, 0.99)),
@@ -456,8 +439,7 @@ impl Extent {
 
 /// Draws the Fig. 6 histogram of one run folder into `stem`.{png,svg}.
 pub fn goal_histogram(run: &Path, stem: &Path, title: &str) -> Result<()> {
-    let regions: RegionsFile = serde_json::from_reader(std::fs::File::open(run.join("regions.json"))?)
-        .context("reading regions.json")?;
+    let regions: RegionsFile = serde_json::from_reader(std::fs::File::open(run.join("regions.json"))?).context("reading regions.json")?;
     let config: babble_engine::Config = toml::from_str(&std::fs::read_to_string(run.join("config.toml"))?)?;
     let mut reader = csv::Reader::from_path(run.join("goals.csv"))?;
     // Self-generated goals only (no sub-goals), with their step.

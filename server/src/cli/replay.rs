@@ -59,12 +59,6 @@ pub fn main(args: ReplayArgs) -> Result<()> {
         End::Stopped => "stopped where the log stopped it",
         _ => "finished",
     };
-    eprintln!(
-        "{}: replayed {} steps with {} interventions, {how}; run folder {}",
-        summary.name,
-        summary.steps,
-        log.len(),
-        out.display()
-    );
+    eprintln!("{}: replayed {} steps with {} interventions, {how}; run folder {}", summary.name, summary.steps, log.len(), out.display());
     Ok(())
 }

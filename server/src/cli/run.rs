@@ -80,13 +80,7 @@ pub fn main(args: RunArgs) -> Result<()> {
 
 /// Runs `config` to the end into the (prepared) `folder`, with its Rerun
 /// recording if `recording`, calling `progress` with the step count now and then.
-pub fn execute(
-    config: Config,
-    goals: Vec<Vec<f64>>,
-    folder: &RunFolder,
-    recording: bool,
-    mut progress: impl FnMut(u64),
-) -> Result<Summary> {
+pub fn execute(config: Config, goals: Vec<Vec<f64>>, folder: &RunFolder, recording: bool, mut progress: impl FnMut(u64)) -> Result<Summary> {
     let id = folder.dir().file_name().map_or_else(|| config.name.clone(), |n| n.to_string_lossy().into_owned());
     let options = Options { id, recording: recording.then(Sinks::default) };
     let mut session = Session::create(folder.clone(), config, goals, &options)?;

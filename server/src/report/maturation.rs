@@ -53,18 +53,9 @@ pub fn figures(dir: &Path, m: &MaturationSummary, title: &str) -> Result<()> {
         })
         .collect();
     if !series.is_empty() {
-        plots::line_plot(
-            &dir.join("fig10a-constraints"),
-            &format!("{title}: constraints over ψ"),
-            "ψ",
-            "constraint value",
-            &series,
-        )?;
+        plots::line_plot(&dir.join("fig10a-constraints"), &format!("{title}: constraints over ψ"), "ψ", "constraint value", &series)?;
     }
-    let stages: Vec<StageSpan> = m
-        .stages
-        .iter()
-        .map(|s| StageSpan { from: s.from as f64, to: s.to as f64, evolution: s.kind == StageKind::Evolution })
-        .collect();
+    let stages: Vec<StageSpan> =
+        m.stages.iter().map(|s| StageSpan { from: s.from as f64, to: s.to as f64, evolution: s.kind == StageKind::Evolution }).collect();
     plots::maturation_clock(&dir.join("fig10b-clock"), &format!("{title}: maturational clock ψ(t)"), &psi_t, m.psi_max, &stages)
 }

@@ -118,51 +118,18 @@ pub fn goal_histogram(
     reach_radius: Option<f64>,
     bins: (usize, usize),
 ) -> Result<()> {
-    ensure!(
-        !windows.is_empty(),
-        "goal_histogram needs at least one window"
-    );
-    ensure!(
-        bins.0 > 0 && bins.1 > 0,
-        "goal_histogram needs at least one bin per axis"
-    );
-    ensure!(
-        space.iter().all(|[lo, hi]| lo < hi),
-        "goal space {space:?} must have min < max on both axes"
-    );
-    let counts: Vec<Vec<Vec<u32>>> = windows
-        .iter()
-        .map(|w| bin_counts(&w.goals, space, bins))
-        .collect();
-    let figure = GoalHistogram {
-        title,
-        space,
-        windows,
-        reach_radius,
-        bins,
-        counts,
-    };
+    ensure!(!windows.is_empty(), "goal_histogram needs at least one window");
+    ensure!(bins.0 > 0 && bins.1 > 0, "goal_histogram needs at least one bin per axis");
+    ensure!(space.iter().all(|[lo, hi]| lo < hi), "goal space {space:?} must have min < max on both axes");
+    let counts: Vec<Vec<Vec<u32>>> = windows.iter().map(|w| bin_counts(&w.goals, space, bins)).collect();
+    let figure = GoalHistogram { title, space, windows, reach_radius, bins, counts };
     write_figure(stem, &figure)
 }
 
 /// A plain multi-line chart of `(label, points)` series, e.g. benchmark
 /// scaling. Axes span the data (y padded by 5 %), not forced to 0.
-pub fn line_plot(
-    stem: &Path,
-    title: &str,
-    x_label: &str,
-    y_label: &str,
-    series: &[(String, Vec<(f64, f64)>)],
-) -> Result<()> {
-    write_figure(
-        stem,
-        &LinePlot {
-            title,
-            x_label,
-            y_label,
-            series,
-        },
-    )
+pub fn line_plot(stem: &Path, title: &str, x_label: &str, y_label: &str, series: &[(String, Vec<(f64, f64)>)]) -> Result<()> {
+    write_figure(stem, &LinePlot { title, x_label, y_label, series })
 }
 
 /// One maturational stage of [`maturation_clock`]: `[from, to)` in steps.
@@ -206,17 +173,9 @@ fn write_figure(stem: &Path, figure: &impl Figure) -> Result<()> {
         std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
     }
     let svg = with_suffix(stem, "svg");
-    render(
-        SVGBackend::new(&svg, figure.size()).into_drawing_area(),
-        figure,
-    )
-    .with_context(|| format!("writing {}", svg.display()))?;
+    render(SVGBackend::new(&svg, figure.size()).into_drawing_area(), figure).with_context(|| format!("writing {}", svg.display()))?;
     let png = with_suffix(stem, "png");
-    render(
-        BitMapBackend::new(&png, figure.size()).into_drawing_area(),
-        figure,
-    )
-    .with_context(|| format!("writing {}", png.display()))
+    render(BitMapBackend::new(&png, figure.size()).into_drawing_area(), figure).with_context(|| format!("writing {}", png.display()))
 }
 
 fn render<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, figure: &impl Figure) -> Result<()>
@@ -246,11 +205,7 @@ fn ensure_font() -> Result<(), FontNotFound> {
 }
 
 fn register_first_font() -> Result<(), FontNotFound> {
-    let candidates = std::env::var_os("BABBLE_FONT")
-        .map(PathBuf::from)
-        .into_iter()
-        .chain(FONT_CANDIDATES.iter().map(PathBuf::from))
-        .collect();
+    let candidates = std::env::var_os("BABBLE_FONT").map(PathBuf::from).into_iter().chain(FONT_CANDIDATES.iter().map(PathBuf::from)).collect();
     register_first_of(candidates)
 }
 
@@ -318,12 +273,7 @@ impl<'a> LabelColours<'a> {
 /// Smallest range holding the finite `values`, widened when empty or a
 /// single value because plotters cannot map an empty range.
 fn span(values: impl IntoIterator<Item = f64>) -> Range<f64> {
-    let (lo, hi) = values
-        .into_iter()
-        .filter(|v| v.is_finite())
-        .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| {
-            (lo.min(v), hi.max(v))
-        });
+    let (lo, hi) = values.into_iter().filter(|v| v.is_finite()).fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| (lo.min(v), hi.max(v)));
     if lo > hi {
         0.0..1.0
     } else if lo == hi {
@@ -336,11 +286,7 @@ fn span(values: impl IntoIterator<Item = f64>) -> Range<f64> {
 /// The upper corner whose top-third holds fewer data points, so the
 /// legend hides as little data as possible (rising curves get it on the
 /// left, falling error curves on the right).
-fn legend_corner(
-    points: impl IntoIterator<Item = (f64, f64)>,
-    x: &Range<f64>,
-    y: &Range<f64>,
-) -> SeriesLabelPosition {
+fn legend_corner(points: impl IntoIterator<Item = (f64, f64)>, x: &Range<f64>, y: &Range<f64>) -> SeriesLabelPosition {
     let third_x = (x.end - x.start) / 3.0;
     let top = y.end - (y.end - y.start) / 3.0;
     let (mut left, mut right) = (0, 0);
@@ -351,18 +297,10 @@ fn legend_corner(
             right += 1;
         }
     }
-    if right <= left {
-        SeriesLabelPosition::UpperRight
-    } else {
-        SeriesLabelPosition::UpperLeft
-    }
+    if right <= left { SeriesLabelPosition::UpperRight } else { SeriesLabelPosition::UpperLeft }
 }
 
-fn draw_mesh<'a, DB: DrawingBackend + 'a>(
-    chart: &mut Chart<'a, DB>,
-    x_desc: &str,
-    y_desc: &str,
-) -> Result<()>
+fn draw_mesh<'a, DB: DrawingBackend + 'a>(chart: &mut Chart<'a, DB>, x_desc: &str, y_desc: &str) -> Result<()>
 where
     DB::ErrorType: 'static,
 {
@@ -387,20 +325,11 @@ where
 /// fixed ".0" and with float noise from tick stepping rounded away.
 fn tick_label(v: &f64) -> String {
     let rounded: f64 = format!("{v:.6e}").parse().unwrap_or(*v);
-    if rounded == 0.0 {
-        "0".to_string()
-    } else {
-        rounded.to_string()
-    }
+    if rounded == 0.0 { "0".to_string() } else { rounded.to_string() }
 }
 
 /// Draws `points` as a labelled line whose legend entry is a short stroke.
-fn draw_line<'a, DB: DrawingBackend + 'a>(
-    chart: &mut Chart<'a, DB>,
-    label: &str,
-    points: Vec<(f64, f64)>,
-    colour: RGBColor,
-) -> Result<()>
+fn draw_line<'a, DB: DrawingBackend + 'a>(chart: &mut Chart<'a, DB>, label: &str, points: Vec<(f64, f64)>, colour: RGBColor) -> Result<()>
 where
     DB::ErrorType: 'static,
 {
@@ -411,20 +340,11 @@ where
     Ok(())
 }
 
-fn draw_legend<'a, DB: DrawingBackend + 'a>(
-    chart: &mut Chart<'a, DB>,
-    corner: SeriesLabelPosition,
-) -> Result<()>
+fn draw_legend<'a, DB: DrawingBackend + 'a>(chart: &mut Chart<'a, DB>, corner: SeriesLabelPosition) -> Result<()>
 where
     DB::ErrorType: 'static,
 {
-    chart
-        .configure_series_labels()
-        .position(corner)
-        .label_font(text(DESC_SIZE))
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK.mix(0.4))
-        .draw()?;
+    chart.configure_series_labels().position(corner).label_font(text(DESC_SIZE)).background_style(WHITE.mix(0.85)).border_style(BLACK.mix(0.4)).draw()?;
     Ok(())
 }
 
@@ -452,16 +372,8 @@ impl Figure for ErrorCurves<'_> {
         DB::ErrorType: 'static,
     {
         let body = root.titled(self.title, text(TITLE_SIZE))?;
-        let colours = LabelColours::new(
-            self.panels
-                .iter()
-                .flat_map(|p| p.series.iter().map(|s| s.label.as_str())),
-        );
-        for (panel, area) in self
-            .panels
-            .iter()
-            .zip(body.split_evenly((1, self.panels.len())))
-        {
+        let colours = LabelColours::new(self.panels.iter().flat_map(|p| p.series.iter().map(|s| s.label.as_str())));
+        for (panel, area) in self.panels.iter().zip(body.split_evenly((1, self.panels.len()))) {
             draw_curve_panel(&area, panel, &colours)?;
         }
         Ok(())
@@ -470,20 +382,14 @@ impl Figure for ErrorCurves<'_> {
 
 /// The finite `(x, mean, sd)` rows of a series; gaps (NaN) are skipped.
 fn finite_rows(s: &Series) -> impl Iterator<Item = (f64, f64, f64)> + '_ {
-    s.x.iter()
-        .zip(&s.mean)
-        .zip(&s.sd)
-        .map(|((&x, &m), &sd)| (x, m, sd))
-        .filter(|(x, m, sd)| x.is_finite() && m.is_finite() && sd.is_finite())
+    s.x.iter().zip(&s.mean).zip(&s.sd).map(|((&x, &m), &sd)| (x, m, sd)).filter(|(x, m, sd)| x.is_finite() && m.is_finite() && sd.is_finite())
 }
 
 /// Outline of the mean ± sd band: upper edge forward, lower edge back,
 /// clipped at 0 because the y axis starts there and errors are ≥ 0.
 fn band_outline(s: &Series) -> Vec<(f64, f64)> {
     let upper = finite_rows(s).map(|(x, m, sd)| (x, m + sd.abs()));
-    let lower: Vec<_> = finite_rows(s)
-        .map(|(x, m, sd)| (x, (m - sd.abs()).max(0.0)))
-        .collect();
+    let lower: Vec<_> = finite_rows(s).map(|(x, m, sd)| (x, (m - sd.abs()).max(0.0))).collect();
     upper.chain(lower.into_iter().rev()).collect()
 }
 
@@ -500,11 +406,7 @@ fn curve_top(rows: impl Iterator<Item = (f64, f64, f64)>, x_first: f64) -> f64 {
     if later > 0.0 && first > 2.0 * later { later } else { first.max(later) }
 }
 
-fn draw_curve_panel<DB: DrawingBackend>(
-    area: &DrawingArea<DB, Shift>,
-    panel: &CurvePanel,
-    colours: &LabelColours<'_>,
-) -> Result<()>
+fn draw_curve_panel<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, panel: &CurvePanel, colours: &LabelColours<'_>) -> Result<()>
 where
     DB::ErrorType: 'static,
 {
@@ -514,11 +416,8 @@ where
     let y_range = 0.0..if y_top > 0.0 { y_top * 1.05 } else { 1.0 };
     // Say where a first evaluation let off the top is.
     let first = rows().filter(|&(x, _, _)| x <= x_range.start).map(|(_, m, _)| m).fold(0.0, f64::max);
-    let caption = if first > y_range.end {
-        format!("{} (at {}: {first:.1}, above the top)", panel.title, tick_label(&x_range.start))
-    } else {
-        panel.title.clone()
-    };
+    let caption =
+        if first > y_range.end { format!("{} (at {}: {first:.1}, above the top)", panel.title, tick_label(&x_range.start)) } else { panel.title.clone() };
     let mut chart = ChartBuilder::on(area)
         .caption(&caption, text(CAPTION_SIZE))
         .margin(12)
@@ -576,20 +475,11 @@ impl GoalHistogram<'_> {
         let [[x0, x1], [y0, y1]] = self.space;
         let aspect = ((x1 - x0) / (y1 - y0)).clamp(0.25, 4.0);
         let plot_width = (HIST_PLOT_HEIGHT * aspect).round() as u32;
-        (
-            plot_width + HIST_Y_LABELS + 2 * HIST_MARGIN,
-            HIST_PLOT_HEIGHT as u32 + HIST_CAPTION + HIST_X_LABELS + 2 * HIST_MARGIN,
-        )
+        (plot_width + HIST_Y_LABELS + 2 * HIST_MARGIN, HIST_PLOT_HEIGHT as u32 + HIST_CAPTION + HIST_X_LABELS + 2 * HIST_MARGIN)
     }
 
     fn max_count(&self) -> u32 {
-        self.counts
-            .iter()
-            .flatten()
-            .flatten()
-            .copied()
-            .max()
-            .unwrap_or(0)
+        self.counts.iter().flatten().flatten().copied().max().unwrap_or(0)
     }
 }
 
@@ -614,15 +504,10 @@ impl Figure for GoalHistogram<'_> {
                 .margin(HIST_MARGIN)
                 .x_label_area_size(HIST_X_LABELS)
                 .y_label_area_size(HIST_Y_LABELS)
-                .build_cartesian_2d(
-                    self.space[0][0]..self.space[0][1],
-                    self.space[1][0]..self.space[1][1],
-                )?;
+                .build_cartesian_2d(self.space[0][0]..self.space[0][1], self.space[1][0]..self.space[1][1])?;
             draw_mesh(&mut chart, "x", "y")?;
             chart.draw_series(heat_cells(counts, self.space, self.bins, max_count))?;
-            chart.draw_series(window.regions.iter().map(|&[[x0, x1], [y0, y1]]| {
-                Rectangle::new([(x0, y0), (x1, y1)], WHITE.stroke_width(1))
-            }))?;
+            chart.draw_series(window.regions.iter().map(|&[[x0, x1], [y0, y1]]| Rectangle::new([(x0, y0), (x1, y1)], WHITE.stroke_width(1))))?;
             if let Some(r) = self.reach_radius {
                 draw_reach(&mut chart, r)?;
             }
@@ -645,9 +530,7 @@ fn bin_counts(goals: &[[f64; 2]], space: [[f64; 2]; 2], (nx, ny): (usize, usize)
 /// Bin of `v` among `n` equal bins over `[lo, hi]` (the top edge belongs to
 /// the last bin); `None` outside the range or for NaN.
 fn bin_index(v: f64, [lo, hi]: [f64; 2], n: usize) -> Option<usize> {
-    (lo..=hi)
-        .contains(&v)
-        .then(|| (((v - lo) / (hi - lo) * n as f64) as usize).min(n - 1))
+    (lo..=hi).contains(&v).then(|| (((v - lo) / (hi - lo) * n as f64) as usize).min(n - 1))
 }
 
 fn heat_cells(
@@ -672,10 +555,7 @@ fn draw_reach<'a, DB: DrawingBackend + 'a>(chart: &mut Chart<'a, DB>, radius: f6
 where
     DB::ErrorType: 'static,
 {
-    let arc: Vec<(f64, f64)> = (-90..=90)
-        .map(|deg| f64::from(deg).to_radians())
-        .map(|a| (radius * a.cos(), radius * a.sin()))
-        .collect();
+    let arc: Vec<(f64, f64)> = (-90..=90).map(|deg| f64::from(deg).to_radians()).map(|a| (radius * a.cos(), radius * a.sin())).collect();
     chart.draw_series(LineSeries::new(arc.clone(), WHITE.stroke_width(4)))?;
     chart.draw_series(LineSeries::new(arc, BLACK.stroke_width(2)))?;
     Ok(())
@@ -714,11 +594,7 @@ fn count_colour(fraction: f64) -> RGBColor {
 
 /// Vertical colour scale from 0 to `max_count` goals per cell, sized to
 /// line up with the first row of windows (`window_height` pixels).
-fn draw_colour_bar<DB: DrawingBackend>(
-    area: &DrawingArea<DB, Shift>,
-    max_count: u32,
-    window_height: u32,
-) -> Result<()>
+fn draw_colour_bar<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, max_count: u32, window_height: u32) -> Result<()>
 where
     DB::ErrorType: 'static,
 {
@@ -742,10 +618,7 @@ where
         .axis_desc_style(text(DESC_SIZE))
         .draw()?;
     chart.draw_series((0..STEPS).map(|k| {
-        let (lo, hi) = (
-            f64::from(k) / f64::from(STEPS),
-            f64::from(k + 1) / f64::from(STEPS),
-        );
+        let (lo, hi) = (f64::from(k) / f64::from(STEPS), f64::from(k + 1) / f64::from(STEPS));
         let colour = count_colour((lo + hi) / 2.0);
         Rectangle::new([(0.0, lo * top), (1.0, hi * top)], colour.filled())
     }))?;
@@ -783,10 +656,7 @@ impl Figure for LinePlot<'_> {
             .build_cartesian_2d(x_range.clone(), y_range.clone())?;
         draw_mesh(&mut chart, self.x_label, self.y_label)?;
         for (i, (label, pts)) in self.series.iter().enumerate() {
-            let finite = pts
-                .iter()
-                .copied()
-                .filter(|(x, y)| x.is_finite() && y.is_finite());
+            let finite = pts.iter().copied().filter(|(x, y)| x.is_finite() && y.is_finite());
             draw_line(&mut chart, label, finite.collect(), palette(i))?;
         }
         if !self.series.is_empty() {
@@ -831,21 +701,19 @@ impl Figure for ClockPlot<'_> {
             .y_label_area_size(64)
             .build_cartesian_2d(0.0..x_end, 0.0..top)?;
         let shade = RGBColor(255, 200, 120).mix(0.45);
-        chart.draw_series(
-            self.stages
-                .iter()
-                .filter(|s| s.evolution)
-                .map(|s| Rectangle::new([(s.from, 0.0), (s.to, self.psi_max * 1.04)], shade.filled())),
-        )?;
+        chart.draw_series(self.stages.iter().filter(|s| s.evolution).map(|s| Rectangle::new([(s.from, 0.0), (s.to, self.psi_max * 1.04)], shade.filled())))?;
         draw_mesh(&mut chart, "time steps", "ψ(t)")?;
         let letter_y = self.psi_max * 1.08;
         chart.draw_series(self.stages.iter().enumerate().map(|(i, s)| {
-            Text::new(stage_letter(i), (0.5 * (s.from + s.to), letter_y), text(TICK_SIZE).pos(plotters::style::text_anchor::Pos::new(
-                plotters::style::text_anchor::HPos::Center,
-                plotters::style::text_anchor::VPos::Center,
-            )))
+            Text::new(
+                stage_letter(i),
+                (0.5 * (s.from + s.to), letter_y),
+                text(TICK_SIZE)
+                    .pos(plotters::style::text_anchor::Pos::new(plotters::style::text_anchor::HPos::Center, plotters::style::text_anchor::VPos::Center)),
+            )
         }))?;
-        chart.draw_series(LineSeries::new(self.psi.iter().copied(), BLACK.stroke_width(2)))?
+        chart
+            .draw_series(LineSeries::new(self.psi.iter().copied(), BLACK.stroke_width(2)))?
             .label("ψ(t)")
             .legend(|(x, y)| PathElement::new([(x, y), (x + 22, y)], BLACK.stroke_width(2)));
         chart
@@ -871,8 +739,7 @@ mod tests {
 
     impl TempDir {
         fn new(name: &str) -> Self {
-            let dir =
-                std::env::temp_dir().join(format!("babble-plots-{}-{name}", std::process::id()));
+            let dir = std::env::temp_dir().join(format!("babble-plots-{}-{name}", std::process::id()));
             let _ = std::fs::remove_dir_all(&dir);
             std::fs::create_dir_all(&dir).unwrap();
             Self(dir)
@@ -901,12 +768,7 @@ mod tests {
     fn decay(label: &str, a: f64, tau: f64, c: f64, sd: f64) -> Series {
         let x: Vec<f64> = (0..=40).map(|k| f64::from(k) * 500.0).collect();
         let mean = x.iter().map(|x| a * (-x / tau).exp() + c).collect();
-        Series {
-            label: label.into(),
-            sd: vec![sd; x.len()],
-            x,
-            mean,
-        }
+        Series { label: label.into(), sd: vec![sd; x.len()], x, mean }
     }
 
     fn panel(dof: u32, scale: f64) -> CurvePanel {
@@ -957,27 +819,14 @@ mod tests {
         let goals = (0..n)
             .map(|i| {
                 let u = f64::from(i) / f64::from(n);
-                let angle =
-                    (u * 7919.0).fract() * std::f64::consts::PI - std::f64::consts::FRAC_PI_2;
+                let angle = (u * 7919.0).fract() * std::f64::consts::PI - std::f64::consts::FRAC_PI_2;
                 let r = 60.0 + spread * ((u * 104_729.0).fract() - 0.5);
                 [r * angle.cos(), r * angle.sin()]
             })
             .collect();
-        let mut regions = vec![
-            [[0.0, 75.0], [-150.0, 150.0]],
-            [[75.0, 150.0], [-150.0, 0.0]],
-        ];
-        regions.extend((0..k).map(|s| {
-            [
-                [75.0, 150.0],
-                [f64::from(s) * 30.0, f64::from(s + 1) * 30.0],
-            ]
-        }));
-        HistogramWindow {
-            title: format!("goals {}–{}", k * 1000, (k + 1) * 1000),
-            goals,
-            regions,
-        }
+        let mut regions = vec![[[0.0, 75.0], [-150.0, 150.0]], [[75.0, 150.0], [-150.0, 0.0]]];
+        regions.extend((0..k).map(|s| [[75.0, 150.0], [f64::from(s) * 30.0, f64::from(s + 1) * 30.0]]));
+        HistogramWindow { title: format!("goals {}–{}", k * 1000, (k + 1) * 1000), goals, regions }
     }
 
     #[test]
@@ -986,28 +835,14 @@ mod tests {
         let stem = dir.0.join("fig6");
         let windows: Vec<_> = (0..4).map(window).collect();
         let space = [[0.0, 150.0], [-150.0, 150.0]];
-        goal_histogram(
-            &stem,
-            "Goals chosen by SAGG-RIAC",
-            space,
-            &windows,
-            Some(90.0),
-            (30, 60),
-        )
-        .unwrap();
+        goal_histogram(&stem, "Goals chosen by SAGG-RIAC", space, &windows, Some(90.0), (30, 60)).unwrap();
         assert_written(&stem);
     }
 
     #[test]
     fn bin_counts_edges_and_outliers() {
         let space = [[0.0, 10.0], [-5.0, 5.0]];
-        let goals = [
-            [0.0, -5.0],
-            [10.0, 5.0],
-            [4.9, 0.1],
-            [11.0, 0.0],
-            [f64::NAN, 0.0],
-        ];
+        let goals = [[0.0, -5.0], [10.0, 5.0], [4.9, 0.1], [11.0, 0.0], [f64::NAN, 0.0]];
         let counts = bin_counts(&goals, space, (2, 2));
         // Lower-left corner, upper-right corner (top edges are inclusive),
         // one interior point; the outlier and the NaN are dropped.
@@ -1021,20 +856,11 @@ mod tests {
         let series: Vec<(String, Vec<(f64, f64)>)> = [("kd-tree", 1.0), ("linear scan", 8.0)]
             .iter()
             .map(|&(name, c)| {
-                let pts = (1..=10)
-                    .map(|k| (f64::from(k) * 1000.0, c * f64::from(k).powf(1.2)))
-                    .collect();
+                let pts = (1..=10).map(|k| (f64::from(k) * 1000.0, c * f64::from(k).powf(1.2))).collect();
                 (name.to_string(), pts)
             })
             .collect();
-        line_plot(
-            &stem,
-            "Nearest-neighbour query time",
-            "points in memory",
-            "µs per query",
-            &series,
-        )
-        .unwrap();
+        line_plot(&stem, "Nearest-neighbour query time", "points in memory", "µs per query", &series).unwrap();
         assert_written(&stem);
     }
 
@@ -1063,14 +889,10 @@ mod tests {
 
     #[test]
     fn colour_scale_runs_dark_to_bright() {
-        let luma = |RGBColor(r, g, b): RGBColor| {
-            0.3 * f64::from(r) + 0.59 * f64::from(g) + 0.11 * f64::from(b)
-        };
+        let luma = |RGBColor(r, g, b): RGBColor| 0.3 * f64::from(r) + 0.59 * f64::from(g) + 0.11 * f64::from(b);
         assert_eq!(colour_scale(0.0), VIRIDIS[0]);
         assert_eq!(colour_scale(1.0), VIRIDIS[8]);
-        let lumas: Vec<f64> = (0..=20)
-            .map(|k| luma(colour_scale(f64::from(k) / 20.0)))
-            .collect();
+        let lumas: Vec<f64> = (0..=20).map(|k| luma(colour_scale(f64::from(k) / 20.0))).collect();
         assert!(lumas.windows(2).all(|w| w[0] <= w[1]), "{lumas:?}");
     }
 
@@ -1085,25 +907,16 @@ mod tests {
 
     #[test]
     fn missing_fonts_are_named_in_the_error() {
-        let tried = vec![
-            PathBuf::from("/nonexistent/a.ttf"),
-            PathBuf::from("/nonexistent/b.ttf"),
-        ];
+        let tried = vec![PathBuf::from("/nonexistent/a.ttf"), PathBuf::from("/nonexistent/b.ttf")];
         let err = register_first_of(tried.clone()).unwrap_err();
         assert_eq!(err.tried, tried);
         let message = err.to_string();
-        assert!(
-            message.contains("/nonexistent/a.ttf, /nonexistent/b.ttf"),
-            "{message}"
-        );
+        assert!(message.contains("/nonexistent/a.ttf, /nonexistent/b.ttf"), "{message}");
         assert!(message.contains("BABBLE_FONT"), "{message}");
     }
 
     #[test]
     fn stem_keeps_its_dots() {
-        assert_eq!(
-            with_suffix(Path::new("out/run-0.5"), "png"),
-            PathBuf::from("out/run-0.5.png")
-        );
+        assert_eq!(with_suffix(Path::new("out/run-0.5"), "png"), PathBuf::from("out/run-0.5.png"));
     }
 }

@@ -33,11 +33,7 @@ pub fn median(xs: &[f64]) -> f64 {
     let mut sorted = xs.to_vec();
     sorted.sort_by(f64::total_cmp);
     let mid = sorted.len() / 2;
-    if sorted.len() % 2 == 1 {
-        sorted[mid]
-    } else {
-        (sorted[mid - 1] + sorted[mid]) / 2.0
-    }
+    if sorted.len() % 2 == 1 { sorted[mid] } else { (sorted[mid - 1] + sorted[mid]) / 2.0 }
 }
 
 /// Result of a Welch two-sample t-test.
@@ -71,11 +67,7 @@ pub fn welch_t_test(a: &[f64], b: &[f64]) -> Option<TTest> {
     let t = (ma - mb) / (sa + sb).sqrt();
     let df = (sa + sb).powi(2) / (sa * sa / (na - 1.0) + sb * sb / (nb - 1.0));
     let dist = StudentsT::new(0.0, 1.0, df).ok()?;
-    Some(TTest {
-        t,
-        df,
-        p: 2.0 * dist.sf(t.abs()),
-    })
+    Some(TTest { t, df, p: 2.0 * dist.sf(t.abs()) })
 }
 
 /// Result of a one-way analysis of variance.
@@ -116,12 +108,7 @@ pub fn one_way_anova(groups: &[&[f64]]) -> Option<Anova> {
     let df_within = (n - k) as f64;
     let f = (ss_between / df_between) / (ss_within / df_within);
     let dist = FisherSnedecor::new(df_between, df_within).ok()?;
-    Some(Anova {
-        f,
-        df_between,
-        df_within,
-        p: dist.sf(f),
-    })
+    Some(Anova { f, df_between, df_within, p: dist.sf(f) })
 }
 
 fn mean(xs: &[f64]) -> f64 {
@@ -138,10 +125,7 @@ mod tests {
     use super::*;
 
     fn close(actual: f64, expected: f64, tol: f64) {
-        assert!(
-            (actual - expected).abs() <= tol,
-            "{actual} is not within {tol} of {expected}"
-        );
+        assert!((actual - expected).abs() <= tol, "{actual} is not within {tol} of {expected}");
     }
 
     #[test]
@@ -180,11 +164,7 @@ mod tests {
         let b = [2.0, 4.0, 6.0, 8.0, 10.0, 12.0];
         let r = welch_t_test(&a, &b).unwrap();
         close(r.t, -4.0 / (17.0f64 / 6.0).sqrt(), 1e-12);
-        close(
-            r.df,
-            (17.0f64 / 6.0).powi(2) / (0.0625 + 49.0 / 45.0),
-            1e-12,
-        );
+        close(r.df, (17.0f64 / 6.0).powi(2) / (0.0625 + 49.0 / 45.0), 1e-12);
         close(r.p, 0.049_284_338_206_730_53, 1e-9);
         // Swapping the samples flips t and keeps df and p.
         let s = welch_t_test(&b, &a).unwrap();
@@ -197,14 +177,8 @@ mod tests {
         // Wikipedia "Welch's t-test", example 1 (equal sizes, unequal
         // variances); scipy gives t = -2.4553564, df = 24.9885293,
         // p = 0.0213780015.
-        let a = [
-            27.5, 21.0, 19.0, 23.6, 17.0, 17.9, 16.9, 20.1, 21.9, 22.6, 23.1, 19.6, 19.0, 21.7,
-            21.4,
-        ];
-        let b = [
-            27.1, 22.0, 20.8, 23.4, 23.4, 23.5, 25.8, 22.0, 24.8, 20.2, 21.9, 22.1, 22.9, 20.5,
-            24.4,
-        ];
+        let a = [27.5, 21.0, 19.0, 23.6, 17.0, 17.9, 16.9, 20.1, 21.9, 22.6, 23.1, 19.6, 19.0, 21.7, 21.4];
+        let b = [27.1, 22.0, 20.8, 23.4, 23.4, 23.5, 25.8, 22.0, 24.8, 20.2, 21.9, 22.1, 22.9, 20.5, 24.4];
         let r = welch_t_test(&a, &b).unwrap();
         close(r.t, -2.455_356_398_286_006, 1e-9);
         close(r.df, 24.988_529_290_231_416, 1e-9);
@@ -239,11 +213,7 @@ mod tests {
         // c = 13 9 11 8 7 12 (mean 10); grand mean 8.
         // SSB = 6·(9 + 1 + 4) = 84, MSB = 42; SSW = 16 + 24 + 28 = 68, MSW = 68/15.
         // F = 42 / (68/15) = 9.2647059; scipy.stats.f_oneway: p = 0.00239877733.
-        let g: [&[f64]; 3] = [
-            &[6.0, 8.0, 4.0, 5.0, 3.0, 4.0],
-            &[8.0, 12.0, 9.0, 11.0, 6.0, 8.0],
-            &[13.0, 9.0, 11.0, 8.0, 7.0, 12.0],
-        ];
+        let g: [&[f64]; 3] = [&[6.0, 8.0, 4.0, 5.0, 3.0, 4.0], &[8.0, 12.0, 9.0, 11.0, 6.0, 8.0], &[13.0, 9.0, 11.0, 8.0, 7.0, 12.0]];
         let r = one_way_anova(&g).unwrap();
         close(r.f, 42.0 * 15.0 / 68.0, 1e-12);
         assert_eq!((r.df_between, r.df_within), (2.0, 15.0));

@@ -64,13 +64,7 @@ pub async fn presets(AxState(state): AxState<AppState>) -> Result<Json<Vec<Prese
     let mut out = Vec::new();
     for name in assets::preset_names(a)? {
         let config = assets::load_config(a, &name, &[])?;
-        out.push(Preset {
-            strategy: config.strategy.as_str().to_owned(),
-            body: enum_str(&config.body),
-            dofs: config.dofs(),
-            steps: config.steps,
-            name,
-        });
+        out.push(Preset { strategy: config.strategy.as_str().to_owned(), body: enum_str(&config.body), dofs: config.dofs(), steps: config.steps, name });
     }
     Ok(Json(out))
 }
@@ -147,10 +141,7 @@ pub struct Created {
 /// Creates an experiment from a preset (with overrides) and starts it.
 #[utoipa::path(post, path = "/api/experiments", request_body = CreateRequest,
     responses((status = 201, body = Created), (status = 422, body = ErrorBody), (status = 429, body = ErrorBody)))]
-pub async fn create(
-    AxState(state): AxState<AppState>,
-    Body(req): Body<CreateRequest>,
-) -> Result<(StatusCode, Json<Created>), ApiError> {
+pub async fn create(AxState(state): AxState<AppState>, Body(req): Body<CreateRequest>) -> Result<(StatusCode, Json<Created>), ApiError> {
     let exp = tokio::task::spawn_blocking(move || state.create(req)).await.map_err(ApiError::internal)??;
     Ok((StatusCode::CREATED, Json(Created { id: exp.id.clone() })))
 }
@@ -168,12 +159,7 @@ pub async fn get(AxState(state): AxState<AppState>, Path(id): Path<String>) -> R
     let e = state.get(&id)?;
     let summary = lock(&e.summary).as_ref().map(serde_json::to_value).transpose().map_err(ApiError::internal)?;
     let files = RunFolder::new(&e.dir).existing().into_iter().map(str::to_owned).collect();
-    Ok(Json(ExperimentDetail {
-        info: info(&e),
-        config: serde_json::to_value(&e.config).map_err(ApiError::internal)?,
-        summary,
-        files,
-    }))
+    Ok(Json(ExperimentDetail { info: info(&e), config: serde_json::to_value(&e.config).map_err(ApiError::internal)?, summary, files }))
 }
 
 /// Stops the experiment if it runs, forgets it, and deletes its run folder.
@@ -229,11 +215,7 @@ pub struct StepRequest {
 /// Runs N rounds, then pauses. The body may be empty.
 #[utoipa::path(post, path = "/api/experiments/{id}/step", params(("id" = String, Path)), request_body = StepRequest,
     responses((status = 200, body = Landed), (status = 422, body = ErrorBody)))]
-pub async fn step(
-    AxState(state): AxState<AppState>,
-    Path(id): Path<String>,
-    body: axum::body::Bytes,
-) -> Result<Json<Landed>, ApiError> {
+pub async fn step(AxState(state): AxState<AppState>, Path(id): Path<String>, body: axum::body::Bytes) -> Result<Json<Landed>, ApiError> {
     let req: StepRequest = if body.iter().all(u8::is_ascii_whitespace) { StepRequest::default() } else { super::error::parse(&body)? };
     let rounds = req.rounds.unwrap_or(1);
     if rounds == 0 || rounds > 1_000_000 {
@@ -252,11 +234,7 @@ pub struct SpeedRequest {
 /// Caps the pace (steps per second) or lifts the cap.
 #[utoipa::path(post, path = "/api/experiments/{id}/speed", params(("id" = String, Path)), request_body = SpeedRequest,
     responses((status = 200, body = Landed), (status = 422, body = ErrorBody)))]
-pub async fn speed(
-    AxState(state): AxState<AppState>,
-    Path(id): Path<String>,
-    Body(req): Body<SpeedRequest>,
-) -> Result<Json<Landed>, ApiError> {
+pub async fn speed(AxState(state): AxState<AppState>, Path(id): Path<String>, Body(req): Body<SpeedRequest>) -> Result<Json<Landed>, ApiError> {
     check_speed(req.steps_per_s, "steps_per_s")?;
     act(&state, &id, Action::Speed { steps_per_s: req.steps_per_s }).await
 }
@@ -291,11 +269,7 @@ pub struct ParamsChanged {
 /// Changes p1/p2/p3 and the region tree's parameters from the next round on.
 #[utoipa::path(patch, path = "/api/experiments/{id}/params", params(("id" = String, Path)), request_body = ParamsPatch,
     responses((status = 200, body = ParamsChanged), (status = 404, body = ErrorBody), (status = 409, body = ErrorBody), (status = 422, body = ErrorBody)))]
-pub async fn params(
-    AxState(state): AxState<AppState>,
-    Path(id): Path<String>,
-    Body(req): Body<ParamsPatch>,
-) -> Result<Json<ParamsChanged>, ApiError> {
+pub async fn params(AxState(state): AxState<AppState>, Path(id): Path<String>, Body(req): Body<ParamsPatch>) -> Result<Json<ParamsChanged>, ApiError> {
     let e = state.get(&id)?;
     let now = e.progress();
     let mut check = e.config.clone();
@@ -310,7 +284,13 @@ pub async fn params(
             actions.push(Action::Modes { modes: check.modes });
         }
         (p1, p2, _) => {
-            let missing = if p1.is_none() { "p1" } else if p2.is_none() { "p2" } else { "p3" };
+            let missing = if p1.is_none() {
+                "p1"
+            } else if p2.is_none() {
+                "p2"
+            } else {
+                "p3"
+            };
             return Err(ApiError::invalid(missing, "p1, p2 and p3 are set together (they sum to 1)"));
         }
     }
@@ -367,11 +347,7 @@ pub struct GoalsAccepted {
 /// Social guidance: goals for the learner to attempt next.
 #[utoipa::path(post, path = "/api/experiments/{id}/goals", params(("id" = String, Path)), request_body = GoalsRequest,
     responses((status = 200, body = GoalsAccepted), (status = 404, body = ErrorBody), (status = 409, body = ErrorBody), (status = 422, body = ErrorBody)))]
-pub async fn goals(
-    AxState(state): AxState<AppState>,
-    Path(id): Path<String>,
-    Body(req): Body<GoalsRequest>,
-) -> Result<Json<GoalsAccepted>, ApiError> {
+pub async fn goals(AxState(state): AxState<AppState>, Path(id): Path<String>, Body(req): Body<GoalsRequest>) -> Result<Json<GoalsAccepted>, ApiError> {
     let e = state.get(&id)?;
     if req.goals.is_empty() || req.goals.len() > MAX_GOALS {
         return Err(ApiError::invalid("goals", format!("{} goals; give 1 to {MAX_GOALS}", req.goals.len())));
@@ -417,17 +393,12 @@ pub async fn files(AxState(state): AxState<AppState>, Path(id): Path<String>) ->
 /// Downloads one file of the run folder (CSV rows are flushed every 2 s while it runs).
 #[utoipa::path(get, path = "/api/experiments/{id}/files/{name}", params(("id" = String, Path), ("name" = String, Path)),
     responses((status = 200, description = "the file"), (status = 404, body = ErrorBody)))]
-pub async fn file(
-    AxState(state): AxState<AppState>,
-    Path((id, name)): Path<(String, String)>,
-) -> Result<Response, ApiError> {
+pub async fn file(AxState(state): AxState<AppState>, Path((id, name)): Path<(String, String)>) -> Result<Response, ApiError> {
     let e = state.get(&id)?;
     let Some(name) = run_folder::ALL.iter().find(|f| **f == name) else {
         return Err(ApiError::not_found(format!("`{name}` is not a run-folder file (known: {})", run_folder::ALL.join(", "))));
     };
-    let bytes = tokio::fs::read(e.dir.join(name))
-        .await
-        .map_err(|_| ApiError::not_found(format!("{id} has no {name} (yet)")))?;
+    let bytes = tokio::fs::read(e.dir.join(name)).await.map_err(|_| ApiError::not_found(format!("{id} has no {name} (yet)")))?;
     let kind = match name.rsplit('.').next() {
         Some("csv") => "text/csv; charset=utf-8",
         Some("json") => "application/json",
@@ -437,9 +408,6 @@ pub async fn file(
         Some("svg") => "image/svg+xml",
         _ => "application/octet-stream",
     };
-    Ok((
-        [(header::CONTENT_TYPE, kind.to_owned()), (header::CONTENT_DISPOSITION, format!("attachment; filename=\"{id}-{name}\""))],
-        HttpBody::from(bytes),
-    )
+    Ok(([(header::CONTENT_TYPE, kind.to_owned()), (header::CONTENT_DISPOSITION, format!("attachment; filename=\"{id}-{name}\""))], HttpBody::from(bytes))
         .into_response())
 }

@@ -198,11 +198,7 @@ fn host(exp: Arc<Experiment>, start: Start, rx: Receiver<Request>) {
     let outcome = match outcome {
         Ok(o) => o,
         Err(panic) => {
-            let why = panic
-                .downcast_ref::<String>()
-                .map(String::as_str)
-                .or_else(|| panic.downcast_ref::<&str>().copied())
-                .unwrap_or("unknown cause");
+            let why = panic.downcast_ref::<String>().map(String::as_str).or_else(|| panic.downcast_ref::<&str>().copied()).unwrap_or("unknown cause");
             Err(anyhow::anyhow!("the experiment's thread panicked: {why}"))
         }
     };
@@ -595,13 +591,7 @@ fn leaves_json(run: &Run) -> String {
         .iter()
         .map(|&id| {
             let r = tree.region(id);
-            Leaf {
-                id,
-                bounds: r.bounds.intervals().to_vec(),
-                interest: r.interest(),
-                samples: r.len(),
-                created_at: r.created_at,
-            }
+            Leaf { id, bounds: r.bounds.intervals().to_vec(), interest: r.interest(), samples: r.len(), created_at: r.created_at }
         })
         .collect();
     serde_json::to_string(&leaves).expect("leaves serialise")

@@ -27,8 +27,7 @@ pub fn load(dir: &Path, log: &[Intervention], goal_tree: bool, live: &mut Live) 
         let cols = |what: &str| (0..).map_while(|d| col(&format!("{what}_{d}"))).collect::<Vec<_>>();
         let (goal, start, reached) = (cols("goal"), cols("start"), cols("reached"));
         let need = |name: &str| col(name).with_context(|| format!("goals.csv has no `{name}` column"));
-        let (step, subgoal, mode, region, competence) =
-            (need("step")?, need("subgoal")?, need("mode")?, need("region")?, need("competence")?);
+        let (step, subgoal, mode, region, competence) = (need("step")?, need("subgoal")?, need("mode")?, need("region")?, need("competence")?);
         for row in reader.records() {
             let row = row?;
             if !row[subgoal].is_empty() {
@@ -59,13 +58,7 @@ pub fn load(dir: &Path, log: &[Intervention], goal_tree: bool, live: &mut Live) 
                     let e = Event::RegionSplit { step, space, parent: r.id, dim, cut, children };
                     entries.push((step, 1, serde_json::to_string(&e)?));
                 }
-                _ if goal_tree => leaves.push(Leaf {
-                    id: r.id,
-                    bounds: r.bounds.clone(),
-                    interest: r.interest,
-                    samples: r.samples,
-                    created_at: r.created_at,
-                }),
+                _ if goal_tree => leaves.push(Leaf { id: r.id, bounds: r.bounds.clone(), interest: r.interest, samples: r.samples, created_at: r.created_at }),
                 _ => {}
             }
         }

@@ -79,18 +79,7 @@ pub struct Progress {
 impl Progress {
     /// An experiment at step 0 with nothing set yet.
     pub fn new(status: Status) -> Self {
-        Self {
-            status,
-            step: 0,
-            rounds: 0,
-            steps_per_s: 0.0,
-            speed: None,
-            stepping: None,
-            evaluating: None,
-            modes: None,
-            regions: None,
-            error: None,
-        }
+        Self { status, step: 0, rounds: 0, steps_per_s: 0.0, speed: None, stepping: None, evaluating: None, modes: None, regions: None, error: None }
     }
 }
 
@@ -127,15 +116,7 @@ pub enum Update {
 
 impl Live {
     pub fn new(progress: Progress) -> Self {
-        Self {
-            progress,
-            version: 1,
-            journal: VecDeque::new(),
-            base: 0,
-            leaves: Arc::from("[]"),
-            leaves_version: 0,
-            pose: Arc::from("[]"),
-        }
+        Self { progress, version: 1, journal: VecDeque::new(), base: 0, leaves: Arc::from("[]"), leaves_version: 0, pose: Arc::from("[]") }
     }
 
     /// Sequence number the next entry will get.

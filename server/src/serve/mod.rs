@@ -198,12 +198,8 @@ async fn same_site(AxState(state): AxState<AppState>, req: Request, next: Next) 
             || (req.headers().get(header::CONTENT_LENGTH).is_none() && req.headers().get(header::TRANSFER_ENCODING).is_none());
         let typed = req.headers().contains_key(header::CONTENT_TYPE);
         if !json && (typed || !empty) {
-            return ApiError::field(
-                StatusCode::UNSUPPORTED_MEDIA_TYPE,
-                "content-type",
-                "changes take a JSON body: send `Content-Type: application/json`",
-            )
-            .into_response();
+            return ApiError::field(StatusCode::UNSUPPORTED_MEDIA_TYPE, "content-type", "changes take a JSON body: send `Content-Type: application/json`")
+                .into_response();
         }
     }
     next.run(req).await
@@ -220,18 +216,13 @@ async fn require_token(AxState(state): AxState<AppState>, req: Request, next: Ne
     if !mutates(&req) && (open || !state.settings.guard_reads) {
         return next.run(req).await;
     }
-    let header_token = req
-        .headers()
-        .get(header::AUTHORIZATION)
-        .and_then(|v| v.to_str().ok())
-        .and_then(|v| v.strip_prefix("Bearer "));
+    let header_token = req.headers().get(header::AUTHORIZATION).and_then(|v| v.to_str().ok()).and_then(|v| v.strip_prefix("Bearer "));
     let query_token = req.uri().query().and_then(|q| q.split('&').find_map(|kv| kv.strip_prefix("token=")));
     if header_token == Some(token) || query_token == Some(token) {
         next.run(req).await
     } else {
         let what = if mutates(&req) { "changes" } else { "run data" };
-        ApiError::field(StatusCode::UNAUTHORIZED, "authorization", format!("this server needs `Authorization: Bearer TOKEN` on {what}"))
-            .into_response()
+        ApiError::field(StatusCode::UNAUTHORIZED, "authorization", format!("this server needs `Authorization: Bearer TOKEN` on {what}")).into_response()
     }
 }
 
@@ -264,9 +255,8 @@ pub fn main(args: ServeArgs) -> Result<()> {
     let earlier = state.restore()?;
     let runtime = tokio::runtime::Builder::new_multi_thread().enable_all().build()?;
     runtime.block_on(async {
-        let listener = tokio::net::TcpListener::bind(SocketAddr::new(args.bind, args.port))
-            .await
-            .with_context(|| format!("binding {}:{}", args.bind, args.port))?;
+        let listener =
+            tokio::net::TcpListener::bind(SocketAddr::new(args.bind, args.port)).await.with_context(|| format!("binding {}:{}", args.bind, args.port))?;
         let addr = listener.local_addr()?;
         let default_id = format!("{}-s{}", args.preset, args.seed);
         let earlier_default = state.get(&default_id).ok();
@@ -291,9 +281,8 @@ pub fn main(args: ServeArgs) -> Result<()> {
                 paused: false,
             };
             let s = Arc::clone(&state);
-            let exp = tokio::task::spawn_blocking(move || s.create(req))
-                .await?
-                .map_err(|e| anyhow::anyhow!("starting the default experiment: {}", e.body.error))?;
+            let exp =
+                tokio::task::spawn_blocking(move || s.create(req)).await?.map_err(|e| anyhow::anyhow!("starting the default experiment: {}", e.body.error))?;
             eprintln!("babble: experiment {} running ({} steps/s cap)", exp.id, args.speed);
         }
         if earlier > 0 {
@@ -326,13 +315,8 @@ pub fn main(args: ServeArgs) -> Result<()> {
 /// folder would resume the same runs and write the same files.
 fn lock_runs(runs: &std::path::Path) -> Result<std::fs::File> {
     let path = runs.join(".babble-serve.lock");
-    let mut file = std::fs::OpenOptions::new()
-        .read(true)
-        .write(true)
-        .create(true)
-        .truncate(false)
-        .open(&path)
-        .with_context(|| format!("opening {}", path.display()))?;
+    let mut file =
+        std::fs::OpenOptions::new().read(true).write(true).create(true).truncate(false).open(&path).with_context(|| format!("opening {}", path.display()))?;
     match file.try_lock() {
         Ok(()) => {}
         Err(std::fs::TryLockError::WouldBlock) => {
@@ -394,9 +378,7 @@ impl Rerun {
 }
 
 fn percent_encode(s: &str) -> String {
-    s.bytes()
-        .map(|b| if b.is_ascii_alphanumeric() { (b as char).to_string() } else { format!("%{b:02X}") })
-        .collect()
+    s.bytes().map(|b| if b.is_ascii_alphanumeric() { (b as char).to_string() } else { format!("%{b:02X}") }).collect()
 }
 
 /// Waits for Ctrl-C or SIGTERM, then tells open streams to close (graceful

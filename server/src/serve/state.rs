@@ -93,12 +93,7 @@ impl State {
     }
 
     pub fn get(&self, id: &str) -> Result<Arc<Experiment>, ApiError> {
-        self.experiments
-            .read()
-            .unwrap_or_else(|p| p.into_inner())
-            .get(id)
-            .cloned()
-            .ok_or_else(|| ApiError::not_found(format!("no experiment `{id}`")))
+        self.experiments.read().unwrap_or_else(|p| p.into_inner()).get(id).cloned().ok_or_else(|| ApiError::not_found(format!("no experiment `{id}`")))
     }
 
     fn live_count(&self) -> usize {
@@ -134,8 +129,7 @@ impl State {
             let field = if req.overrides.is_some() { format!("overrides.{}", e.field) } else { e.field };
             ApiError::invalid(field, e.message)
         })?;
-        let goals = assets::test_goals(a, &config.evaluation.test_goals)
-            .map_err(|e| ApiError::invalid("overrides.evaluation.test_goals", format!("{e:#}")))?;
+        let goals = assets::test_goals(a, &config.evaluation.test_goals).map_err(|e| ApiError::invalid("overrides.evaluation.test_goals", format!("{e:#}")))?;
         // Checked before a folder is made for it.
         Run::new(config.clone(), goals.clone()).map_err(|e| ApiError::invalid(e.field, e.message))?;
         let (id, dir) = self.new_folder(&format!("{}-s{}", req.preset, config.seed))?;
@@ -157,9 +151,7 @@ impl State {
             let id = if n == 1 { base.to_owned() } else { format!("{base}-{n}") };
             let dir = self.settings.runs.join(&id);
             if !map.contains_key(&id) && !dir.exists() {
-                std::fs::create_dir_all(&dir)
-                    .with_context(|| format!("creating {}", dir.display()))
-                    .map_err(ApiError::internal)?;
+                std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display())).map_err(ApiError::internal)?;
                 return Ok((id, dir));
             }
         }
@@ -199,8 +191,8 @@ impl State {
         if lock(&exp.summary).is_some() {
             return Err(ApiError::conflict(format!("experiment {} is finished: its folder is complete", exp.id)));
         }
-        let goals = assets::test_goals(&self.settings.assets, &exp.config.evaluation.test_goals)
-            .map_err(|e| ApiError::conflict(format!("cannot resume: {e:#}")))?;
+        let goals =
+            assets::test_goals(&self.settings.assets, &exp.config.evaluation.test_goals).map_err(|e| ApiError::conflict(format!("cannot resume: {e:#}")))?;
         // A person asked to resume: it runs once it has caught up, whatever
         // the checkpoint says.
         let path = RunFolder::new(&exp.dir).path(file::CHECKPOINT);
@@ -218,16 +210,9 @@ impl State {
 
     /// Forgets an experiment and deletes its run folder.
     pub fn delete(&self, id: &str) -> Result<(), ApiError> {
-        let exp = self
-            .experiments
-            .write()
-            .unwrap_or_else(|p| p.into_inner())
-            .remove(id)
-            .ok_or_else(|| ApiError::not_found(format!("no experiment `{id}`")))?;
+        let exp = self.experiments.write().unwrap_or_else(|p| p.into_inner()).remove(id).ok_or_else(|| ApiError::not_found(format!("no experiment `{id}`")))?;
         exp.shut_down();
-        std::fs::remove_dir_all(&exp.dir)
-            .with_context(|| format!("removing {}", exp.dir.display()))
-            .map_err(ApiError::internal)
+        std::fs::remove_dir_all(&exp.dir).with_context(|| format!("removing {}", exp.dir.display())).map_err(ApiError::internal)
     }
 
     /// Checkpoints every live experiment and stops its thread.
@@ -247,8 +232,7 @@ fn load_folder(id: &str, dir: &Path) -> Result<Experiment> {
     let checkpoint = session::read_checkpoint(&folder.path(file::CHECKPOINT))?;
     let mut progress = Progress::new(Status::Interrupted);
     if let Some(s) = &summary {
-        progress.status =
-            if log.last().is_some_and(|x| x.action == Action::Stop) { Status::Stopped } else { Status::Finished };
+        progress.status = if log.last().is_some_and(|x| x.action == Action::Stop) { Status::Stopped } else { Status::Finished };
         progress.step = s.steps;
     } else if let Some(c) = checkpoint {
         progress.step = c.step;

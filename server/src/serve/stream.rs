@@ -38,11 +38,7 @@ const SILENCE: Duration = Duration::from_secs(10);
 /// Live snapshot and deltas of one experiment (WebSocket; see the module docs for the messages).
 #[utoipa::path(get, path = "/api/experiments/{id}/stream", params(("id" = String, Path)),
     responses((status = 101, description = "WebSocket of JSON messages"), (status = 404, body = super::error::ErrorBody)))]
-pub async fn stream(
-    AxState(state): AxState<AppState>,
-    Path(id): Path<String>,
-    ws: WebSocketUpgrade,
-) -> Result<Response, ApiError> {
+pub async fn stream(AxState(state): AxState<AppState>, Path(id): Path<String>, ws: WebSocketUpgrade) -> Result<Response, ApiError> {
     let exp = state.get(&id)?;
     let closing = state.closing.subscribe();
     Ok(ws.on_upgrade(move |socket| serve(socket, exp, closing)))

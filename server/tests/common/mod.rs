@@ -60,12 +60,7 @@ impl Drop for TempDir {
 
 /// Runs `babble ARGS` in `cwd` with the workspace's assets.
 pub fn babble_in(cwd: &Path, args: &[&str]) -> Output {
-    Command::new(babble_bin())
-        .args(args)
-        .current_dir(cwd)
-        .env("BABBLE_ASSETS", assets())
-        .output()
-        .expect("spawn babble")
+    Command::new(babble_bin()).args(args).current_dir(cwd).env("BABBLE_ASSETS", assets()).output().expect("spawn babble")
 }
 
 pub fn describe(args: &[&str], out: &Output) -> String {
@@ -93,8 +88,7 @@ pub fn fails(cwd: &Path, args: &[&str]) -> String {
     String::from_utf8(out.stderr).expect("utf-8 stderr")
 }
 
-pub const RUN_FILES: [&str; 6] =
-    ["config.toml", "goals.csv", "evaluation.csv", "evaluation-goals.csv", "regions.json", "summary.json"];
+pub const RUN_FILES: [&str; 6] = ["config.toml", "goals.csv", "evaluation.csv", "evaluation-goals.csv", "regions.json", "summary.json"];
 
 /// The files of a finished run's folder, whichever driver wrote it: the data
 /// files, the intervention log (empty if nobody steered) and the recording.
@@ -138,9 +132,5 @@ pub fn assert_same_run_files(a: &Path, b: &Path, why: &str) {
 }
 
 pub fn files_in(dir: &Path) -> BTreeSet<String> {
-    std::fs::read_dir(dir)
-        .unwrap_or_else(|e| panic!("reading {}: {e}", dir.display()))
-        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
-        .collect()
+    std::fs::read_dir(dir).unwrap_or_else(|e| panic!("reading {}: {e}", dir.display())).map(|e| e.unwrap().file_name().to_string_lossy().into_owned()).collect()
 }
-
