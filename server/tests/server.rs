@@ -651,6 +651,8 @@ fn an_acknowledged_intervention_survives_a_crash_right_after_it_and_so_does_the_
     let e = s.wait_for(&id, "the resumed run to pass the goal", |e| e["status"] == "running" && e["rounds"].as_u64() > landed["round"].as_u64());
     assert_eq!(e["speed"], 3000.0, "the speed cap is restored");
     s.send("POST", &format!("/api/experiments/{id}/pause"), json!(null));
+    // The pause is answered first, then its snapshot flushes the files.
+    s.wait_for(&id, "the pause's checkpoint", |_| checkpoint(&runs.join(&id)).is_some_and(|c| c["paused"] == true));
     let rows = goals_after(&runs.join(&id), 0);
     let round = landed["round"].as_u64().unwrap() as usize;
     assert_eq!((rows[round].0.as_str(), rows[round].1, rows[round].2), ("social", 21.5, 3.25), "the goal is attempted at its round");
