@@ -45,8 +45,8 @@ pub struct ReachingParams {
     /// λ of the Jacobian's ridge fit, relative to the mean diagonal of its
     /// normal equations ([`LocalJacobian::estimate`]). Default 1e-3: of
     /// 1e-6, 1e-3, 3e-3 and 1e-2, measured from 3 to 64 joints, the one
-    /// with no bump where the joints near `neighbours` (docs/arm-comparison.md,
-    /// "The Jacobian's ridge").
+    /// that held where the joints are about as many as `neighbours` and
+    /// cost nothing elsewhere (docs/arm-comparison.md, "The Jacobian's ridge").
     pub ridge: f64,
     /// ε of the neighbour search: with the k-d tree, each of the `neighbours`
     /// may be up to 1 + ε times as far from θ as the exact one of its rank

@@ -7,6 +7,7 @@ use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicU64, Ordering};
 
 use anyhow::{Context, Result, bail};
+use babble_engine::config::BodyKind;
 use babble_engine::evaluation::EvaluationPoint;
 use babble_engine::strategy::StrategyKind;
 use clap::Args;
@@ -26,8 +27,8 @@ pub struct CompareArgs {
     /// mcsagg-control, mcsagg-all name McSAGG-RIAC and its variants).
     #[arg(long, value_delimiter = ',', default_value = "sagg-riac,sagg-random,actuator-random,actuator-riac")]
     pub strategies: Vec<String>,
-    /// Arm sizes, comma-separated. With a --template that has no {dofs},
-    /// each size is set as `arm.dofs` on that preset (any size from 1 to 64).
+    /// Arm sizes, comma-separated. With a --template that has no {dofs}, an
+    /// arm preset's size is set to each as `arm.dofs` (any size from 1 to 64).
     #[arg(long, value_delimiter = ',', default_value = "7,15,30")]
     pub dofs: Vec<usize>,
     /// Number of seeds per strategy and DOF: --first-seed and the N − 1 after it.
@@ -112,11 +113,14 @@ pub fn main(args: CompareArgs) -> Result<()> {
                 if let Some(steps) = args.steps {
                     o.push(format!("steps={steps}"));
                 }
-                if sized {
-                    o.push(format!("arm.dofs={dofs}"));
-                }
                 o.extend(args.overrides.iter().cloned());
-                let config = assets::load_config(&assets, &preset, &o)?;
+                let mut config = assets::load_config(&assets, &preset, &o)?;
+                // Only an arm has a size to set (a quadruped's --dofs is a label).
+                let sized = sized && config.body != BodyKind::Quadruped;
+                if sized {
+                    o.insert(o.len() - args.overrides.len(), format!("arm.dofs={dofs}"));
+                    config = assets::load_config(&assets, &preset, &o)?;
+                }
                 let goals = assets::test_goals(&assets, &config.evaluation.test_goals)?;
                 let name = if sized { format!("{preset}-{dofs}dof-s{seed}") } else { format!("{preset}-s{seed}") };
                 let dir = args.out.join("runs").join(name);
