@@ -202,10 +202,10 @@ impl<'de> Deserialize<'de> for LocalJacobian {
     }
 }
 
-/// Adds λ = `ridge` × the mean diagonal of `g` (AᵀA or AAᵀ, whichever
-/// is solved) to its diagonal (and the
-/// smallest positive number, so that a zero `ridge` still leaves `g`
-/// positive definite wherever its samples are not all zero).
+/// Adds λ = `ridge` × the mean diagonal of `g` (AᵀA or AAᵀ, whichever is
+/// solved) to its diagonal, and the smallest positive number, so that a
+/// zero `ridge` still leaves `g` positive definite wherever its samples
+/// are not all zero.
 fn regularise(g: &mut DMatrix<f64>, ridge: f64) {
     let n = g.nrows();
     let lambda = ridge * g.trace() / n as f64 + f64::MIN_POSITIVE;

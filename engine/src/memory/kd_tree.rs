@@ -441,14 +441,19 @@ impl KdTree {
                 leaf
             })
             .collect();
-        Ok(Self {
+        Ok(Self::from_vecs(dims, s.len, s.nodes, leaves, s.boxes, s.work.map(AtomicU64::new)))
+    }
+
+    /// The tree whose storage is these vectors, each cut into blocks.
+    fn from_vecs(dims: usize, len: usize, nodes: Vec<Node>, leaves: Vec<Leaf>, boxes: Vec<f64>, work: [AtomicU64; 3]) -> Self {
+        Self {
             dims,
-            len: s.len,
-            nodes: Blocks::from_vec(1, s.nodes, Node::Leaf(0)),
+            len,
+            nodes: Blocks::from_vec(1, nodes, Node::Leaf(0)),
             leaves: Blocks::from_vec(1, leaves, Leaf::default()),
-            boxes: Blocks::from_vec(w, s.boxes, 0.0),
-            work: s.work.map(AtomicU64::new),
-        })
+            boxes: Blocks::from_vec(2 * dims, boxes, 0.0),
+            work,
+        }
     }
 }
 
@@ -470,14 +475,7 @@ impl TryFrom<Flat> for KdTree {
         if f.dims == 0 || !f.boxes.len().is_multiple_of(2 * f.dims) {
             return Err("a k-d tree whose boxes do not fit its dimension".into());
         }
-        Ok(Self {
-            dims: f.dims,
-            len: f.len,
-            nodes: Blocks::from_vec(1, f.nodes, Node::Leaf(0)),
-            leaves: Blocks::from_vec(1, f.leaves, Leaf::default()),
-            boxes: Blocks::from_vec(2 * f.dims, f.boxes, 0.0),
-            work: f.work,
-        })
+        Ok(Self::from_vecs(f.dims, f.len, f.nodes, f.leaves, f.boxes, f.work))
     }
 }
 
