@@ -284,11 +284,15 @@ fn bad_input_is_answered_with_4xx_naming_the_field_and_the_run_goes_on() {
     s.refused("POST", &format!("{p}/step"), r#"{"rounds": 0}"#, 422, Some("rounds"));
     s.refused("POST", "/api/experiments/nope/pause", "", 404, None);
     s.refused("POST", "/api/experiments/nope/goals", r#"{"goals": [[30, 10]]}"#, 404, None);
-    // Just over the 64 KiB limit: a much larger body can break the pipe while
-    // it is still being written, after the server answered 413 and closed.
-    let huge = format!(r#"{{"goals": [{}]}}"#, vec!["[30, 10]"; 8_000].join(","));
-    assert!(huge.len() > 64 * 1024 && huge.len() < 80 * 1024);
-    s.refused("POST", &format!("{p}/goals"), &huge, 413, None);
+    // Over the 64 KiB limit, and well over it: the server reads a body of up
+    // to 1 MiB to its end before it answers 413, so the answer arrives (a
+    // larger one can break the pipe while it is still being written).
+    for copies in [8_000, 100_000] {
+        let huge = format!(r#"{{"goals": [{}]}}"#, vec!["[30, 10]"; copies].join(","));
+        assert!(huge.len() > 64 * 1024 && huge.len() < 1024 * 1024);
+        let e = s.refused("POST", &format!("{p}/goals"), &huge, 413, None);
+        assert!(e.contains("65536 bytes"), "{e}");
+    }
     s.refused("POST", &format!("{p}/goals"), "this is not JSON", 400, None);
     s.refused("POST", "/api/experiments", r#"{"preset": "arm7-sagg-riac"}"#, 429, Some("experiments"));
     // With room again, creation errors name their field.
@@ -314,6 +318,42 @@ fn bad_input_is_answered_with_4xx_naming_the_field_and_the_run_goes_on() {
     let log = s.get(&format!("{p}/events"));
     let actions: Vec<&str> = log.as_array().unwrap().iter().map(|x| x["action"].as_str().unwrap()).collect();
     assert_eq!(actions, ["pause", "resume"]);
+}
+
+/// An answer reaches the client whole even when the route had no use for
+/// the request's body. Left unread, a body that came after the request's
+/// head made the server close with bytes pending, and the kernel's reset
+/// cut a large download short.
+#[test]
+fn a_download_asked_for_with_a_body_arrives_whole() {
+    use std::io::{Read, Write};
+    let tmp = TempDir::new("server-unread-body");
+    let s = Server::start(&tmp.join("runs"), &["--no-default"]);
+    let id = s.create("arm7-sagg-riac", 1, long(), None, false);
+    let goals = s.folder(&id).join("goals.csv");
+    let t0 = Instant::now();
+    // Larger than the sockets' buffers, so the reset lands mid-download.
+    while std::fs::metadata(&goals).map_or(0, |m| m.len()) < 2_000_000 {
+        assert!(t0.elapsed() < Duration::from_secs(120), "goals.csv stayed small");
+        std::thread::sleep(Duration::from_millis(50));
+    }
+    s.send("POST", &format!("/api/experiments/{id}/pause"), json!(null));
+    let addr = s.url.trim_start_matches("http://");
+    for _ in 0..3 {
+        let mut tcp = std::net::TcpStream::connect(addr).unwrap();
+        tcp.set_read_timeout(Some(Duration::from_secs(30))).unwrap();
+        let head = format!("GET /api/experiments/{id}/files/goals.csv HTTP/1.1\r\nHost: {addr}\r\nConnection: close\r\nContent-Length: 20\r\n\r\n");
+        tcp.write_all(head.as_bytes()).unwrap();
+        std::thread::sleep(Duration::from_millis(20));
+        tcp.write_all(&[b'x'; 20]).unwrap();
+        let mut answer = Vec::new();
+        tcp.read_to_end(&mut answer).expect("the whole answer, not a reset");
+        let split = answer.windows(4).position(|w| w == b"\r\n\r\n").expect("an answer's head") + 4;
+        let head = String::from_utf8_lossy(&answer[..split]).to_ascii_lowercase();
+        let length: usize = head.lines().find_map(|l| l.strip_prefix("content-length: ")).expect("a length").trim().parse().unwrap();
+        assert!(head.starts_with("http/1.1 200"), "{head}");
+        assert_eq!(answer.len() - split, length, "the download was cut short");
+    }
 }
 
 #[test]

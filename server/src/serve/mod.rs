@@ -42,6 +42,11 @@ use crate::cli::CommonArgs;
 /// 100 goals of a 3-D goal space, is a few kilobytes.
 pub const BODY_LIMIT: usize = 64 * 1024;
 
+/// A body over [`BODY_LIMIT`] but under this is still read to its end
+/// before the 413 goes out, so that the client gets the answer (see
+/// [`read_body`]); a larger one is cut off.
+const DRAIN_LIMIT: usize = 1024 * 1024;
+
 #[derive(Debug, Clone, Args)]
 pub struct ServeArgs {
     /// Port to listen on (0: any free port; the URL printed says which).
@@ -151,7 +156,29 @@ pub fn router(state: AppState) -> Router {
         .layer(middleware::from_fn_with_state(state.clone(), require_token))
         .layer(middleware::from_fn_with_state(state.clone(), same_site))
         .layer(DefaultBodyLimit::max(BODY_LIMIT))
+        .layer(middleware::from_fn(read_body))
         .with_state(state)
+}
+
+/// Reads every request's body to its end before anything answers it. A
+/// connection answered while part of its body is still unread is closed
+/// with bytes pending, and the kernel then resets it: the client loses the
+/// answer it is reading (a download asked for with a body, a refusal of a
+/// body that came in a second packet).
+async fn read_body(req: Request, next: Next) -> Response {
+    let (parts, body) = req.into_parts();
+    let declared = parts.headers.get(header::CONTENT_LENGTH).and_then(|v| v.to_str().ok()?.parse::<u64>().ok());
+    let too_large = || ApiError::new(StatusCode::PAYLOAD_TOO_LARGE, format!("request body too large: the limit is {BODY_LIMIT} bytes")).into_response();
+    if declared.is_some_and(|n| n > DRAIN_LIMIT as u64) {
+        return too_large();
+    }
+    match axum::body::to_bytes(body, DRAIN_LIMIT).await {
+        Ok(bytes) if bytes.len() <= BODY_LIMIT => next.run(Request::from_parts(parts, axum::body::Body::from(bytes))).await,
+        Ok(_) => too_large(),
+        // Only a chunked body can pass the drain limit unannounced.
+        Err(_) if declared.is_none() => too_large(),
+        Err(e) => ApiError::new(StatusCode::BAD_REQUEST, format!("the request body could not be read: {e}")).into_response(),
+    }
 }
 
 /// Whether `req` changes state: everything but reads.
