@@ -7,11 +7,12 @@
 //! `maturation` (McSAGG-RIAC's clock and constraints against SAGG-RIAC),
 //! `snapshot` (size and time of a run's snapshot and restore), `work` (a
 //! whole run with its evaluations, and how long `Run::work` blocks). No
-//! section runs them all. Results print as Markdown tables (docs/benchmarks.md keeps them).
+//! section runs them all. Results print as Markdown tables (docs/results/performance.md
+//! reads them).
 //! `BABBLE_BENCH_MAX` caps the longest run (and lets `growth` go past its
 //! default 2 000 000 steps, to 4 000 000 or 8 000 000); `BABBLE_BENCH_ROWS=1,4`
 //! runs only those rows of the `growth` table (1: the preset, 2: its search
-//! uncapped, 3: the default search until session 11, 4: a bounded memory).
+//! uncapped, 3: the depth-first search of the arm30 presets, 4: a bounded memory).
 
 use std::time::Instant;
 
@@ -242,9 +243,9 @@ fn growth_section() {
     let r = &default.reaching;
     let preset_search = Search { order: r.search, epsilon: r.approximation, max_leaves: r.max_leaves, bounded: r.bound_by_previous };
     let capacity = default.memory.capacity;
-    // The preset; without its leaf cap (exact); the engine's default search
-    // until session 11 (depth first, ε = 1, 32 leaves, bounded by the
-    // previous answer), whose work grows as about n^0.5; and with (or
+    // The preset; without its leaf cap (exact); the depth-first search the
+    // arm30 presets and arm3-mcsagg use (ε = 1, 32 leaves, bounded by the
+    // previous answer), whose work grows as a power of n; and with (or
     // without) a bounded memory.
     let other_capacity = if capacity == 0 { 200_000 } else { 0 };
     let previous_default = Search { order: SearchOrder::DepthFirst, epsilon: 1.0, max_leaves: 32, bounded: true };

@@ -3,7 +3,7 @@
 //! `share` (a SAGG-RIAC run: time in physics vs in learning), `cores`
 //! (independent runs on all cores) and `index` (nearest-neighbour indexes on
 //! 3-D outcomes and 24-D synergies). No section runs them all. Results print
-//! as Markdown tables (docs/quadruped.md keeps them).
+//! as Markdown tables (docs/results/quadruped.md reads them).
 
 use std::cell::Cell;
 use std::time::{Duration, Instant};

@@ -37,7 +37,7 @@ pub struct MemoryConfig {
     /// one replacing the oldest (0, the default: it keeps them all). This
     /// bounds the memory and the cost of a neighbour search, which otherwise
     /// grows with it, but the learner forgets: 2 000 000-step runs learned
-    /// worse with 200 000 or 500 000 (docs/benchmarks.md, "A bounded
+    /// worse with 200 000 or 500 000 (docs/results/performance.md, "A bounded
     /// memory"). Episodic bodies keep every sample.
     pub capacity: u64,
 }

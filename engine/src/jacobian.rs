@@ -75,7 +75,7 @@ impl LocalJacobian {
     /// The ridge λ matters most where k ≈ n: there the k Δθ_i barely span
     /// the joint space, the least-squares fit amplifies the spread of the
     /// neighbours' Jacobians by 1/σ_min of their Δθ, and an arm of 18–22
-    /// joints learnt with k = 20 no better than random (docs/arm-comparison.md,
+    /// joints learnt with k = 20 no better than random (docs/results/arm.md,
     /// "The Jacobian's ridge"). It also shrinks to zero the directions the
     /// samples barely excite.
     ///

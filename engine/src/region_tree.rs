@@ -37,7 +37,7 @@ pub struct RegionParams {
     /// which a leaf that straddles the edge of the reachable area is not cut
     /// along that edge: the reached side (γ ≈ 0) and the failed side
     /// (γ ≈ min_C) are each uniform, so both have interest 0 and the cut
-    /// scores nothing. The arm's SAGG presets set 3 (docs/arm-comparison.md).
+    /// scores nothing. The arm's SAGG presets set 3 (docs/results/arm.md).
     pub mean_weight: f64,
 }
 

@@ -1,5 +1,5 @@
 //! A run folder: what a run leaves on disk, written as the run's events come.
-//! Every file is named once, in [`file`]; [`RunFolder`] finds them.
+//! Every file is named once, in [`mod@file`]; [`RunFolder`] finds them.
 //!
 //! - `config.toml`: the resolved config (seed included): enough to run it again;
 //! - `goals.csv`: one row per reaching attempt (sub-goals included);
@@ -107,7 +107,7 @@ impl RunFolder {
         &self.dir
     }
 
-    /// The path of `name` (one of [`file`]) in the folder.
+    /// The path of `name` (one of [`mod@file`]) in the folder.
     pub fn path(&self, name: &str) -> PathBuf {
         self.dir.join(name)
     }

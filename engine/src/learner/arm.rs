@@ -46,19 +46,19 @@ pub struct ReachingParams {
     /// normal equations ([`LocalJacobian::estimate`]). Default 1e-3: of
     /// 1e-6, 1e-3, 3e-3 and 1e-2, measured from 3 to 64 joints, the one
     /// that held where the joints are about as many as `neighbours` and
-    /// cost nothing elsewhere (docs/arm-comparison.md, "The Jacobian's ridge").
+    /// cost nothing elsewhere (docs/results/arm.md, "The Jacobian's ridge").
     pub ridge: f64,
     /// ε of the neighbour search: with the k-d tree, each of the `neighbours`
     /// may be up to 1 + ε times as far from θ as the exact one of its rank
     /// (0, the default: exact within the leaf cap). Without the previous
-    /// answer's bound, ε = 1 was measured to learn worse (docs/benchmarks.md).
+    /// answer's bound, ε = 1 was measured to learn worse (docs/results/performance.md).
     pub approximation: f64,
     /// With the k-d tree, the neighbour search reads at most this many of its
     /// leaves (buckets of up to 32 samples) once it holds `neighbours`
     /// (0: no limit). Default 64: an exact search at 200 000 steps of the
     /// 15-DOF arm stops by itself after about 30, so the cap seldom binds
     /// but bounds the rare search that would read far more; 16 or 32 bind
-    /// more and learn worse (docs/benchmarks.md).
+    /// more and learn worse (docs/results/performance.md).
     pub max_leaves: usize,
     /// The order in which the k-d tree walks its cells (see [`SearchOrder`]);
     /// best first by default.
@@ -66,10 +66,10 @@ pub struct ReachingParams {
     /// Whether the previous search's neighbours bound the next one (θ moves
     /// little between two). Off by default: with a leaf cap, the leaves read
     /// before `neighbours` samples within that bound are held are not
-    /// capped, and those are what made the previous default's work grow as
-    /// about n^0.5. Without it a search holds them after a leaf or two and
-    /// its work grows as log n (docs/benchmarks.md, "The default search
-    /// since session 11"). The arm30 presets keep the bound (and ε = 1,
+    /// capped, and those make the work of a bounded search grow as a power
+    /// of n. Without it a search holds them after a leaf or two and
+    /// its work grows as log n (docs/results/performance.md, "The neighbour
+    /// search as the memory grows"). The arm30 presets keep the bound (and ε = 1,
     /// depth first, no cap), the search their results were measured with.
     pub bound_by_previous: bool,
     /// Largest joint move of one micro-action (rad): the arm's speed limit.

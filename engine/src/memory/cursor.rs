@@ -8,7 +8,7 @@
 //! the kept samples and those stored since is closer than that, it is the exact
 //! answer and the index is not asked.
 //!
-//! Measured (docs/benchmarks.md, `cargo bench -p babble-engine --bench arm --
+//! Measured (docs/results/performance.md, `cargo bench -p babble-engine --bench arm --
 //! index`): 86 % of the controller's queries hit, which makes queries faster at
 //! 20 000 samples (5.8 µs against 9.0 with the k-d tree) but slower at 200 000
 //! (58 against 39), where a 64-nearest refetch costs far more than a

@@ -2,7 +2,7 @@
 //!
 //! Three are offered so that the choice stays a measurement, not a belief
 //! (`cargo bench -p babble-engine --bench arm -- index` compares them on the
-//! keys of a real run; docs/benchmarks.md has the figures, and those of the
+//! keys of a real run; docs/results/performance.md has the figures, and those of the
 //! other crates we tried):
 //! - [`IndexKind::KdTree`], babble's own bucketed k-d tree
 //!   ([`super::kd_tree`]) — the default, the fastest on the learner's queries;
@@ -49,7 +49,7 @@ impl Approximation {
 /// How babble's k-d tree walks its cells. Both follow the same rules (the
 /// caller's bound, ε, and the cap on leaves read once k are held), are exact
 /// without a cap, and keep the ε guarantee; with a cap they read different
-/// leaves (measured on the 15-DOF arm: docs/benchmarks.md).
+/// leaves (measured on the 15-DOF arm: docs/results/performance.md).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum SearchOrder {
@@ -108,7 +108,7 @@ pub trait NeighbourIndex: Send + Sync {
 
 /// What the searches of an index have cost so far, counted as work rather
 /// than time, so that it does not depend on the machine or its load: how the
-/// cost of a search grows with the memory (docs/benchmarks.md) is read here.
+/// cost of a search grows with the memory (docs/results/performance.md) is read here.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
 pub struct SearchWork {
     /// Searches answered.

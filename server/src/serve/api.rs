@@ -1,4 +1,4 @@
-//! The JSON API: small handlers over [`State`]; every route is in the OpenAPI
+//! The JSON API: small handlers over [`State`](super::state::State); every route is in the OpenAPI
 //! document (`GET /api/openapi.json`).
 
 use std::sync::Arc;
