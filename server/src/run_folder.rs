@@ -620,16 +620,50 @@ fn regions_json(tree: Option<&RegionTree>) -> RegionsFile {
     RegionsFile { space: Some(tree.space().intervals().to_vec()), g_max: Some(tree.params().g_max), zeta: Some(tree.params().zeta), regions }
 }
 
+/// A run folder for a unit test under the system's temp dir, removed when
+/// dropped unless the test failed (then it is kept for a look).
+#[cfg(test)]
+pub(crate) struct Scratch(RunFolder);
+
+#[cfg(test)]
+impl Scratch {
+    pub(crate) fn new(name: &str) -> Self {
+        // Tests run in parallel, some asking for the same name.
+        static COUNTER: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
+        let n = COUNTER.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+        let dir = std::env::temp_dir().join(format!("babble-unit-{}-{n}-{name}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        let f = RunFolder::new(dir);
+        f.prepare(false).unwrap();
+        Self(f)
+    }
+}
+
+#[cfg(test)]
+impl std::ops::Deref for Scratch {
+    type Target = RunFolder;
+    fn deref(&self) -> &RunFolder {
+        &self.0
+    }
+}
+
+#[cfg(test)]
+impl Drop for Scratch {
+    fn drop(&mut self) {
+        if std::thread::panicking() {
+            eprintln!("kept {} for inspection", self.0.dir().display());
+        } else {
+            let _ = std::fs::remove_dir_all(self.0.dir());
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
 
-    fn folder(name: &str) -> RunFolder {
-        let dir = std::env::temp_dir().join(format!("babble-run-folder-{}-{name}", std::process::id()));
-        let _ = std::fs::remove_dir_all(&dir);
-        let f = RunFolder::new(dir);
-        f.prepare(false).unwrap();
-        f
+    fn folder(name: &str) -> Scratch {
+        Scratch::new(&format!("run-folder-{name}"))
     }
 
     fn attempt(step: u64) -> Event {

@@ -464,12 +464,8 @@ mod tests {
     use super::*;
     use babble_engine::goal_selection::ModeProbabilities;
 
-    fn folder(name: &str) -> RunFolder {
-        let dir = std::env::temp_dir().join(format!("babble-session-{}-{name}", std::process::id()));
-        let _ = std::fs::remove_dir_all(&dir);
-        let f = RunFolder::new(dir);
-        f.prepare(false).unwrap();
-        f
+    fn folder(name: &str) -> crate::run_folder::Scratch {
+        crate::run_folder::Scratch::new(&format!("session-{name}"))
     }
 
     fn config(strategy: &str) -> Config {
@@ -496,7 +492,7 @@ mod tests {
         }
     }
 
-    fn uninterrupted(strategy: &str) -> RunFolder {
+    fn uninterrupted(strategy: &str) -> crate::run_folder::Scratch {
         let f = folder(&format!("{strategy}-whole"));
         let mut s = Session::create(f.clone(), config(strategy), goals(), &Options::default()).unwrap();
         loop {
