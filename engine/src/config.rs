@@ -90,8 +90,26 @@ pub struct ConfigError {
     pub message: String,
 }
 
+impl ConfigError {
+    pub fn new(field: impl Into<String>, message: impl Into<String>) -> Self {
+        Self { field: field.into(), message: message.into() }
+    }
+
+    /// The error of a field of `section` (a part of the config validated on
+    /// its own, as `maturation`): its path from the config's top.
+    pub fn within(self, section: &str) -> Self {
+        Self { field: format!("{section}.{}", self.field), ..self }
+    }
+
+    /// The field's path below `section`, if it is in it (`p1` for
+    /// `modes.p1` below `modes`).
+    pub fn below(&self, section: &str) -> Option<&str> {
+        self.field.strip_prefix(section)?.strip_prefix('.')
+    }
+}
+
 fn err(field: &str, message: impl Into<String>) -> ConfigError {
-    ConfigError { field: field.into(), message: message.into() }
+    ConfigError::new(field, message)
 }
 
 fn positive(field: &str, v: f64) -> Result<(), ConfigError> {
@@ -285,11 +303,11 @@ impl Config {
             ModeError::Sum { .. } => err("modes", e.to_string()),
         })?;
         if self.body == BodyKind::Quadruped {
-            self.quadruped.validate().map_err(|(field, message)| err(&format!("quadruped.{field}"), message))?;
-            self.synergy.validate().map_err(|(field, message)| err(&format!("synergy.{field}"), message))?;
+            self.quadruped.validate().map_err(|e| e.within("quadruped"))?;
+            self.synergy.validate().map_err(|e| e.within("synergy"))?;
         }
         let m = &self.maturation;
-        m.validate().map_err(|(field, message)| err(&format!("maturation.{field}"), message))?;
+        m.validate().map_err(|e| e.within("maturation"))?;
         if self.strategy == StrategyKind::McsaggRiac && self.body != BodyKind::Arm && m.constrains_micro_actions() {
             let which = if m.period.enabled {
                 "period"

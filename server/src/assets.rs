@@ -4,6 +4,7 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result, bail};
 use babble_engine::Config;
+use babble_engine::config::ConfigError;
 
 /// The assets folder: `--assets`, else `$BABBLE_ASSETS`, else `./assets`, else
 /// the one of the source tree the binary was built from.
@@ -93,33 +94,25 @@ fn parse_value(raw: &str) -> toml::Value {
     format!("v = {raw}").parse::<toml::Table>().ok().and_then(|mut t| t.remove("v")).unwrap_or_else(|| toml::Value::String(raw.to_owned()))
 }
 
-/// A config that cannot be built, with the dotted path of the field to blame.
-#[derive(Clone, Debug, PartialEq, thiserror::Error)]
-#[error("{field}: {message}")]
-pub struct FieldError {
-    pub field: String,
-    pub message: String,
-}
-
 /// Types a table into a [`Config`] and validates it; errors name the field.
-pub fn to_config(table: toml::Table) -> Result<Config, FieldError> {
+pub fn to_config(table: toml::Table) -> Result<Config, ConfigError> {
     let config: Config = serde_path_to_error::deserialize(toml::Value::Table(table)).map_err(|e| {
         let field = e.path().to_string();
         // The TOML error repeats the key on a second line; the path says it already.
         let inner = e.into_inner().to_string();
-        FieldError { field, message: inner.lines().next().unwrap_or_default().trim().to_owned() }
+        ConfigError::new(field, inner.lines().next().unwrap_or_default().trim())
     })?;
-    config.validate().map_err(|e| FieldError { field: e.field, message: e.message })?;
+    config.validate()?;
     Ok(config)
 }
 
 /// Applies overrides given as JSON (the server's `overrides` object): keys are
 /// field names or dotted paths, nested objects merge into tables. Errors name
 /// the override (`overrides.modes.p1`).
-pub fn apply_json_overrides(table: &mut toml::Table, overrides: &serde_json::Map<String, serde_json::Value>) -> Result<(), FieldError> {
-    fn to_toml(field: &str, v: &serde_json::Value) -> Result<toml::Value, FieldError> {
+pub fn apply_json_overrides(table: &mut toml::Table, overrides: &serde_json::Map<String, serde_json::Value>) -> Result<(), ConfigError> {
+    fn to_toml(field: &str, v: &serde_json::Value) -> Result<toml::Value, ConfigError> {
         use serde_json::Value as J;
-        let bad = |m: &str| FieldError { field: field.to_owned(), message: m.to_owned() };
+        let bad = |m: &str| ConfigError::new(field, m);
         Ok(match v {
             J::Null => return Err(bad("null is not a config value")),
             J::Bool(b) => toml::Value::Boolean(*b),
@@ -136,17 +129,17 @@ pub fn apply_json_overrides(table: &mut toml::Table, overrides: &serde_json::Map
             }
         })
     }
-    fn merge(table: &mut toml::Table, prefix: &str, o: &serde_json::Map<String, serde_json::Value>) -> Result<(), FieldError> {
+    fn merge(table: &mut toml::Table, prefix: &str, o: &serde_json::Map<String, serde_json::Value>) -> Result<(), ConfigError> {
         for (key, v) in o {
             let field = format!("{prefix}.{key}");
             let mut at = &mut *table;
             let parts: Vec<&str> = key.split('.').collect();
             if parts.iter().any(|p| p.is_empty()) {
-                return Err(FieldError { field, message: "empty key segment".into() });
+                return Err(ConfigError::new(field, "empty key segment"));
             }
             for part in &parts[..parts.len() - 1] {
                 let next = at.entry(*part).or_insert_with(|| toml::Value::Table(toml::Table::new()));
-                at = next.as_table_mut().ok_or_else(|| FieldError { field: field.clone(), message: format!("`{part}` is not a table") })?;
+                at = next.as_table_mut().ok_or_else(|| ConfigError::new(&field, format!("`{part}` is not a table")))?;
             }
             let last = parts[parts.len() - 1];
             match (v, at.get_mut(last)) {

@@ -26,6 +26,7 @@ use std::f64::consts::{PI, TAU};
 use rapier3d::prelude::*;
 use serde::{Deserialize, Serialize};
 
+use crate::config::ConfigError;
 use crate::space::Bounds;
 
 /// Joints per leg: hip swing (about the lateral axis), hip abduction (about
@@ -127,10 +128,10 @@ impl QuadrupedConfig {
         (self.duration / self.timestep).round() as usize
     }
 
-    /// Checks every field; the error is (field, message).
-    pub fn validate(&self) -> Result<(), (String, String)> {
+    /// Checks every field; the error names the first bad one, below `quadruped`.
+    pub fn validate(&self) -> Result<(), ConfigError> {
         let pos = |name: &str, v: f64| {
-            if v.is_finite() && v > 0.0 { Ok(()) } else { Err((name.to_owned(), format!("{v} must be a finite number > 0"))) }
+            if v.is_finite() && v > 0.0 { Ok(()) } else { Err(ConfigError::new(name, format!("{v} must be a finite number > 0"))) }
         };
         for (i, v) in self.trunk.iter().enumerate() {
             pos(&format!("trunk[{i}]"), *v)?;
@@ -140,7 +141,7 @@ impl QuadrupedConfig {
         }
         for (i, v) in self.head_offset.iter().enumerate() {
             if !v.is_finite() {
-                return Err((format!("head_offset[{i}]"), format!("{v} must be finite")));
+                return Err(ConfigError::new(format!("head_offset[{i}]"), format!("{v} must be finite")));
             }
         }
         for (name, v) in [
@@ -162,26 +163,26 @@ impl QuadrupedConfig {
         }
         for (i, v) in self.amplitude.iter().enumerate() {
             if !(v.is_finite() && (0.0..=PI).contains(v)) {
-                return Err((format!("amplitude[{i}]"), format!("{v} must be in [0, π]")));
+                return Err(ConfigError::new(format!("amplitude[{i}]"), format!("{v} must be in [0, π]")));
             }
         }
         if !(self.damping.is_finite() && self.damping >= 0.0) {
-            return Err(("damping".into(), format!("{} must be a finite number ≥ 0", self.damping)));
+            return Err(ConfigError::new("damping", format!("{} must be a finite number ≥ 0", self.damping)));
         }
         if !(self.friction.is_finite() && self.friction >= 0.0) {
-            return Err(("friction".into(), format!("{} must be a finite number ≥ 0", self.friction)));
+            return Err(ConfigError::new("friction", format!("{} must be a finite number ≥ 0", self.friction)));
         }
         // A body too large or a run too long would stall a run for minutes per
         // experimentation: refuse it rather than hang.
         let size = self.trunk.iter().chain(&self.head).chain([&self.thigh.length, &self.shin.length]).fold(0.0f64, |a, b| a.max(*b));
         if size > 10.0 {
-            return Err(("trunk".into(), format!("a part of {size} m: the body must fit in 10 m")));
+            return Err(ConfigError::new("trunk", format!("a part of {size} m: the body must fit in 10 m")));
         }
         if self.goal_space.dims() != 3 || self.goal_space.intervals().iter().any(|[lo, hi]| !(lo.is_finite() && hi.is_finite() && lo < hi)) {
-            return Err(("goal_space".into(), "three finite intervals [lo, hi] with lo < hi, over (u, v, θ)".into()));
+            return Err(ConfigError::new("goal_space", "three finite intervals [lo, hi] with lo < hi, over (u, v, θ)"));
         }
         if self.steps() > 100_000 || self.steps() == 0 {
-            return Err(("duration".into(), format!("{} physics steps per experimentation: between 1 and 100 000", self.steps())));
+            return Err(ConfigError::new("duration", format!("{} physics steps per experimentation: between 1 and 100 000", self.steps())));
         }
         Ok(())
     }
@@ -492,11 +493,11 @@ mod tests {
     fn bad_bodies_are_refused() {
         let mut c = QuadrupedConfig::default();
         c.trunk[0] = 50.0;
-        assert_eq!(c.validate().unwrap_err().0, "trunk");
+        assert_eq!(c.validate().unwrap_err().field, "trunk");
         let c = QuadrupedConfig { timestep: f64::NAN, ..QuadrupedConfig::default() };
-        assert_eq!(c.validate().unwrap_err().0, "timestep");
+        assert_eq!(c.validate().unwrap_err().field, "timestep");
         let c = QuadrupedConfig { duration: 1e6, ..QuadrupedConfig::default() };
-        assert_eq!(c.validate().unwrap_err().0, "duration");
+        assert_eq!(c.validate().unwrap_err().field, "duration");
         assert!(QuadrupedConfig::default().validate().is_ok());
     }
 }

@@ -26,6 +26,7 @@ use super::{Attempt, Learner, MotorConstraints, MotorSpace};
 use crate::Rng;
 use crate::body::quadruped::Gait;
 use crate::competence::{CompetenceParams, competence};
+use crate::config::ConfigError;
 use crate::evaluation::{Evaluation, EvaluationConfig, Schedule};
 use crate::memory::{AnyIndex, IndexKind, Memory, Neighbour, NeighbourIndex};
 use crate::space::Bounds;
@@ -73,15 +74,16 @@ impl Default for SynergyParams {
 }
 
 impl SynergyParams {
-    pub fn validate(&self) -> Result<(), (String, String)> {
+    /// Checks every field; the error names the first bad one, below `synergy`.
+    pub fn validate(&self) -> Result<(), ConfigError> {
         if !(1..=1000).contains(&self.l) {
-            return Err(("l".into(), format!("{} must be between 1 and 1000", self.l)));
+            return Err(ConfigError::new("l", format!("{} must be between 1 and 1000", self.l)));
         }
         if !(2..=1000).contains(&self.m) {
-            return Err(("m".into(), format!("{} must be between 2 and 1000", self.m)));
+            return Err(ConfigError::new("m", format!("{} must be between 2 and 1000", self.m)));
         }
         if !(self.lambda.is_finite() && self.lambda >= 0.0) {
-            return Err(("lambda".into(), format!("{} must be a finite number ≥ 0", self.lambda)));
+            return Err(ConfigError::new("lambda", format!("{} must be a finite number ≥ 0", self.lambda)));
         }
         Ok(())
     }

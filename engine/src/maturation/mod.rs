@@ -32,6 +32,7 @@ pub use stages::{StageChange, StageDetector, StageKind, StageParams};
 pub use tolerance::ToleranceParams;
 pub use window::WindowParams;
 
+use crate::config::ConfigError;
 use crate::learner::MotorConstraints;
 use crate::space::Bounds;
 
@@ -48,24 +49,21 @@ pub struct MaturationConfig {
     pub stages: StageParams,
 }
 
-/// A bad value: the field's path below `maturation.` and why.
-pub type FieldError = (String, String);
-
-fn check(ok: bool, field: &str, message: impl FnOnce() -> String) -> Result<(), FieldError> {
-    if ok { Ok(()) } else { Err((field.to_owned(), message())) }
+fn check(ok: bool, field: &str, message: impl FnOnce() -> String) -> Result<(), ConfigError> {
+    if ok { Ok(()) } else { Err(ConfigError::new(field, message())) }
 }
 
-fn finite_at_least(field: &str, v: f64, min: f64) -> Result<(), FieldError> {
+fn finite_at_least(field: &str, v: f64, min: f64) -> Result<(), ConfigError> {
     check(v.is_finite() && v >= min, field, || format!("{v} must be a finite number ≥ {min}"))
 }
 
-fn finite_above(field: &str, v: f64, min: f64) -> Result<(), FieldError> {
+fn finite_above(field: &str, v: f64, min: f64) -> Result<(), ConfigError> {
     check(v.is_finite() && v > min, field, || format!("{v} must be a finite number > {min}"))
 }
 
 impl MaturationConfig {
     /// Checks every field; the error names the first bad one.
-    pub fn validate(&self) -> Result<(), FieldError> {
+    pub fn validate(&self) -> Result<(), ConfigError> {
         let c = &self.clock;
         finite_above("clock.psi_max", c.psi_max, 0.0)?;
         check(c.window >= 4 && c.window.is_multiple_of(2), "clock.window", || {
@@ -241,7 +239,7 @@ mod tests {
         let bad = |f: fn(&mut MaturationConfig)| {
             let mut c = MaturationConfig::default();
             f(&mut c);
-            c.validate().unwrap_err().0
+            c.validate().unwrap_err().field
         };
         assert_eq!(bad(|c| c.clock.window = 7), "clock.window");
         assert_eq!(bad(|c| c.clock.lambda = 0.0), "clock.lambda");

@@ -315,12 +315,13 @@ pub async fn params(AxState(state): AxState<AppState>, Path(id): Path<String>, B
     if actions.is_empty() {
         return Err(ApiError::invalid("body", "nothing to change: give p1/p2/p3, g_max, zeta, candidate_cuts or mean_weight"));
     }
+    // The request's fields are those of `modes` and `regions`, by their own names.
     check.validate().map_err(|err| {
         let field = match err.field.as_str() {
-            "modes" => "p1+p2+p3".to_owned(),
-            f => f.trim_start_matches("modes.").trim_start_matches("regions.").to_owned(),
+            "modes" => "p1+p2+p3",
+            f => err.below("modes").or_else(|| err.below("regions")).unwrap_or(f),
         };
-        ApiError::invalid(field, err.message)
+        ApiError::invalid(field, &err.message)
     })?;
     let mut landed = Vec::new();
     for a in actions {

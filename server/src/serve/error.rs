@@ -58,6 +58,13 @@ impl IntoResponse for ApiError {
     }
 }
 
+/// A config value that cannot be run: a 422 naming its field.
+impl From<babble_engine::config::ConfigError> for ApiError {
+    fn from(e: babble_engine::config::ConfigError) -> Self {
+        ApiError::invalid(e.field, e.message)
+    }
+}
+
 impl From<anyhow::Error> for ApiError {
     fn from(e: anyhow::Error) -> Self {
         ApiError::internal(e)

@@ -123,15 +123,12 @@ impl State {
         let mut table = assets::preset_table(a, &req.preset).map_err(|e| ApiError::invalid("preset", format!("{e:#}")))?;
         table.insert("seed".into(), toml::Value::Integer(req.seed.unwrap_or(1).min(i64::MAX as u64) as i64));
         if let Some(o) = &req.overrides {
-            assets::apply_json_overrides(&mut table, o).map_err(|e| ApiError::invalid(e.field, e.message))?;
+            assets::apply_json_overrides(&mut table, o)?;
         }
-        let config = assets::to_config(table).map_err(|e| {
-            let field = if req.overrides.is_some() { format!("overrides.{}", e.field) } else { e.field };
-            ApiError::invalid(field, e.message)
-        })?;
+        let config = assets::to_config(table).map_err(|e| if req.overrides.is_some() { e.within("overrides") } else { e })?;
         let goals = assets::test_goals(a, &config.evaluation.test_goals).map_err(|e| ApiError::invalid("overrides.evaluation.test_goals", format!("{e:#}")))?;
         // Checked before a folder is made for it.
-        Run::new(config.clone(), goals.clone()).map_err(|e| ApiError::invalid(e.field, e.message))?;
+        Run::new(config.clone(), goals.clone())?;
         let (id, dir) = self.new_folder(&format!("{}-s{}", req.preset, config.seed))?;
         let options = Options { id: id.clone(), recording: Some(self.settings.rerun.clone()) };
         let session = Session::create(RunFolder::new(&dir), config.clone(), goals, &options).map_err(|e| {
