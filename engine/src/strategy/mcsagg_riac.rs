@@ -11,25 +11,23 @@
 
 use serde::{Deserialize, Serialize};
 
-use super::{Strategy, StrategyKind, Unsupported, attempt_goal};
+use super::sagg_riac::SaggRiac;
+use super::{Strategy, StrategyKind, Unsupported};
 use crate::Rng;
-use crate::event::{Event, TreeSpace};
-use crate::goal_selection::{GoalSelector, Mode, ModeProbabilities};
-use crate::learner::{Attempt, Learner};
+use crate::event::Event;
+use crate::goal_selection::{Mode, ModeProbabilities};
+use crate::learner::Learner;
 use crate::maturation::{Maturation, MaturationConfig};
 use crate::region_tree::{RegionParams, RegionTree};
 use crate::space::Bounds;
 
 #[derive(Serialize, Deserialize)]
 pub struct McSaggRiac {
-    #[serde(with = "crate::region_tree::whole")]
-    tree: RegionTree,
-    selector: GoalSelector,
+    /// The region tree, goal selection and attempts, as SAGG-RIAC's.
+    sagg: SaggRiac,
     maturation: Maturation,
     /// The first seed's event is still to be reported.
     announce_first_seed: bool,
-    goal: Vec<f64>,
-    attempts: Vec<Attempt>,
 }
 
 impl McSaggRiac {
@@ -43,14 +41,7 @@ impl McSaggRiac {
         rest: Vec<f64>,
         budget: u64,
     ) -> Self {
-        Self {
-            tree: RegionTree::new(goal_space, regions),
-            selector: GoalSelector::new(modes),
-            maturation: Maturation::new(maturation, dofs, rest, budget),
-            announce_first_seed: true,
-            goal: Vec::new(),
-            attempts: Vec::new(),
-        }
+        Self { sagg: SaggRiac::new(goal_space, modes, regions), maturation: Maturation::new(maturation, dofs, rest, budget), announce_first_seed: true }
     }
 
     pub fn maturation(&self) -> &Maturation {
@@ -69,13 +60,10 @@ impl McSaggRiac {
         }
     }
 
+    /// SAGG-RIAC's attempt, each (sub-)goal's competence also fed to the clock.
     fn run(&mut self, learner: &mut dyn Learner, mode: Mode, region: Option<usize>, rng: &mut Rng, events: &mut Vec<Event>) {
-        let (tree, maturation) = (&mut self.tree, &mut self.maturation);
-        attempt_goal(learner, &self.goal, mode, region, rng, events, &mut self.attempts, |a, events| {
-            let leaf = tree.leaf_of(&a.goal);
-            if let Some(split) = tree.add(&a.goal, a.competence, a.step) {
-                events.push(Event::split(TreeSpace::Goal, leaf, split));
-            }
+        let maturation = &mut self.maturation;
+        self.sagg.attempt(learner, mode, region, rng, events, |a, events| {
             let stage = maturation.observe(a.competence, a.step);
             events.push(Event::Maturation {
                 step: a.step,
@@ -89,7 +77,6 @@ impl McSaggRiac {
             if let Some(s) = stage {
                 events.push(Event::stage(a.step, s));
             }
-            Some(leaf)
         });
     }
 }
@@ -101,9 +88,10 @@ impl Strategy for McSaggRiac {
 
     fn explore(&mut self, learner: &mut dyn Learner, rng: &mut Rng, events: &mut Vec<Event>) {
         self.start(learner, events);
+        let s = &mut self.sagg;
         let choice = match self.maturation.spheres() {
-            Some(spheres) => self.selector.choose_within(&self.tree, spheres, rng, &mut self.goal),
-            None => self.selector.choose(&self.tree, rng, &mut self.goal),
+            Some(spheres) => s.selector.choose_within(&s.tree, spheres, rng, &mut s.goal),
+            None => s.selector.choose(&s.tree, rng, &mut s.goal),
         };
         self.run(learner, choice.mode, Some(choice.region), rng, events);
     }
@@ -116,14 +104,12 @@ impl Strategy for McSaggRiac {
             let r = self.maturation.spheres().map_or(0.0, |s| s.radius_of(s.seeds().last().expect("just planted")));
             events.push(Event::SeedAdded { step: learner.steps(), point: goal.to_vec(), radius: r, social: true });
         }
-        self.goal.clear();
-        self.goal.extend_from_slice(goal);
-        let region = self.tree.leaf_of(goal);
+        let region = self.sagg.set_goal(goal);
         self.run(learner, Mode::Social, Some(region), rng, events);
     }
 
     fn regions(&self) -> Option<&RegionTree> {
-        Some(&self.tree)
+        self.sagg.regions()
     }
 
     fn maturation(&self) -> Option<&Maturation> {
@@ -131,16 +117,14 @@ impl Strategy for McSaggRiac {
     }
 
     fn modes(&self) -> Option<ModeProbabilities> {
-        Some(self.selector.modes)
+        self.sagg.modes()
     }
 
     fn set_modes(&mut self, modes: ModeProbabilities) -> Result<(), Unsupported> {
-        self.selector.modes = modes;
-        Ok(())
+        self.sagg.set_modes(modes)
     }
 
     fn set_region_params(&mut self, params: RegionParams) -> Result<(), Unsupported> {
-        self.tree.set_params(params);
-        Ok(())
+        self.sagg.set_region_params(params)
     }
 }

@@ -10,12 +10,15 @@ use crate::learner::{Attempt, Learner};
 use crate::region_tree::{RegionParams, RegionTree};
 use crate::space::Bounds;
 
+/// SAGG-RIAC's region tree, goal selection and attempts: also the core of
+/// [`super::mcsagg_riac::McSaggRiac`], which adds its clock.
 #[derive(Serialize, Deserialize)]
 pub struct SaggRiac {
     #[serde(with = "crate::region_tree::whole")]
-    tree: RegionTree,
-    selector: GoalSelector,
-    goal: Vec<f64>,
+    pub(super) tree: RegionTree,
+    pub(super) selector: GoalSelector,
+    /// The goal being attempted.
+    pub(super) goal: Vec<f64>,
     attempts: Vec<Attempt>,
 }
 
@@ -24,17 +27,34 @@ impl SaggRiac {
         Self { tree: RegionTree::new(goal_space, regions), selector: GoalSelector::new(modes), goal: Vec::new(), attempts: Vec::new() }
     }
 
-    fn run(&mut self, learner: &mut dyn Learner, mode: Mode, region: Option<usize>, rng: &mut Rng, events: &mut Vec<Event>) {
+    /// Attempts [`Self::goal`]. Every attempt, sub-goals included, is a
+    /// competence measure of the region its (sub-)goal lies in (§2.3.2);
+    /// `observe` then sees it too.
+    pub(super) fn attempt(
+        &mut self,
+        learner: &mut dyn Learner,
+        mode: Mode,
+        region: Option<usize>,
+        rng: &mut Rng,
+        events: &mut Vec<Event>,
+        mut observe: impl FnMut(&Attempt, &mut Vec<Event>),
+    ) {
         let tree = &mut self.tree;
         attempt_goal(learner, &self.goal, mode, region, rng, events, &mut self.attempts, |a, events| {
-            // Every attempt, sub-goals included, is a competence measure of the
-            // region its (sub-)goal lies in (§2.3.2).
             let leaf = tree.leaf_of(&a.goal);
             if let Some(split) = tree.add(&a.goal, a.competence, a.step) {
                 events.push(Event::split(TreeSpace::Goal, leaf, split));
             }
+            observe(a, events);
             Some(leaf)
         });
+    }
+
+    /// Makes `goal` the one to attempt; returns its region.
+    pub(super) fn set_goal(&mut self, goal: &[f64]) -> usize {
+        self.goal.clear();
+        self.goal.extend_from_slice(goal);
+        self.tree.leaf_of(goal)
     }
 }
 
@@ -45,14 +65,12 @@ impl Strategy for SaggRiac {
 
     fn explore(&mut self, learner: &mut dyn Learner, rng: &mut Rng, events: &mut Vec<Event>) {
         let choice = self.selector.choose(&self.tree, rng, &mut self.goal);
-        self.run(learner, choice.mode, Some(choice.region), rng, events);
+        self.attempt(learner, choice.mode, Some(choice.region), rng, events, |_, _| {});
     }
 
     fn pursue(&mut self, learner: &mut dyn Learner, goal: &[f64], rng: &mut Rng, events: &mut Vec<Event>) {
-        self.goal.clear();
-        self.goal.extend_from_slice(goal);
-        let region = self.tree.leaf_of(goal);
-        self.run(learner, Mode::Social, Some(region), rng, events);
+        let region = self.set_goal(goal);
+        self.attempt(learner, Mode::Social, Some(region), rng, events, |_, _| {});
     }
 
     fn regions(&self) -> Option<&RegionTree> {
