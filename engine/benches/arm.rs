@@ -405,11 +405,13 @@ fn snapshot_section() {
         let start = Instant::now();
         let bytes = run.snapshot();
         let saved = start.elapsed().as_secs_f64();
+        let (steps_done, samples) = (run.steps(), run.learner().memory_len());
+        // A resume restores in a process that holds no other run.
+        drop(run);
         let start = Instant::now();
         let restored = Run::restore(&bytes, test_goals()).expect("its own snapshot");
         let read = start.elapsed().as_secs_f64();
-        assert_eq!(restored.steps(), run.steps());
-        let samples = run.learner().memory_len();
+        assert_eq!(restored.steps(), steps_done);
         println!("| {steps} | {samples} | {} | {:.0} | {:.0} | {:.0} |", bytes.len(), bytes.len() as f64 / samples as f64, saved * 1e3, read * 1e3);
     }
 }

@@ -11,8 +11,11 @@
 //!
 //! `cargo bench --workspace --bench server` (add `-- --quick` for a
 //! smaller run; BABBLE_BENCH_STEPS and BABBLE_BENCH_MEMORY_STEPS override the
-//! budgets; `-- resume` or `-- sigterm` run one part only). Run it on an
-//! otherwise idle machine: it times wall clocks.
+//! budgets, BABBLE_BENCH_EVALUATE_EVERY the resume's evaluation cadence,
+//! 20 000 steps by default (0: at the start only; the run then reaches
+//! 2 000 000 steps in minutes rather than half an hour); `-- resume` or `-- sigterm` run one part only; `--no-replay`
+//! skips the replay from the start, which takes half an hour at 2 000 000
+//! steps). Run it on an otherwise idle machine: it times wall clocks.
 
 use std::io::{BufRead, BufReader};
 use std::process::{Child, Command, Stdio};
@@ -229,15 +232,15 @@ struct Resume {
     from_start_s: f64,
 }
 
-/// A 15-DOF SAGG-RIAC run taken to `steps` at full speed, paused and
-/// resumed a few times there, paused, and the server stopped; then resumed
-/// by a new server from its snapshot, and again with the snapshot removed (a
-/// replay from the start).
-fn resume(steps: u64) -> Resume {
+/// A 15-DOF SAGG-RIAC run, evaluated every `every` steps, taken to `steps`
+/// at full speed, paused and resumed a few times there, paused, and the
+/// server stopped; then resumed by a new server from its snapshot, and (with
+/// `replay`) again with the snapshot removed: a replay from the start.
+fn resume(steps: u64, every: u64, replay: bool) -> Resume {
     let tmp = TempDir::new("bench-resume");
     let runs = tmp.join("runs");
     let s = Server::start(&runs);
-    let id = s.create(2 * steps, 20_000, false);
+    let id = s.create(2 * steps, every, false);
     s.wait(&id, |e| e["step"].as_u64().unwrap() >= steps);
     let pauses = s.pauses(&id, 10);
     s.pause(&id);
@@ -255,7 +258,7 @@ fn resume(steps: u64) -> Resume {
     };
     let from_snapshot_s = timed();
     std::fs::remove_file(dir.join("snapshot.bin")).unwrap();
-    let from_start_s = timed();
+    let from_start_s = if replay { timed() } else { f64::NAN };
     Resume { pauses, snapshot_mib: mib, from_snapshot_s, from_start_s }
 }
 
@@ -276,6 +279,7 @@ fn median(v: &mut [f64]) -> f64 {
 
 fn main() {
     let quick = std::env::args().any(|a| a == "--quick");
+    let replay = !std::env::args().any(|a| a == "--no-replay");
     let env = |k: &str, d: u64| std::env::var(k).ok().and_then(|v| v.parse().ok()).unwrap_or(d);
     let steps = env("BABBLE_BENCH_STEPS", if quick { 20_000 } else { 100_000 });
     let memory_steps = env("BABBLE_BENCH_MEMORY_STEPS", if quick { 100_000 } else { 1_000_000 });
@@ -283,15 +287,15 @@ fn main() {
     if only.as_deref().is_none_or(|o| o == "resume") {
         let sizes: &[u64] = if quick { &[200_000] } else { &[200_000, 2_000_000] };
         for &n in sizes {
-            let mut r = resume(n);
+            let mut r = resume(n, env("BABBLE_BENCH_EVALUATE_EVERY", 20_000), replay);
             let max = r.pauses.iter().copied().fold(0.0, f64::max);
             println!(
-                "at {n} steps: pause median {:.1} ms, max {max:.1} ms over {}; snapshot {:.1} MiB; resume from it {:.2} s, replayed from the start {:.2} s",
+                "at {n} steps: pause median {:.1} ms, max {max:.1} ms over {}; snapshot {:.1} MiB; resume from it {:.2} s, replayed from the start {}",
                 median(&mut r.pauses),
                 r.pauses.len(),
                 r.snapshot_mib,
                 r.from_snapshot_s,
-                r.from_start_s
+                if r.from_start_s.is_nan() { "not measured".to_owned() } else { format!("{:.2} s", r.from_start_s) }
             );
         }
     }

@@ -96,6 +96,11 @@ impl<T: Clone, const ROWS: usize> Blocks<T, ROWS> {
         &self.blocks[b][..(self.rows - b * ROWS).min(ROWS) * self.width]
     }
 
+    /// The rows held, block by block, each block's as one slice.
+    pub(super) fn parts(&self) -> impl ExactSizeIterator<Item = &[T]> {
+        (0..self.blocks.len()).map(|b| self.held(b))
+    }
+
     /// Every element, row after row.
     pub(super) fn iter(&self) -> impl Iterator<Item = &T> {
         (0..self.blocks.len()).flat_map(|b| self.held(b))

@@ -2,7 +2,7 @@
 //! whose dimension is known only at run time.
 //!
 //! Why not a crate: the learner needs what none of those we measured offers
-//! together (docs/benchmarks.md): insertion one point at a time, a dimension
+//! together (docs/results/performance.md): insertion one point at a time, a dimension
 //! chosen at run time, a search bounded by neighbours already known, and a
 //! (1 + ε)-approximate search. Exact and unbounded, it is as fast as the
 //! `kdtree` crate it replaced (kiddo 5 and 6 were no faster). Its layout:
@@ -18,24 +18,24 @@
 //! is skipped unless it could hold a point more than (1 + ε) times closer than
 //! the k-th found, so the i-th neighbour returned is at most (1 + ε) times as
 //! far as the exact i-th. In 15-D this is what makes the search cheap
-//! (docs/benchmarks.md); `reaching.approximation` sets ε for the arm.
+//! (docs/results/performance.md); `reaching.approximation` sets ε for the arm.
 //!
 //! A search can also stop after a number of leaves (Muja & Lowe's "checks",
 //! here in a depth-first, nearer-child-first order). With ε alone the leaves
-//! a search reads still grow with the memory, as n^0.75 in a 15-DOF
-//! SAGG-RIAC run with ε = 1 (22 a search at 200 000 steps, 124 at 2 000 000;
-//! counted in session 5); the cap limits them, and `reaching.max_leaves`
+//! a search reads still grow with the memory, as about n^0.75 in a 15-DOF
+//! SAGG-RIAC run with ε = 1 (`cargo bench -p babble-engine --bench arm --
+//! growth` counts them); the cap limits them, and `reaching.max_leaves`
 //! sets it for the arm. It does not bound the whole search: the leaves read
 //! before k points are held, and those reached but skipped on their box,
-//! still grow (about n^0.5 tree nodes a search; docs/benchmarks.md, where a
-//! search that bounds them all is measured to learn worse).
+//! still grow (about n^0.5 tree nodes a search; docs/results/performance.md,
+//! where a search that bounds them all is measured to learn worse).
 //!
 //! A search can instead walk the tree best first ([`SearchOrder::BestFirst`]):
 //! a priority queue hands out the nearest cell of the whole tree, keyed
 //! with the cell's bounding box (each split keeps the box of all it holds),
 //! under the same rules. Without the caller's bound, exact, and capped at
 //! 64 leaves, it is the arm's default search: its work grows as log n with
-//! the memory (counted by [`NeighbourIndex::work`]; docs/benchmarks.md).
+//! the memory (counted by [`NeighbourIndex::work`]; docs/results/performance.md).
 //!
 //! A bounded memory moves its oldest point to the newest sample's place
 //! ([`NeighbourIndex::replace`]): the point leaves its bucket, whose box
@@ -59,10 +59,12 @@ use std::cmp::Reverse;
 use std::collections::BinaryHeap;
 use std::sync::atomic::{AtomicU64, Ordering};
 
+use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use super::blocks::Blocks;
 use super::index::{Approximation, Neighbour, NeighbourIndex, SearchOrder, SearchWork, offer};
+use super::raw;
 
 /// Points per leaf before it is split (not tuned).
 const BUCKET: usize = 32;
@@ -278,7 +280,7 @@ impl KdTree {
     /// distance to its box (a split's box holds its whole subtree). The box
     /// is what makes the key tight in 15-D, where the cut alone says little;
     /// keying every node by its box alone and queueing both children was
-    /// measured 2.6× slower (docs/benchmarks.md).
+    /// measured 2.6× slower (docs/results/performance.md).
     fn search_best_first(&self, q: &[f64], k: usize, b: Bounds, tally: &mut Tally, out: &mut Vec<Neighbour>) {
         QUEUE.with_borrow_mut(|queue| self.best_first_with(queue, q, k, b, tally, out));
     }
@@ -373,15 +375,26 @@ impl KdTree {
 }
 
 /// A tree as a memory saves it: its leaves hold ids only, their points are
-/// the memory's keys (see [`super::saved`]) ...
+/// the memory's keys (see [`super::saved`]), and its long runs of numbers
+/// are byte strings ([`super::raw`]) ...
 #[derive(Serialize)]
 pub(super) struct SkeletonRef<'a> {
     dims: usize,
     len: usize,
     nodes: &'a Blocks<Node, 1024>,
-    leaves: Vec<&'a [u32]>,
+    /// How many ids each leaf holds ...
+    #[serde(serialize_with = "raw::serialize")]
+    leaf_lens: Vec<u32>,
+    /// ... and the ids, leaf after leaf.
+    #[serde(serialize_with = "raw::serialize")]
+    ids: Vec<u32>,
+    #[serde(serialize_with = "boxes")]
     boxes: &'a Blocks<f64, 512>,
     work: [u64; 3],
+}
+
+fn boxes<S: serde::Serializer>(boxes: &&Blocks<f64, 512>, s: S) -> Result<S::Ok, S::Error> {
+    raw::serialize_parts(boxes.parts(), s)
 }
 
 /// ... and as it reads it back: the same fields, in the same order.
@@ -390,18 +403,24 @@ pub(super) struct Skeleton {
     dims: usize,
     len: usize,
     nodes: Vec<Node>,
-    leaves: Vec<Vec<u32>>,
+    #[serde(deserialize_with = "raw::deserialize")]
+    leaf_lens: Vec<u32>,
+    #[serde(deserialize_with = "raw::deserialize")]
+    ids: Vec<u32>,
+    #[serde(deserialize_with = "raw::deserialize_parts")]
     boxes: Vec<f64>,
     work: [u64; 3],
 }
 
 impl KdTree {
     pub(super) fn skeleton(&self) -> SkeletonRef<'_> {
+        let leaves = || self.leaves.iter();
         SkeletonRef {
             dims: self.dims,
             len: self.len,
             nodes: &self.nodes,
-            leaves: self.leaves.iter().map(|l| l.ids.as_slice()).collect(),
+            leaf_lens: leaves().map(|l| l.ids.len() as u32).collect(),
+            ids: leaves().flat_map(|l| &l.ids).copied().collect(),
             boxes: &self.boxes,
             work: self.work.each_ref().map(|c| c.load(Ordering::Relaxed)),
         }
@@ -418,25 +437,35 @@ impl KdTree {
             Node::Split { axis, below, above, bbox, .. } => {
                 (axis as usize) < dims && (below as usize) < s.nodes.len() && (above as usize) < s.nodes.len() && (bbox as usize + 1) * w <= s.boxes.len()
             }
-            Node::Leaf(leaf) => (leaf as usize) < s.leaves.len(),
+            Node::Leaf(leaf) => (leaf as usize) < s.leaf_lens.len(),
         };
-        let ids: usize = s.leaves.iter().map(Vec::len).sum();
+        let ids: u64 = s.leaf_lens.iter().map(|&l| u64::from(l)).sum();
         if dims == 0
             || s.dims != dims
             || !s.boxes.len().is_multiple_of(w)
             || s.nodes.is_empty()
             || !s.nodes.iter().all(ok_node)
-            || ids != s.len
-            || s.leaves.iter().flatten().any(|&id| id as usize >= n)
+            || ids != s.len as u64
+            || s.ids.len() != s.len
+            || s.ids.iter().any(|&id| id as usize >= n)
         {
             return Err("a k-d tree that does not fit its memory".into());
         }
+        // The leaves' points are a second copy of the keys: at 2 000 000
+        // samples half a gigabyte of fresh pages, which the cores fill faster
+        // together.
+        let starts: Vec<usize> = s.leaf_lens.iter().scan(0, |at, &len| Some(std::mem::replace(at, *at + len as usize))).collect();
         let leaves = s
-            .leaves
-            .into_iter()
-            .map(|ids| {
-                let mut leaf =
-                    Leaf { points: ids.iter().flat_map(|&id| &keys[id as usize * dims..(id as usize + 1) * dims]).copied().collect(), ids, bounds: Vec::new() };
+            .leaf_lens
+            .par_iter()
+            .zip(&starts)
+            .map(|(&len, &at)| {
+                let ids = s.ids[at..at + len as usize].to_vec();
+                let mut points = Vec::with_capacity(ids.len() * dims);
+                for &id in &ids {
+                    points.extend_from_slice(&keys[id as usize * dims..(id as usize + 1) * dims]);
+                }
+                let mut leaf = Leaf { points, ids, bounds: Vec::new() };
                 leaf.recompute_bounds(dims);
                 leaf
             })

@@ -10,6 +10,7 @@ pub mod kd_tree;
 
 mod blocks;
 mod cursor;
+mod raw;
 mod saved;
 
 use serde::{Deserialize, Serialize};
@@ -36,8 +37,11 @@ pub struct Memory {
     capacity: usize,
     /// Samples ever stored; the next one goes to slot `stored % capacity`.
     stored: u64,
+    #[serde(serialize_with = "raw::serialize")]
     keys: Vec<f64>,
+    #[serde(serialize_with = "raw::serialize")]
     commands: Vec<f64>,
+    #[serde(serialize_with = "raw::serialize")]
     outcomes: Vec<f64>,
     /// The work of the indexes that [`Self::rebuild_index`] and
     /// [`Self::thaw`] let go.
@@ -129,7 +133,7 @@ impl Memory {
     /// stay slots). A bounded memory does so each time it has replaced all
     /// its samples: moved points leave the k-d tree's cells cut for samples
     /// long gone, and its searches then slow as they visit them (measured:
-    /// docs/benchmarks.md). It costs one insertion per sample stored.
+    /// docs/results/performance.md). It costs one insertion per sample stored.
     fn rebuild_index(&mut self) {
         self.past_work = self.past_work + self.index.work();
         self.index = AnyIndex::new(self.kind, self.key_dims);

@@ -1,5 +1,6 @@
 //! A memory as a run's snapshot saves it (see [`crate::run::Run::snapshot`]):
-//! without the copies of its keys that its index holds. The k-d tree's
+//! without the copies of its keys that its index holds, and its samples as
+//! byte strings ([`super::raw`]). The k-d tree's
 //! leaves keep only their ids and get their points back from the keys; a
 //! linear scan's points are the keys themselves. The copies of the tree a
 //! memory keeps ([`Memory::freeze`]) are written whole, and read back
@@ -51,8 +52,11 @@ pub(super) struct Saved {
     kind: IndexKind,
     capacity: usize,
     stored: u64,
+    #[serde(deserialize_with = "super::raw::deserialize")]
     keys: Vec<f64>,
+    #[serde(deserialize_with = "super::raw::deserialize")]
     commands: Vec<f64>,
+    #[serde(deserialize_with = "super::raw::deserialize")]
     outcomes: Vec<f64>,
     past_work: SearchWork,
     frozen: Vec<(usize, Skeleton)>,
