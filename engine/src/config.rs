@@ -154,6 +154,68 @@ fn interval(field: &str, [lo, hi]: [f64; 2]) -> Result<(), ConfigError> {
     if lo.is_finite() && hi.is_finite() && lo < hi { Ok(()) } else { Err(err(field, format!("[{lo}, {hi}] must be finite with lo < hi"))) }
 }
 
+/// A config built in code, every field not set at its default (the
+/// chapter's values, as a TOML file that leaves the field out):
+///
+/// ```
+/// use babble_engine::Config;
+/// use babble_engine::strategy::StrategyKind;
+///
+/// let c = Config::new(StrategyKind::SaggRiac, 6000).with_seed(4).with_dofs(7).with_evaluation_every(1500).with(|c| c.reaching.ridge = 1e-6);
+/// assert!(c.validate().is_ok());
+/// assert_eq!((c.seed, c.arm.dofs, c.evaluation.every, c.modes.p1), (4, 7, 1500, 0.7));
+/// ```
+impl Config {
+    pub fn new(strategy: StrategyKind, steps: u64) -> Self {
+        Self {
+            name: String::new(),
+            strategy,
+            steps,
+            seed: 0,
+            body: BodyKind::default(),
+            arm: ArmConfig::default(),
+            reaching: ReachingParams::default(),
+            episodic: EpisodicParams::default(),
+            quadruped: QuadrupedConfig::default(),
+            synergy: SynergyParams::default(),
+            competence: CompetenceParams::default(),
+            regions: RegionParams::default(),
+            modes: ModeProbabilities::default(),
+            evaluation: EvaluationConfig::default(),
+            memory: MemoryConfig::default(),
+            maturation: MaturationConfig::default(),
+        }
+    }
+
+    pub fn with_seed(mut self, seed: u64) -> Self {
+        self.seed = seed;
+        self
+    }
+
+    /// The arm's joints (`arm.dofs`).
+    pub fn with_dofs(mut self, dofs: usize) -> Self {
+        self.arm.dofs = dofs;
+        self
+    }
+
+    pub fn with_body(mut self, body: BodyKind) -> Self {
+        self.body = body;
+        self
+    }
+
+    /// Evaluations every `every` steps (`evaluation.every`; 0: at the start and the end).
+    pub fn with_evaluation_every(mut self, every: u64) -> Self {
+        self.evaluation.every = every;
+        self
+    }
+
+    /// Any other field: `.with(|c| c.reaching.neighbours = 40)`.
+    pub fn with(mut self, set: impl FnOnce(&mut Self)) -> Self {
+        set(&mut self);
+        self
+    }
+}
+
 impl Config {
     /// The goal space S' of the run's body.
     pub fn goal_space(&self) -> &crate::space::Bounds {
@@ -336,7 +398,17 @@ mod tests {
     use super::*;
 
     fn base() -> Config {
-        toml::from_str("strategy = \"sagg-riac\"\nsteps = 1000\n").unwrap()
+        Config::new(StrategyKind::SaggRiac, 1000)
+    }
+
+    /// A config built in code is the one a TOML file that sets only the
+    /// same fields reads as.
+    #[test]
+    fn a_built_config_is_the_toml_one() {
+        let text = "strategy = \"mcsagg-riac\"\nsteps = 6000\nseed = 4\n[arm]\ndofs = 7\n[evaluation]\nevery = 1500\n";
+        let built = Config::new(StrategyKind::McsaggRiac, 6000).with_seed(4).with_dofs(7).with_evaluation_every(1500);
+        assert_eq!(built, toml::from_str::<Config>(text).unwrap());
+        assert_eq!(Config::new(StrategyKind::SaggRiac, 1), toml::from_str::<Config>("strategy = \"sagg-riac\"\nsteps = 1\n").unwrap());
     }
 
     #[test]

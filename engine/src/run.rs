@@ -460,12 +460,22 @@ impl Iterator for Run {
 mod tests {
     use super::*;
     use crate::goal_selection::Mode;
-    use crate::memory::IndexKind;
+    use crate::learner::arm::ReachingParams;
+    use crate::memory::{IndexKind, SearchOrder};
     use crate::strategy::StrategyKind;
 
     fn config(strategy: &str, steps: u64, seed: u64) -> Config {
-        let text = format!("strategy = \"{strategy}\"\nsteps = {steps}\nseed = {seed}\n[arm]\ndofs = 7\n[evaluation]\nevery = 1000\n");
-        toml::from_str(&text).unwrap()
+        Config::new(StrategyKind::parse(strategy).expect("a strategy"), steps).with_seed(seed).with_dofs(7).with_evaluation_every(1000)
+    }
+
+    /// SAGG-RIAC on the 15-DOF arm, 6 000 steps, evaluated every 2 000.
+    fn arm15(seed: u64) -> Config {
+        Config::new(StrategyKind::SaggRiac, 6000).with_seed(seed).with_dofs(15).with_evaluation_every(2000)
+    }
+
+    /// An exact, uncapped neighbour search.
+    fn exact(r: &mut ReachingParams) {
+        (r.approximation, r.max_leaves) = (0.0, 0);
     }
 
     fn goals() -> Vec<Vec<f64>> {
@@ -554,18 +564,18 @@ mod tests {
     /// exact neighbours, and this run is the same.
     #[test]
     fn the_search_order_is_a_config_field() {
-        let with = |order: &str, extra: &str| -> Vec<Event> {
-            let text = format!(
-                "strategy = \"sagg-riac\"\nsteps = 6000\nseed = 2\n[arm]\ndofs = 15\n[reaching]\nsearch = \"{order}\"\n{extra}[evaluation]\nevery = 2000\n"
-            );
-            Run::new(toml::from_str(&text).unwrap(), goals()).unwrap().collect()
+        let with = |order: SearchOrder, extra: fn(&mut ReachingParams)| -> Vec<Event> {
+            let config = arm15(2).with(|c| {
+                c.reaching.search = order;
+                extra(&mut c.reaching);
+            });
+            Run::new(config, goals()).unwrap().collect()
         };
-        let capped = "approximation = 1.0\nmax_leaves = 32\nbound_by_previous = true\n";
-        let best = with("best-first", capped);
-        assert_eq!(best, with("best-first", capped));
-        assert_ne!(best, with("depth-first", capped));
-        let exact = "approximation = 0.0\nmax_leaves = 0\n";
-        assert_eq!(with("best-first", exact), with("depth-first", exact));
+        let capped = |r: &mut ReachingParams| (r.approximation, r.max_leaves, r.bound_by_previous) = (1.0, 32, true);
+        let best = with(SearchOrder::BestFirst, capped);
+        assert_eq!(best, with(SearchOrder::BestFirst, capped));
+        assert_ne!(best, with(SearchOrder::DepthFirst, capped));
+        assert_eq!(with(SearchOrder::BestFirst, exact), with(SearchOrder::DepthFirst, exact));
         assert!(toml::from_str::<Config>("[reaching]\nsearch = \"sideways\"\n").is_err());
     }
 
@@ -574,16 +584,25 @@ mod tests {
     /// decides which leaves the cap counts (a different run).
     #[test]
     fn the_previous_answers_bound_is_a_config_field() {
-        let with = |extra: &str| -> Vec<Event> {
-            let text = format!("strategy = \"sagg-riac\"\nsteps = 6000\nseed = 2\n[arm]\ndofs = 15\n[reaching]\n{extra}[evaluation]\nevery = 2000\n");
-            Run::new(toml::from_str(&text).unwrap(), goals()).unwrap().collect()
+        let with = |set: &dyn Fn(&mut ReachingParams)| -> Vec<Event> { Run::new(arm15(2).with(|c| set(&mut c.reaching)), goals()).unwrap().collect() };
+        let exact_unbounded = |r: &mut ReachingParams| {
+            exact(r);
+            r.bound_by_previous = false;
         };
-        let exact = "approximation = 0.0\nmax_leaves = 0\n";
-        assert_eq!(with(&format!("{exact}bound_by_previous = false\n")), with(exact));
-        let budgeted = "search = \"best-first\"\napproximation = 0.0\nmax_leaves = 2\n";
-        let unbounded = with(&format!("{budgeted}bound_by_previous = false\n"));
-        assert_eq!(unbounded, with(budgeted), "unbounded is the default");
-        assert_ne!(unbounded, with(&format!("{budgeted}bound_by_previous = true\n")));
+        assert_eq!(with(&exact_unbounded), with(&exact));
+        let budgeted = |r: &mut ReachingParams| (r.search, r.approximation, r.max_leaves) = (SearchOrder::BestFirst, 0.0, 2);
+        let unbounded = with(&|r| {
+            budgeted(r);
+            r.bound_by_previous = false;
+        });
+        assert_eq!(unbounded, with(&budgeted), "unbounded is the default");
+        assert_ne!(
+            unbounded,
+            with(&|r| {
+                budgeted(r);
+                r.bound_by_previous = true;
+            })
+        );
         assert!(toml::from_str::<Config>("[reaching]\nbound_by_previous = 3\n").is_err());
     }
 
@@ -847,25 +866,25 @@ mod tests {
     /// then is read) and, exact, whichever index the others use.
     #[test]
     fn deferred_evaluations_measure_the_model_they_fell_due_on() {
-        let run = |reaching: &str, index: &str, capacity: u64| {
-            let text = format!(
-                "strategy = \"sagg-riac\"\nsteps = 6000\nseed = 5\n[arm]\ndofs = 7\n[reaching]\n{reaching}[memory]\nindex = \"{index}\"\ncapacity = {capacity}\n[evaluation]\nevery = 1000\n"
-            );
-            Run::new(toml::from_str(&text).unwrap(), many_goals()).unwrap()
+        let run = |reaching: fn(&mut ReachingParams), index: IndexKind, capacity: u64| {
+            let config = config("sagg-riac", 6000, 5).with(|c| {
+                reaching(&mut c.reaching);
+                (c.memory.index, c.memory.capacity) = (index, capacity);
+            });
+            Run::new(config, many_goals()).unwrap()
         };
-        let capped = "max_leaves = 2\n";
-        let at_once: Vec<Event> = run(capped, "kd-tree", 10_000).collect();
-        assert_eq!(run(capped, "kd-tree", 0).collect::<Vec<_>>(), at_once);
-        let exact = |index: &str, capacity: u64| run("approximation = 0.0\nmax_leaves = 0\n", index, capacity);
-        let at_once: Vec<Event> = exact("kd-tree", 10_000).collect();
+        let capped: fn(&mut ReachingParams) = |r| r.max_leaves = 2;
+        let at_once: Vec<Event> = run(capped, IndexKind::KdTree, 10_000).collect();
+        assert_eq!(run(capped, IndexKind::KdTree, 0).collect::<Vec<_>>(), at_once);
+        let at_once: Vec<Event> = run(exact, IndexKind::KdTree, 10_000).collect();
         assert_eq!(at_once.iter().filter(|e| matches!(e, Event::Evaluation(_))).count(), 7);
-        for index in ["kd-tree", "brute-force", "kdtree-crate"] {
-            let run = exact(index, 0);
+        for index in [IndexKind::KdTree, IndexKind::BruteForce, IndexKind::KdtreeCrate] {
+            let run = run(exact, index, 0);
             assert_eq!(run.evaluating(), None, "step 0 is evaluated at once");
-            assert_eq!(run.collect::<Vec<_>>(), at_once, "{index}");
+            assert_eq!(run.collect::<Vec<_>>(), at_once, "{index:?}");
         }
         let mut parts = 0;
-        let worked = by_work(exact("kd-tree", 0), |w, run| {
+        let worked = by_work(run(exact, IndexKind::KdTree, 0), |w, run| {
             if let Work::Evaluating { done, total } = w {
                 assert!(done <= total && total == 20);
                 parts += 1;
@@ -875,10 +894,10 @@ mod tests {
         assert_eq!(worked, at_once);
         assert!(parts >= 12, "{parts} parts for six evaluations");
         // However short the parts: one planning step per chain and call.
-        for (reaching, capacity) in [(capped, 10_000), (capped, 0), ("approximation = 0.0\nmax_leaves = 0\n", 0)] {
-            let at_once: Vec<Event> = run(reaching, "kd-tree", capacity).collect();
+        for (label, reaching, capacity) in [("capped", capped, 10_000), ("capped", capped, 0), ("exact", exact as fn(&mut ReachingParams), 0)] {
+            let at_once: Vec<Event> = run(reaching, IndexKind::KdTree, capacity).collect();
             let (mut parts, mut last) = (0, 0);
-            let worked = by_work(evaluation_steps(run(reaching, "kd-tree", 0), 1), |w, run| {
+            let worked = by_work(evaluation_steps(run(reaching, IndexKind::KdTree, 0), 1), |w, run| {
                 if let Work::Evaluating { done, total } = w {
                     assert!(done <= total && total == 20);
                     assert!((last..=last + 2).contains(&done) || done == total, "{last} then {done}: at most a goal per chain and call");
@@ -887,7 +906,7 @@ mod tests {
                 }
                 run
             });
-            assert_eq!(worked, at_once, "{reaching:?} {capacity}");
+            assert_eq!(worked, at_once, "{label} {capacity}");
             assert!(parts > 1000, "{parts} parts");
         }
     }

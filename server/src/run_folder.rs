@@ -682,7 +682,7 @@ mod tests {
     #[test]
     fn a_live_csv_file_always_ends_with_a_whole_row() {
         let f = folder("whole-rows");
-        let config: Config = toml::from_str("strategy = \"sagg-riac\"\nsteps = 100\n[arm]\ndofs = 3\n").unwrap();
+        let config = Config::new(StrategyKind::SaggRiac, 100).with_dofs(3);
         let mut w = RunWriter::create(&f, &config, &[]).unwrap();
         let goals = f.path(file::GOALS);
         assert!(std::fs::read_to_string(&goals).unwrap().starts_with("step,subgoal,mode,region,goal_0"), "headers at once");

@@ -463,14 +463,14 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
 mod tests {
     use super::*;
     use babble_engine::goal_selection::ModeProbabilities;
+    use babble_engine::strategy::StrategyKind;
 
     fn folder(name: &str) -> crate::run_folder::Scratch {
         crate::run_folder::Scratch::new(&format!("session-{name}"))
     }
 
     fn config(strategy: &str) -> Config {
-        let text = format!("strategy = \"{strategy}\"\nsteps = 6000\nseed = 4\n[arm]\ndofs = 7\n[evaluation]\nevery = 1500\n");
-        toml::from_str(&text).unwrap()
+        Config::new(StrategyKind::parse(strategy).expect("a strategy"), 6000).with_seed(4).with_dofs(7).with_evaluation_every(1500)
     }
 
     fn goals() -> Vec<Vec<f64>> {
