@@ -148,7 +148,7 @@ pub fn main(args: CompareArgs) -> Result<()> {
                     return Ok(Outcome { summary, curve: read_curve(&cell.dir)? });
                 }
                 let mut seen = 0;
-                let summary = execute(config, goals, &RunFolder::new(&cell.dir), !args.no_recording, |s| {
+                let summary = execute(config, goals, &RunFolder::new(&cell.dir), !args.no_recording, |s, _| {
                     bar.set_position(done.fetch_add(s - seen, Ordering::Relaxed) + s - seen);
                     seen = s;
                 })?;

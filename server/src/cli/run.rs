@@ -5,8 +5,9 @@ use std::time::{Duration, Instant};
 
 use anyhow::Result;
 use babble_engine::Config;
+use babble_engine::run::Work;
 use clap::Args;
-use indicatif::{ProgressBar, ProgressStyle};
+use indicatif::{ProgressBar, ProgressState, ProgressStyle};
 
 use super::CommonArgs;
 use crate::assets;
@@ -60,7 +61,19 @@ pub fn main(args: RunArgs) -> Result<()> {
     folder.prepare(args.force)?;
     let bar = if args.quiet { ProgressBar::hidden() } else { progress_bar(config.steps) };
     let started = Instant::now();
-    let summary = execute(config, goals, &folder, !args.no_recording, |steps| bar.set_position(steps))?;
+    let evaluating_style = progress_style("{elapsed_precise} [{bar:40}] {human_pos}/{human_len} steps  {rate}  {msg}");
+    let mut evaluating = false;
+    let summary = execute(config, goals, &folder, !args.no_recording, |steps, evaluation| {
+        bar.set_position(steps);
+        // An evaluation holds the step count still: say so, instead of an ETA.
+        if let Some((done, total)) = evaluation {
+            bar.set_message(format!("evaluating {done}/{total}"));
+        }
+        if evaluation.is_some() != evaluating {
+            evaluating = evaluation.is_some();
+            bar.set_style(if evaluating { evaluating_style.clone() } else { progress_style(STEPS) });
+        }
+    })?;
     bar.finish_and_clear();
     if args.quiet {
         return Ok(());
@@ -79,28 +92,52 @@ pub fn main(args: RunArgs) -> Result<()> {
 }
 
 /// Runs `config` to the end into the (prepared) `folder`, with its Rerun
-/// recording if `recording`, calling `progress` with the step count now and then.
-pub fn execute(config: Config, goals: Vec<Vec<f64>>, folder: &RunFolder, recording: bool, mut progress: impl FnMut(u64)) -> Result<Summary> {
+/// recording if `recording`, calling `progress` now and then with the step
+/// count and, while an evaluation is under way, its test goals done and in all.
+pub fn execute(
+    config: Config,
+    goals: Vec<Vec<f64>>,
+    folder: &RunFolder,
+    recording: bool,
+    mut progress: impl FnMut(u64, Option<(usize, usize)>),
+) -> Result<Summary> {
     let id = folder.dir().file_name().map_or_else(|| config.name.clone(), |n| n.to_string_lossy().into_owned());
     let options = Options { id, recording: recording.then(Sinks::default) };
     let mut session = Session::create(folder.clone(), config, goals, &options)?;
     let mut last = Instant::now();
-    while session.round()? {
+    loop {
+        let work = session.work()?;
+        if work == Work::Finished {
+            break;
+        }
         if last.elapsed() > Duration::from_millis(100) {
-            progress(session.run().steps());
+            let evaluation = match work {
+                Work::Evaluating { done, total } if done < total => Some((done, total)),
+                _ => None,
+            };
+            progress(session.run().steps(), evaluation);
             last = Instant::now();
         }
     }
-    progress(session.run().steps());
+    progress(session.run().steps(), None);
     session.finish()
+}
+
+/// The progress bar's template while the run learns.
+const STEPS: &str = "{elapsed_precise} [{bar:40}] {human_pos}/{human_len} steps  {rate}  eta {eta}";
+
+/// `template`, with `{rate}` as whole steps per second.
+fn progress_style(template: &str) -> ProgressStyle {
+    ProgressStyle::with_template(template)
+        .expect("valid template")
+        .with_key("rate", |s: &ProgressState, w: &mut dyn std::fmt::Write| {
+            let _ = write!(w, "{:.0} steps/s", s.per_sec());
+        })
+        .progress_chars("=> ")
 }
 
 pub(crate) fn progress_bar(len: u64) -> ProgressBar {
     let bar = ProgressBar::new(len);
-    bar.set_style(
-        ProgressStyle::with_template("{elapsed_precise} [{bar:40}] {human_pos}/{human_len} steps  {per_sec}  eta {eta}")
-            .expect("valid template")
-            .progress_chars("=> "),
-    );
+    bar.set_style(progress_style(STEPS));
     bar
 }
