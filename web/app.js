@@ -121,7 +121,7 @@ function select(id) {
 }
 
 function reset() {
-  Object.assign(view, { info: null, goals: [], evals: [], leaves: [], pose: [], log: [], social: [], psi: [], stages: [], seeds: [], radius: null, behaviour: [], devStages: [], action: null });
+  Object.assign(view, { info: null, goals: [], evals: [], leaves: [], pose: [], log: [], social: [], psi: [], stages: [], seeds: [], radius: null, behaviour: [], devStages: [], action: null, actions: [] });
   view.interest = new Map();
 }
 
@@ -201,6 +201,8 @@ function take(e) {
       break;
     case "action":
       view.action = e;
+      view.actions.push({ command: e.command, error: e.error });
+      if (view.actions.length > 20000) view.actions.splice(0, 5000);
       break;
     case "behaviour":
       view.behaviour.push(e);
@@ -247,7 +249,7 @@ for (const p of P) {
     v[2] = Math.max(0, 1 - v[0] - v[1]);
     try {
       const r = await api("PATCH", `/experiments/${view.id}/params`, { p1: v[0], p2: v[1], p3: v[2] });
-      say(`p1/p2/p3 = ${fmt2(r.modes.p1)}/${fmt2(r.modes.p2)}/${fmt2(r.modes.p3)} from round ${r.landed[0].round}`, true);
+      say(`p1/p2/p3 = ${fmt2(r.modes.p1)}/${fmt2(r.modes.p2)}/${fmt2(r.modes.p3)} ${r.landed.length ? `from round ${r.landed[0].round}` : "(unchanged)"}`, true);
     } catch (e) {
       say(e.message);
     }
@@ -272,14 +274,19 @@ function rebalance(moved) {
 const TREE = ["g_max", "zeta", "mean_weight"];
 const treeText = (r) => `g_max ${r.g_max}, ζ ${r.zeta}, split weight ${r.mean_weight}`;
 
-// A number box per live parameter: a change is sent alone as PATCH /params,
-// and the answer's values are said.
+// A box per live parameter (a number, or a check box for a switch): a change
+// is sent alone as PATCH /params, and the answer's values are said.
+const boxValue = (el) => el.type === "checkbox" ? el.checked : Number(el.value);
+function showValue(el, v) {
+  if (document.activeElement === el) return;
+  if (el.type === "checkbox") el.checked = v; else el.value = v;
+}
 function retune(keys, describe) {
   for (const k of keys) {
     $(k).addEventListener("change", async (ev) => {
       try {
-        const r = await api("PATCH", `/experiments/${view.id}/params`, { [k]: Number(ev.target.value) });
-        say(`${describe(r)} from round ${r.landed[0].round}`, true);
+        const r = await api("PATCH", `/experiments/${view.id}/params`, { [k]: boxValue(ev.target) });
+        say(`${describe(r)} ${r.landed.length ? `from round ${r.landed[0].round}` : "(unchanged)"}`, true);
       } catch (e) {
         say(e.message);
       }
@@ -289,8 +296,8 @@ function retune(keys, describe) {
 retune(TREE, (r) => treeText(r.regions));
 
 // IAC's parameters the dashboard retunes (PATCH /params).
-const IAC = ["epsilon", "c1"];
-const iacText = (p) => `ε ${p.epsilon}, C1 ${p.c1}`;
+const IAC = ["epsilon", "c1", "tau", "theta", "candidates", "split"];
+const iacText = (p) => `ε ${p.epsilon}, C1 ${p.c1}, τ ${p.tau}, θ ${p.theta}, ${p.candidates} candidates${p.split ? "" : ", no split"}`;
 
 retune(IAC, (r) => iacText(r.iac));
 
@@ -308,11 +315,11 @@ function renderProgress() {
   }
   $("tree-params").hidden = !x.regions;
   if (x.regions) {
-    for (const k of TREE) if (document.activeElement !== $(k)) $(k).value = x.regions[k];
+    for (const k of TREE) showValue($(k), x.regions[k]);
   }
   $("iac-params").hidden = !x.iac;
   if (x.iac) {
-    for (const k of IAC) if (document.activeElement !== $(k)) $(k).value = x.iac[k];
+    for (const k of IAC) showValue($(k), x.iac[k]);
   }
   if (document.activeElement !== $("speed")) $("speed").value = x.speed || 0;
   const live = ["running", "paused", "resuming"].includes(x.status);
@@ -388,9 +395,18 @@ function fit(canvas) {
   return [g, canvas._w, canvas._h];
 }
 
+// The space the big canvas draws: S′, where goal-babbling strategies choose
+// goals, or IAC's SM(t), where it chooses actions.
+const sensorimotor = () => !!view.info?.sensorimotor;
+const space = () => view.info.sensorimotor?.space ?? view.info.goal_space;
+const axes = () => view.info.sensorimotor?.axes ?? view.info.goal_axes ?? [];
+
 let dims = [0, 1];
 function setupProjection() {
-  const n = view.info.goal_space.length;
+  const n = space().length;
+  $("space-title").textContent = sensorimotor() ? "Sensorimotor space SM(t)" : "Goal space S′";
+  $("space-hint-goals").hidden = sensorimotor();
+  $("space-hint-actions").hidden = !sensorimotor();
   $("projection-label").hidden = n <= 2;
   if (n > 2) {
     const pairs = [];
@@ -398,12 +414,13 @@ function setupProjection() {
     $("projection").replaceChildren(...pairs.map(([i, j]) => {
       const o = document.createElement("option");
       o.value = `${i},${j}`;
-      const names = view.info.goal_axes || [];
+      const names = axes();
       o.textContent = `${names[i] ?? `dim ${i}`} × ${names[j] ?? `dim ${j}`}`;
       return o;
     }));
   }
-  dims = [0, 1];
+  dims = view.info.sensorimotor?.view ?? [0, 1];
+  if (n > 2) $("projection").value = dims.join(",");
 }
 $("projection").addEventListener("change", (ev) => { dims = ev.target.value.split(",").map(Number); schedule(); });
 for (const id of ["window", "show-hist", "show-regions", "show-goals"]) $(id).addEventListener("change", schedule);
@@ -412,7 +429,7 @@ for (const id of ["window", "show-hist", "show-regions", "show-goals"]) $(id).ad
 // axes for a 2-D goal space (the arm's x, y); for more dimensions the axes may
 // be of different kinds (u, v in dm, θ in rad), so each fills the canvas.
 function frame(w, h) {
-  const sp = view.info.goal_space;
+  const sp = space();
   const [x0, x1] = sp[dims[0]], [y0, y1] = sp[dims[1]];
   let sx = Math.min((w - 20) / (x1 - x0), (h - 20) / (y1 - y0)), sy = sx;
   if (sp.length > 2) { sx = (w - 20) / (x1 - x0); sy = (h - 20) / (y1 - y0); }
@@ -437,7 +454,10 @@ function drawSpace() {
   g.strokeStyle = "#999";
   g.strokeRect(f.px(f.x0), f.py(f.y1), (f.x1 - f.x0) * f.sx, (f.y1 - f.y0) * f.sy);
   const n = Number($("window").value);
-  const goals = n > 0 ? view.goals.slice(-n) : view.goals;
+  // Points: the goals chosen in S′ with their competence, or IAC's actions
+  // in SM(t) with their prediction error as a competence (−error, at most 1).
+  const all = sensorimotor() ? view.actions.map((x) => ({ goal: x.command, competence: -Math.min(1, x.error) })) : view.goals;
+  const goals = n > 0 ? all.slice(-n) : all;
   if ($("show-hist").checked && goals.length) {
     const bins = 40, cx = (f.x1 - f.x0) / bins, cy = (f.y1 - f.y0) / bins;
     const count = new Uint32Array(bins * bins);
@@ -453,7 +473,7 @@ function drawSpace() {
       g.fillRect(f.px(f.x0 + i * cx), f.py(f.y0 + (j + 1) * cy), cx * f.sx + 0.5, cy * f.sy + 0.5);
     }
   }
-  if (view.info.reach && view.info.goal_space.length === 2) {
+  if (view.info.reach && space().length === 2) {
     const r = view.info.reach;
     g.strokeStyle = "#2e7d32";
     g.lineWidth = 1.5;
@@ -464,10 +484,13 @@ function drawSpace() {
     g.lineWidth = 1;
   }
   if ($("show-regions").checked && view.leaves.length) {
+    // SM(t)'s leaves overlap once projected: each is shaded lightly, so the
+    // projection of a region of high learning progress (negative: none) stands out.
     const top = Math.max(...view.leaves.map((l) => l.interest), 1e-9);
+    const alpha = sensorimotor() ? 0.15 : 0.35;
     for (const l of view.leaves) {
       const [lx, hx] = l.bounds[a], [ly, hy] = l.bounds[b];
-      g.fillStyle = `rgba(255, 152, 0, ${0.35 * l.interest / top})`;
+      g.fillStyle = `rgba(255, 152, 0, ${alpha * Math.max(0, l.interest) / top})`;
       g.fillRect(f.px(lx), f.py(hy), (hx - lx) * f.sx, (hy - ly) * f.sy);
       g.strokeStyle = "rgba(80, 80, 80, .55)";
       g.strokeRect(f.px(lx), f.py(hy), (hx - lx) * f.sx, (hy - ly) * f.sy);
@@ -508,11 +531,12 @@ function drawSpace() {
 
 $("goal-space").addEventListener("click", async (ev) => {
   if (!view.info) return;
+  if (sensorimotor()) return say("IAC chooses whole actions, not goals: demonstrate one with POST /api/experiments/{id}/demonstrations");
   const canvas = ev.currentTarget;
   const r = canvas.getBoundingClientRect();
   const f = frame(canvas._w, canvas._h);
   const px = (ev.clientX - r.left) * canvas._w / r.width, py = (ev.clientY - r.top) * canvas._h / r.height;
-  const goal = view.info.goal_space.map(([lo, hi]) => (lo + hi) / 2);
+  const goal = space().map(([lo, hi]) => (lo + hi) / 2);
   goal[dims[0]] = round2(f.gx(px));
   goal[dims[1]] = round2(f.gy(py));
   try {

@@ -228,6 +228,15 @@ impl Config {
     }
 }
 
+/// A body's command space, with names for its axes.
+#[derive(Clone, Debug, PartialEq)]
+pub struct CommandSpace {
+    pub bounds: crate::space::Bounds,
+    pub axes: Vec<String>,
+    /// The two axes a 2-D view shows first.
+    pub view: [usize; 2],
+}
+
 impl Config {
     /// The goal space S' of the run's body.
     pub fn goal_space(&self) -> &crate::space::Bounds {
@@ -254,6 +263,25 @@ impl Config {
             BodyKind::Arm | BodyKind::EpisodicArm => &["x", "y"],
             BodyKind::Quadruped => &["u", "v", "θ"],
             BodyKind::Playground => &crate::body::playground::SENSOR_AXES,
+        }
+    }
+
+    /// The command space of the bodies that act by whole commands from rest
+    /// (the quadruped's synergies, the playground's primitives): the space
+    /// IAC's regions cut, SM(t). None for the arms.
+    pub fn command_space(&self) -> Option<CommandSpace> {
+        match self.body {
+            BodyKind::Arm | BodyKind::EpisodicArm => None,
+            BodyKind::Quadruped => {
+                let joints = crate::body::quadruped::JOINTS;
+                let names = (0..joints).map(|j| format!("phase {j}")).chain((0..joints).map(|j| format!("amplitude {j}")));
+                Some(CommandSpace { bounds: crate::body::quadruped::QuadrupedConfig::synergy_space(), axes: names.collect(), view: [0, 1] })
+            }
+            BodyKind::Playground => Some(CommandSpace {
+                bounds: crate::body::Playground::motor_space(),
+                axes: crate::body::playground::MOTOR_AXES.map(str::to_owned).to_vec(),
+                view: crate::body::playground::VIEW_AXES,
+            }),
         }
     }
 

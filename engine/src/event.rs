@@ -1,7 +1,7 @@
 //! What a run reports. The command line writes these to files and the server
 //! streams them; neither recomputes anything from the learner's state.
 
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 use crate::developmental_stages::{Frequencies, StageOnset};
 use crate::evaluation::Evaluation;
@@ -11,7 +11,7 @@ use crate::maturation::{StageChange, StageKind};
 use crate::region_tree::{RegionId, Split};
 
 /// Which space a region tree partitions.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum TreeSpace {
     /// The goal space S' (SAGG-RIAC).

@@ -440,7 +440,7 @@ pub enum Work {
 /// What [`Run::snapshot`] bytes begin with, before the format's version.
 const SNAPSHOT_MAGIC: &[u8] = b"BABBLESNAP";
 /// Changes with anything that changes the bytes of a snapshot.
-const SNAPSHOT_VERSION: u32 = 9;
+const SNAPSHOT_VERSION: u32 = 10;
 
 /// Why bytes are not a run [`Run::restore`] can give back.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
@@ -904,8 +904,8 @@ mod tests {
         }
         assert_eq!(Run::restore(b"not a snapshot at all", goals()).err(), Some(SnapshotError::NotASnapshot));
         let mut later = bytes.clone();
-        later[SNAPSHOT_MAGIC.len()] = 10;
-        assert!(matches!(Run::restore(&later, goals()), Err(SnapshotError::Version { found: 10, .. })));
+        later[SNAPSHOT_MAGIC.len()] = SNAPSHOT_VERSION as u8 + 1;
+        assert!(matches!(Run::restore(&later, goals()), Err(SnapshotError::Version { found, .. }) if found == SNAPSHOT_VERSION + 1));
         // Random bytes behind a valid header: the checksum, or else the
         // decoder, refuses them.
         let mut rng = Rng::seed_from_u64(3);

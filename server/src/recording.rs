@@ -34,7 +34,13 @@
 //!   (`LineStrips2D`, one row per action, labelled with the primitives it
 //!   used and what it saw); `curves/prediction_error` (each action's),
 //!   `behaviour/primitives/*` and `behaviour/looking/*` (Fig. 2, every 100
-//!   actions) and `playground/stages` (`TextLog`, one line per stage).
+//!   actions) and `playground/stages` (`TextLog`, one line per stage);
+//! - for IAC: SM(t) projected on two axes (the playground's head pan × head
+//!   tilt, the quadruped's first two): `sensorimotor/bounds` (static,
+//!   labelled with the axes), `sensorimotor/actions` (`Points2D`, one row per
+//!   action, coloured by prediction error) and `sensorimotor/regions`
+//!   (`Boxes2D` of the leaves, labelled by learning progress, at the start
+//!   and after each split).
 
 use std::fs::File;
 use std::io::Write;
@@ -82,6 +88,8 @@ pub struct Recorder {
     /// Entity of the posture: `arm/pose`, or `body/pose` for other bodies.
     pose: &'static str,
     tree_in_goal_space: bool,
+    /// IAC's SM(t): the two axes its 2-D entities show.
+    sensorimotor: Option<[usize; 2]>,
     split_seen: bool,
 }
 
@@ -143,6 +151,7 @@ impl Recorder {
             goal_dims: run.learner().goal_space().dims(),
             pose: if config.body == babble_engine::config::BodyKind::Quadruped { "body/pose" } else { "arm/pose" },
             tree_in_goal_space: config.strategy.is_goal_babbling(),
+            sensorimotor: config.command_space().filter(|_| run.strategy().iac().is_some()).map(|c| c.view),
             split_seen: false,
         })
     }
@@ -181,6 +190,15 @@ impl Recorder {
         }
         if config.body == babble_engine::config::BodyKind::Playground {
             self.mat(run)?;
+        }
+        if let (Some([a, b]), Some(space)) = (self.sensorimotor, config.command_space()) {
+            let [x, y] = [a, b].map(|d| space.bounds.intervals()[d]);
+            self.rec.log_static(
+                "sensorimotor/bounds",
+                &rerun::Boxes2D::from_mins_and_sizes([(x[0] as f32, y[0] as f32)], [((x[1] - x[0]) as f32, (y[1] - y[0]) as f32)])
+                    .with_colors([rerun::Color::from_rgb(120, 120, 120)])
+                    .with_labels([format!("{} × {}", space.axes[a], space.axes[b])]),
+            )?;
         }
         Ok(())
     }
@@ -281,7 +299,13 @@ impl Recorder {
                 Event::RegionSplit { .. } => self.split_seen = true,
                 Event::Action { error, command, outcome, .. } => {
                     self.rec.log("curves/prediction_error", &rerun::Scalars::new([*error]))?;
-                    self.mat_action(run, command, outcome)?;
+                    if let Some([a, b]) = self.sensorimotor {
+                        let p = [(command[a] as f32, command[b] as f32)];
+                        self.rec.log("sensorimotor/actions", &rerun::Points2D::new(p).with_colors([competence_colour(-error.min(1.0))]).with_radii([0.01]))?;
+                    }
+                    if run.config().body == babble_engine::config::BodyKind::Playground {
+                        self.mat_action(run, command, outcome)?;
+                    }
                 }
                 Event::Behaviour(f) => {
                     for (name, v) in ["bash", "bite", "turn_head", "vocalize"].iter().zip(f.primitives) {
@@ -335,9 +359,25 @@ impl Recorder {
         Ok(())
     }
 
-    /// The leaves as boxes labelled by interest, if they changed.
+    /// The leaves as boxes labelled by interest, if they changed: the goal
+    /// space's, or IAC's regions of SM(t) projected on its two view axes and
+    /// labelled by learning progress.
     fn leaves(&mut self, run: &Run) -> Result<()> {
-        if !std::mem::take(&mut self.split_seen) || !self.tree_in_goal_space || self.goal_dims < 2 {
+        if !std::mem::take(&mut self.split_seen) {
+            return Ok(());
+        }
+        if let (Some([a, b]), Some(iac)) = (self.sensorimotor, run.strategy().iac()) {
+            let (mut mins, mut sizes, mut labels) = (Vec::new(), Vec::new(), Vec::new());
+            for (id, r) in iac.regions().iter().enumerate().filter(|(_, r)| r.is_leaf()) {
+                let [x, y] = [a, b].map(|d| r.bounds.intervals()[d]);
+                mins.push((x[0] as f32, y[0] as f32));
+                sizes.push(((x[1] - x[0]) as f32, (y[1] - y[0]) as f32));
+                labels.push(format!("{:.3}", iac.progress(id)));
+            }
+            self.rec.log("sensorimotor/regions", &rerun::Boxes2D::from_mins_and_sizes(mins, sizes).with_labels(labels))?;
+            return Ok(());
+        }
+        if !self.tree_in_goal_space || self.goal_dims < 2 {
             return Ok(());
         }
         let Some(tree) = run.strategy().regions() else { return Ok(()) };

@@ -41,9 +41,9 @@ use babble_engine::body::playground::{Object, Primitive};
 use babble_engine::config::BodyKind;
 use babble_engine::developmental_stages::{Pattern, StageOnset, in_chapter_order};
 use babble_engine::evaluation::EvaluationPoint;
+use babble_engine::event::TreeSpace;
 use babble_engine::goal_selection::Mode;
 use babble_engine::maturation::StageKind;
-use babble_engine::region_tree::RegionTree;
 use babble_engine::strategy::StrategyKind;
 use babble_engine::{Config, Event, Run};
 use serde::{Deserialize, Serialize};
@@ -617,7 +617,7 @@ impl RunWriter {
             in_chapter_order: in_chapter_order(d.onsets()),
         });
         let tree = run.strategy().regions();
-        write_json(&self.folder.path(file::REGIONS), &regions_json(tree))?;
+        write_json(&self.folder.path(file::REGIONS), &regions_json(run))?;
         write_experimentations(&self.folder, run)?;
         let config = run.config();
         let summary = Summary {
@@ -684,9 +684,16 @@ pub struct RegionRecord {
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct RegionsFile {
+    /// The space the tree partitions: `goal`, `motor` or `sensorimotor`
+    /// (IAC's SM(t)); absent when the strategy has no tree.
+    #[serde(default)]
+    pub tree: Option<TreeSpace>,
     pub space: Option<Vec<[f64; 2]>>,
     pub g_max: Option<usize>,
     pub zeta: Option<usize>,
+    /// IAC's C1 (its regions' size limit).
+    #[serde(default)]
+    pub c1: Option<usize>,
     pub regions: Vec<RegionRecord>,
 }
 
@@ -698,8 +705,40 @@ impl RegionsFile {
     }
 }
 
-fn regions_json(tree: Option<&RegionTree>) -> RegionsFile {
-    let Some(tree) = tree else { return RegionsFile { space: None, g_max: None, zeta: None, regions: vec![] } };
+/// The strategy's region tree: SAGG-RIAC's and ACTUATOR-RIAC's, or IAC's
+/// regions of SM(t), whose interest is their learning progress and whose
+/// mean value their mean prediction error.
+fn regions_json(run: &Run) -> RegionsFile {
+    let empty = RegionsFile { tree: None, space: None, g_max: None, zeta: None, c1: None, regions: vec![] };
+    if let Some(iac) = run.strategy().iac() {
+        let mut depth = Vec::with_capacity(iac.regions().len());
+        let regions = iac
+            .regions()
+            .iter()
+            .enumerate()
+            .map(|(id, r)| {
+                // A region's parent comes before it.
+                depth.push(r.parent.map_or(0, |p| depth[p] + 1));
+                RegionRecord {
+                    id,
+                    parent: r.parent,
+                    depth: depth[id],
+                    bounds: r.bounds.intervals().to_vec(),
+                    created_at: r.created_at,
+                    split_at: r.split_at,
+                    split_dim: r.split.map(|s| s.0),
+                    split_cut: r.split.map(|s| s.1),
+                    children: r.split.map(|s| s.2),
+                    samples: r.len(),
+                    interest: if r.is_leaf() { iac.progress(id) } else { 0.0 },
+                    mean_value: r.mean_error(),
+                }
+            })
+            .collect();
+        let space = Some(iac.space().intervals().to_vec());
+        return RegionsFile { tree: Some(TreeSpace::Sensorimotor), space, c1: Some(iac.params().c1), regions, ..empty };
+    }
+    let Some(tree) = run.strategy().regions() else { return empty };
     let regions = tree
         .regions()
         .iter()
@@ -718,7 +757,15 @@ fn regions_json(tree: Option<&RegionTree>) -> RegionsFile {
             mean_value: r.mean(),
         })
         .collect();
-    RegionsFile { space: Some(tree.space().intervals().to_vec()), g_max: Some(tree.params().g_max), zeta: Some(tree.params().zeta), regions }
+    let kind = if run.config().strategy.is_goal_babbling() { TreeSpace::Goal } else { TreeSpace::Motor };
+    RegionsFile {
+        tree: Some(kind),
+        space: Some(tree.space().intervals().to_vec()),
+        g_max: Some(tree.params().g_max),
+        zeta: Some(tree.params().zeta),
+        c1: None,
+        regions,
+    }
 }
 
 /// A run folder for a unit test under the system's temp dir, removed when

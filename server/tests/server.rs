@@ -1086,9 +1086,24 @@ fn a_playground_experiment_is_steered_and_retuned_live() {
     let e = s.experiment(&id);
     assert_eq!((e["body"].as_str(), e["strategy"].as_str(), e["goal_axes"].as_array().map(Vec::len)), (Some("playground"), Some("iac"), Some(4)));
     assert_eq!(e["iac"]["epsilon"], 0.35, "{e}");
+    // SM(t), for the dashboard's view of IAC's regions: the motor axes, head pan × head tilt first.
+    assert_eq!((e["sensorimotor"]["axes"].as_array().map(Vec::len), &e["sensorimotor"]["view"]), (Some(6), &json!([3, 4])), "{e}");
     let p = format!("/api/experiments/{id}");
     let r = s.send("PATCH", &format!("{p}/params"), json!({"epsilon": 0.1, "c1": 100}));
     assert_eq!((r["iac"]["epsilon"].as_f64(), r["iac"]["c1"].as_u64(), r["iac"]["tau"].as_u64()), (Some(0.1), Some(100), Some(15)), "{r}");
+    // Two changes of different fields sent together both hold.
+    std::thread::scope(|t| {
+        let (s, p) = (&s, &p);
+        for change in [json!({"tau": 12}), json!({"split": false}), json!({"theta": 20})] {
+            t.spawn(move || s.send("PATCH", &format!("{p}/params"), change));
+        }
+    });
+    let i = &s.experiment(&id)["iac"];
+    assert_eq!((i["tau"].as_u64(), i["split"].as_bool(), i["theta"].as_u64(), i["c1"].as_u64()), (Some(12), Some(false), Some(20), Some(100)), "{i}");
+    s.send("PATCH", &format!("{p}/params"), json!({"tau": 15, "theta": 25, "split": true}));
+    // The same values again change nothing: answered, not logged.
+    let r = s.send("PATCH", &format!("{p}/params"), json!({"tau": 15, "theta": 25}));
+    assert_eq!(r["landed"], json!([]), "{r}");
     s.refused("PATCH", &format!("{p}/params"), r#"{"epsilon": 1.5}"#, 422, Some("epsilon"));
     s.refused("PATCH", &format!("{p}/params"), r#"{"c1": 1}"#, 422, Some("c1"));
     s.refused("PATCH", &format!("{p}/params"), r#"{"p1": 0.5, "p2": 0.3, "p3": 0.2}"#, 422, Some("p1"));
@@ -1107,6 +1122,8 @@ fn a_playground_experiment_is_steered_and_retuned_live() {
     let dir = s.folder(&id);
     let log = read_str(&dir.join("interventions.jsonl"));
     assert!(log.contains(r#""action":"iac""#) && log.contains(r#""epsilon":0.1"#), "{log}");
+    // 1 + 3 changes sent together + 1 restoring; the repeat is not among them.
+    assert_eq!(log.matches(r#""action":"iac""#).count(), 5, "{log}");
     assert!(log.contains(r#""action":"demonstrations""#), "{log}");
     let (header, rows) = read_csv(&dir.join("experimentations.csv"));
     let mouth = header.iter().position(|h| h == "outcome_2").unwrap();
@@ -1120,12 +1137,23 @@ fn a_playground_experiment_is_steered_and_retuned_live() {
     let actions = summary["playground"]["actions"].as_u64().unwrap() as usize;
     let (_, fig2) = read_csv(&dir.join("primitives.csv"));
     let stages = summary["playground"]["stages"].as_array().unwrap().len();
+    // IAC's tree in regions.json: SM(t) named, every region with its steps.
+    let tree = read_json(&dir.join("regions.json"));
+    assert_eq!((tree["tree"].as_str(), tree["c1"].as_u64()), (Some("sensorimotor"), Some(100)), "{}", tree["tree"]);
+    let regions = tree["regions"].as_array().unwrap();
+    let splits = regions.iter().filter(|r| r["split_at"].is_u64()).count();
+    assert!(splits > 0 && regions.len() == 1 + 2 * splits, "{} regions, {splits} splits", regions.len());
+    assert_eq!(summary["regions"].as_u64(), Some(regions.len() as u64));
+    assert!(regions.iter().skip(1).all(|r| r["created_at"].as_u64() > Some(0) && r["depth"].as_u64() > Some(0)));
     for (entity, n) in [
         ("/playground/objects", 1),
         ("/playground/gaze", actions),
         ("/curves/prediction_error", actions),
         ("/behaviour/primitives/bite", fig2.len()),
         ("/behaviour/looking/adult", fig2.len()),
+        ("/sensorimotor/bounds", 1),
+        ("/sensorimotor/actions", actions),
+        ("/sensorimotor/regions", 1 + splits),
     ] {
         assert_eq!(rows.get(entity).copied(), Some(n), "{entity} in {rows:?}");
     }

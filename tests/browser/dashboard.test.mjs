@@ -202,7 +202,17 @@ try {
     await page.locator("#epsilon").fill("0.2");
     await page.locator("#epsilon").dispatchEvent("change");
     await until("ε = 0.2 on the server", async () => (await getJson(`/api/experiments/${id}`)).iac.epsilon === 0.2);
-    await until("the change in the log", async () => (await page.locator("#log").textContent()).includes("iac ε 0.2, C1 250"));
+    await until("the change in the log", async () => (await page.locator("#log").textContent()).includes("iac ε 0.2, C1 250, τ 15"));
+    // The split switch is a check box: off reaches the server as false.
+    await page.locator("#split").uncheck();
+    await until("split off on the server", async () => (await getJson(`/api/experiments/${id}`)).iac.split === false);
+    await until("no split in the log", async () => (await page.locator("#log").textContent()).includes("no split"));
+    // The big canvas is SM(t): its regions (split before the switch went off) and the actions drawn.
+    assert.equal(await page.locator("#space-title").textContent(), "Sensorimotor space SM(t)");
+    assert.ok(await page.locator("#space-hint-actions").isVisible());
+    assert.equal(await page.locator("#projection").inputValue(), "3,4", "head pan × head tilt first");
+    await until("SM(t)'s leaves drawn", async () => Number(await page.locator("#goal-space").getAttribute("data-leaves")) > 1);
+    assert.ok(Number(await page.locator("#goal-space").getAttribute("data-goals")) > 0, "the actions drawn");
     const mat = await page.locator("#pose").evaluate((c) => c.toDataURL());
     const blank = await page.evaluate(() => { const c = document.createElement("canvas"); c.width = 10; c.height = 10; return c.toDataURL(); });
     assert.notEqual(mat, blank);

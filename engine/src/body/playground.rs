@@ -50,6 +50,9 @@ pub const MOTOR_DIMS: usize = 6;
 pub const SENSOR_DIMS: usize = 4;
 /// Names of the motor vector's coordinates.
 pub const MOTOR_AXES: [&str; MOTOR_DIMS] = ["bash strength", "bash angle", "bite amplitude", "head pan", "head tilt", "vocal pitch"];
+/// The motor axes a 2-D view of SM(t) shows first, head pan × head tilt:
+/// they decide what the robot looks at, and so which object it acts on.
+pub const VIEW_AXES: [usize; 2] = [3, 4];
 /// Names of the sensory vector's coordinates.
 pub const SENSOR_AXES: [&str; SENSOR_DIMS] = ["movement", "object seen", "mouth", "pitch"];
 

@@ -92,6 +92,10 @@ impl IacParams {
 pub struct Region {
     pub bounds: Bounds,
     pub parent: Option<RegionId>,
+    /// The step of the split that made the region (0 for the root).
+    pub created_at: u64,
+    /// The step of its own split, once split.
+    pub split_at: Option<u64>,
     /// The cut (dimension, value) and the children below and above it, once split.
     pub split: Option<(usize, f64, [RegionId; 2])>,
     /// Exemplars' SM(t), one after the other.
@@ -103,8 +107,8 @@ pub struct Region {
 }
 
 impl Region {
-    fn new(bounds: Bounds, parent: Option<RegionId>) -> Self {
-        Self { bounds, parent, split: None, points: Vec::new(), outcomes: Vec::new(), errors: Vec::new() }
+    fn new(bounds: Bounds, parent: Option<RegionId>, created_at: u64) -> Self {
+        Self { bounds, parent, created_at, split_at: None, split: None, points: Vec::new(), outcomes: Vec::new(), errors: Vec::new() }
     }
 
     pub fn is_leaf(&self) -> bool {
@@ -122,6 +126,11 @@ impl Region {
 
     pub fn errors(&self) -> &[f64] {
         &self.errors
+    }
+
+    /// The mean of the prediction errors it holds, inherited ones included.
+    pub fn mean_error(&self) -> Option<f64> {
+        (!self.errors.is_empty()).then(|| self.errors.iter().sum::<f64>() / self.errors.len() as f64)
     }
 }
 
@@ -202,11 +211,16 @@ pub struct Iac {
 impl Iac {
     /// IAC over the motor space `space`, predicting outcomes of `outcome_dims` numbers.
     pub fn new(space: Bounds, outcome_dims: usize, params: IacParams) -> Self {
-        Self { regions: vec![Region::new(space.clone(), None)], space, outcome_dims, params, candidates: Vec::new(), draw: Vec::new() }
+        Self { regions: vec![Region::new(space.clone(), None, 0)], space, outcome_dims, params, candidates: Vec::new(), draw: Vec::new() }
     }
 
     pub fn params(&self) -> IacParams {
         self.params
+    }
+
+    /// SM(t): the box the root region covers.
+    pub fn space(&self) -> &Bounds {
+        &self.space
     }
 
     /// Every region, the root first; a region's children come after it.
@@ -248,8 +262,8 @@ impl Iac {
         let Some((d, cut)) = best_cut(&r.points, dims, &r.outcomes, self.outcome_dims) else { return };
         let (lo_box, hi_box) = r.bounds.split(d, cut);
         let children = [self.regions.len(), self.regions.len() + 1];
-        let mut lo = Region::new(lo_box, Some(id));
-        let mut hi = Region::new(hi_box, Some(id));
+        let mut lo = Region::new(lo_box, Some(id), step);
+        let mut hi = Region::new(hi_box, Some(id), step);
         let r = &mut self.regions[id];
         let (points, outcomes, errors) = (std::mem::take(&mut r.points), std::mem::take(&mut r.outcomes), std::mem::take(&mut r.errors));
         for (p, o) in points.chunks_exact(dims).zip(outcomes.chunks_exact(self.outcome_dims)) {
@@ -261,6 +275,7 @@ impl Iac {
         lo.errors.clone_from(&errors);
         hi.errors = errors;
         r.split = Some((d, cut, children));
+        r.split_at = Some(step);
         self.regions.push(lo);
         self.regions.push(hi);
         events.push(Event::RegionSplit { step, space: TreeSpace::Sensorimotor, parent: id, dim: d, cut, children });
@@ -387,6 +402,9 @@ mod tests {
         assert_eq!(iac.regions()[1].errors(), [0.0, 1.0, 2.0, 3.0, 4.0]);
         assert_eq!(iac.regions()[2].errors(), iac.regions()[1].errors());
         assert_eq!((iac.leaf_of(&[0.3, 0.0]), iac.leaf_of(&[0.6, 1.0])), (1, 2));
+        // The fifth exemplar (step 4) made the split.
+        assert_eq!((iac.regions()[0].split_at, iac.regions()[1].created_at, iac.regions()[2].split_at), (Some(4), 4, None));
+        assert_eq!(iac.regions()[1].mean_error(), Some(2.0));
         // Without the split, one region whatever the count.
         let mut flat = Iac::new(Bounds::new(vec![[0.0, 1.0]; 2]), 1, IacParams { split: false, ..params });
         for i in 0..50 {

@@ -94,12 +94,25 @@ pub struct ExperimentInfo {
     pub goal_axes: Vec<String>,
     /// Radius of the arm's reachable half disc x ≥ 0, where known.
     pub reach: Option<f64>,
+    /// IAC's sensorimotor space SM(t), which its regions cut; absent for other strategies.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub sensorimotor: Option<SensorimotorSpace>,
     /// The playground's mat (its `[playground]` config), for drawing it; absent for other bodies.
     #[serde(skip_serializing_if = "Option::is_none")]
     #[schema(value_type = Option<Object>)]
     pub mat: Option<PlaygroundConfig>,
     #[serde(flatten)]
     pub progress: Progress,
+}
+
+/// A space with named axes.
+#[derive(Serialize, ToSchema)]
+pub struct SensorimotorSpace {
+    /// One [lo, hi] per dimension.
+    pub space: Vec<[f64; 2]>,
+    pub axes: Vec<String>,
+    /// The two axes a 2-D view shows first.
+    pub view: [usize; 2],
 }
 
 pub fn info(e: &Experiment) -> ExperimentInfo {
@@ -121,6 +134,11 @@ pub fn info_with(e: &Experiment, progress: Progress) -> ExperimentInfo {
         goal_space: e.goal_space.intervals().to_vec(),
         goal_axes: c.goal_axes().iter().map(|s| s.to_string()).collect(),
         reach: e.reach,
+        sensorimotor: c.command_space().filter(|_| c.strategy == StrategyKind::Iac).map(|c| SensorimotorSpace {
+            space: c.bounds.intervals().to_vec(),
+            axes: c.axes,
+            view: c.view,
+        }),
         mat: (c.body == BodyKind::Playground).then(|| c.playground.clone()),
         progress,
     }
@@ -278,7 +296,7 @@ pub struct ParamsPatch {
 
 #[derive(Serialize, ToSchema)]
 pub struct ParamsChanged {
-    /// Where each change landed, in order.
+    /// Where each change landed, in order; empty when nothing changed.
     pub landed: Vec<Landed>,
     #[schema(value_type = Option<Object>)]
     pub modes: Option<ModeProbabilities>,
@@ -288,11 +306,13 @@ pub struct ParamsChanged {
     pub iac: Option<IacParams>,
 }
 
-/// Changes p1/p2/p3, the region tree's parameters and IAC's from the next round on.
+/// Changes p1/p2/p3, the region tree's parameters and IAC's from the next
+/// round on. Values already in force are answered (`landed` empty) and not logged.
 #[utoipa::path(patch, path = "/api/experiments/{id}/params", params(("id" = String, Path)), request_body = ParamsPatch,
     responses((status = 200, body = ParamsChanged), (status = 404, body = ErrorBody), (status = 409, body = ErrorBody), (status = 422, body = ErrorBody)))]
 pub async fn params(AxState(state): AxState<AppState>, Path(id): Path<String>, Body(req): Body<ParamsPatch>) -> Result<Json<ParamsChanged>, ApiError> {
     let e = state.get(&id)?;
+    let _one_at_a_time = e.retuning.lock().await;
     let now = e.progress();
     let mut check = e.config.clone();
     let mut actions = Vec::new();
@@ -303,7 +323,9 @@ pub async fn params(AxState(state): AxState<AppState>, Path(id): Path<String>, B
                 return Err(ApiError::invalid("p1", format!("{} has no p1/p2/p3", e.config.strategy.as_str())));
             }
             check.modes = ModeProbabilities { p1, p2, p3 };
-            actions.push(Action::Modes { modes: check.modes });
+            if now.modes != Some(check.modes) {
+                actions.push(Action::Modes { modes: check.modes });
+            }
         }
         (p1, p2, _) => {
             let missing = if p1.is_none() {
@@ -322,6 +344,7 @@ pub async fn params(AxState(state): AxState<AppState>, Path(id): Path<String>, B
         ("candidate_cuts", req.candidate_cuts.is_some()),
         ("mean_weight", req.mean_weight.is_some()),
     ];
+    let asked = req.p1.is_some() || tree_fields.iter().any(|f| f.1);
     // The first tree field given names the error when there is no tree.
     if let Some(&(field, _)) = tree_fields.iter().find(|(_, given)| *given) {
         let Some(mut r) = now.regions else {
@@ -332,7 +355,9 @@ pub async fn params(AxState(state): AxState<AppState>, Path(id): Path<String>, B
         r.candidate_cuts = req.candidate_cuts.unwrap_or(r.candidate_cuts);
         r.mean_weight = req.mean_weight.unwrap_or(r.mean_weight);
         check.regions = r;
-        actions.push(Action::Regions { params: r });
+        if now.regions != Some(r) {
+            actions.push(Action::Regions { params: r });
+        }
     }
     let iac_fields = [
         ("epsilon", req.epsilon.is_some()),
@@ -353,9 +378,12 @@ pub async fn params(AxState(state): AxState<AppState>, Path(id): Path<String>, B
         i.candidates = req.candidates.unwrap_or(i.candidates);
         i.split = req.split.unwrap_or(i.split);
         check.iac = i;
-        actions.push(Action::Iac { params: i });
+        if now.iac != Some(i) {
+            actions.push(Action::Iac { params: i });
+        }
     }
-    if actions.is_empty() {
+    // Values already in force change nothing: answered, not logged.
+    if !asked && !iac_fields.iter().any(|f| f.1) {
         return Err(ApiError::invalid(
             "body",
             "nothing to change: give p1/p2/p3, g_max, zeta, candidate_cuts, mean_weight, or IAC's epsilon, c1, tau, theta, candidates, split",

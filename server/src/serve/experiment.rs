@@ -70,6 +70,10 @@ pub struct Experiment {
     /// Every intervention so far, as logged.
     pub log: Arc<Mutex<Vec<Intervention>>>,
     pub summary: Mutex<Option<Summary>>,
+    /// Held by a parameter change from reading the current values to their
+    /// landing, so that two changes sent together both count: each builds on
+    /// the other's result, not on the values both read.
+    pub retuning: tokio::sync::Mutex<()>,
     control: Mutex<Option<Sender<Request>>>,
     thread: Mutex<Option<JoinHandle<()>>>,
 }
@@ -103,6 +107,7 @@ impl Experiment {
             live: Arc::new(Mutex::new(Live::new(progress))),
             log: Arc::new(Mutex::new(Vec::new())),
             summary: Mutex::new(None),
+            retuning: tokio::sync::Mutex::new(()),
             control: Mutex::new(None),
             thread: Mutex::new(None),
         }
@@ -597,20 +602,24 @@ impl Worker {
     }
 }
 
-/// The leaves of the goal-space tree with their interest, as the engine
-/// computes it. Motor-space trees (ACTUATOR-RIAC) are not drawn in S'.
+/// The leaves the dashboard draws, with their interest as the engine
+/// computes it: the goal-space tree's, or IAC's regions of SM(t) with their
+/// learning progress. Motor-space trees (ACTUATOR-RIAC) are not drawn.
 fn leaves_json(run: &Run) -> String {
-    let Some(tree) = run.strategy().regions().filter(|_| run.config().strategy.is_goal_babbling()) else {
-        return "[]".to_owned();
-    };
-    let leaves: Vec<Leaf> = tree
-        .leaves()
-        .iter()
-        .map(|&id| {
+    let leaves: Vec<Leaf> = if let Some(iac) = run.strategy().iac() {
+        let regions = iac.regions().iter().enumerate().filter(|(_, r)| r.is_leaf());
+        regions
+            .map(|(id, r)| Leaf { id, bounds: r.bounds.intervals().to_vec(), interest: iac.progress(id), samples: r.len(), created_at: r.created_at })
+            .collect()
+    } else if let Some(tree) = run.strategy().regions().filter(|_| run.config().strategy.is_goal_babbling()) {
+        let leaf = |id| {
             let r = tree.region(id);
             Leaf { id, bounds: r.bounds.intervals().to_vec(), interest: r.interest(), samples: r.len(), created_at: r.created_at }
-        })
-        .collect();
+        };
+        tree.leaves().iter().map(|&id| leaf(id)).collect()
+    } else {
+        Vec::new()
+    };
     serde_json::to_string(&leaves).expect("leaves serialise")
 }
 

@@ -53,14 +53,18 @@ pub fn load(dir: &Path, log: &[Intervention], goal_tree: bool, live: &mut Live) 
     let mut leaves = Vec::new();
     if regions.is_file() {
         let file: RegionsFile = serde_json::from_slice(&std::fs::read(&regions)?).context("reading regions.json")?;
+        // Files written before the tree was named: the config's kind.
+        let space = file.tree.unwrap_or(if goal_tree { TreeSpace::Goal } else { TreeSpace::Motor });
         for r in &file.regions {
             match (r.split_at, r.split_dim, r.split_cut, r.children) {
                 (Some(step), Some(dim), Some(cut), Some(children)) => {
-                    let space = if goal_tree { TreeSpace::Goal } else { TreeSpace::Motor };
                     let e = Event::RegionSplit { step, space, parent: r.id, dim, cut, children };
                     entries.push((step, 1, serde_json::to_string(&e)?));
                 }
-                _ if goal_tree => leaves.push(Leaf { id: r.id, bounds: r.bounds.clone(), interest: r.interest, samples: r.samples, created_at: r.created_at }),
+                // The dashboard draws S′'s leaves and SM(t)'s, not the motor space's.
+                _ if space != TreeSpace::Motor => {
+                    leaves.push(Leaf { id: r.id, bounds: r.bounds.clone(), interest: r.interest, samples: r.samples, created_at: r.created_at })
+                }
                 _ => {}
             }
         }
