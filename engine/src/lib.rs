@@ -85,6 +85,7 @@ pub mod maturation;
 pub mod memory;
 pub mod region_tree;
 pub mod run;
+pub mod social;
 pub mod space;
 pub mod strategy;
 

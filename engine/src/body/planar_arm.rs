@@ -2,10 +2,13 @@
 //!
 //! The base sits at the origin on a wall (the line x = 0); joint angles θ are
 //! relative, θ = 0 everywhere is the rest posture, the straight arm along +x
-//! whose hand is at (L, 0). The wall is why the reachable set is exactly the
-//! half disc x ≥ 0 of radius L (SPEC §4): every segment's absolute direction is
-//! kept in [−π/2, π/2], so no point of the arm can cross x = 0, and every point
-//! of the half disc is the hand of some such posture. Joint limits (relative,
+//! whose hand is at (L, 0). The wall is why the reachable set is the half
+//! disc x ≥ 0 of radius L (SPEC §4): every segment's absolute direction is
+//! kept in [−π/2, π/2], so no point of the arm can cross x = 0, and the points
+//! of the half disc are hands of such postures — all but a strip along the
+//! wall, where every segment must be nearly vertical and the hand's y is
+//! nearly a sum of ± segment lengths (for the 15-DOF arm of length 50 the
+//! strip is about a unit wide; see [`crate::social::teacher`]). Joint limits (relative,
 //! default [−π, π]) apply first; both are enforced as a mechanical stop would:
 //! the commanded angle is clamped.
 
@@ -95,6 +98,16 @@ impl PlanarArm {
 
     pub fn total_length(&self) -> f64 {
         self.lengths.iter().sum()
+    }
+
+    /// The relative joint limits [lo, hi], one for all joints.
+    pub fn limits(&self) -> [f64; 2] {
+        self.limits
+    }
+
+    /// Whether the base is on a wall no segment crosses.
+    pub fn has_wall(&self) -> bool {
+        self.wall
     }
 
     /// The rest posture θ_rest: the straight arm.
