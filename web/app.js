@@ -121,7 +121,7 @@ function select(id) {
 }
 
 function reset() {
-  Object.assign(view, { info: null, goals: [], evals: [], leaves: [], pose: [], log: [], social: [], psi: [], stages: [], seeds: [], radius: null, behaviour: [], devStages: [], action: null, actions: [] });
+  Object.assign(view, { info: null, goals: [], evals: [], leaves: [], pose: [], log: [], social: [], psi: [], stages: [], seeds: [], radius: null, behaviour: [], devStages: [], action: null, actions: [], demos: [] });
   view.interest = new Map();
 }
 
@@ -206,6 +206,9 @@ function take(e) {
       break;
     case "behaviour":
       view.behaviour.push(e);
+      break;
+    case "demonstration":
+      view.demos.push({ reached: e.reached, posture: e.posture, by: e.by, step: e.step });
       break;
     case "developmental-stage":
       if (!view.devStages.some((s) => s.stage === e.stage)) view.devStages.push(e);
@@ -337,7 +340,7 @@ function renderLog() {
       : action === "goals" ? rest.goals.map((g) => `(${g.map((v) => v.toFixed(1)).join(", ")})`).join(" ")
       : action === "regions" ? treeText(rest.params)
       : action === "iac" ? iacText(rest.params)
-      : action === "demonstrations" ? rest.commands.map((c) => `(${c.map((v) => v.toFixed(2)).join(", ")})`).join(" ")
+      : action === "demonstrations" ? rest.commands.map((c) => c.length > 6 ? `(a posture of ${c.length} joints)` : `(${c.map((v) => v.toFixed(2)).join(", ")})`).join(" ")
       : action === "speed" ? (rest.steps_per_s ? `${rest.steps_per_s} steps/s` : "no cap")
       : action === "step" ? `${rest.rounds} round(s)` : "";
     li.textContent = `round ${round} · step ${step.toLocaleString()} · ${action} ${detail}`;
@@ -406,6 +409,8 @@ function setupProjection() {
   const n = space().length;
   $("space-title").textContent = sensorimotor() ? "Sensorimotor space SM(t)" : "Goal space S′";
   $("space-hint-goals").hidden = sensorimotor();
+  $("demonstrate-label").hidden = !teachable();
+  if (!teachable()) $("demonstrate").checked = false;
   $("space-hint-actions").hidden = !sensorimotor();
   $("projection-label").hidden = n <= 2;
   if (n > 2) {
@@ -526,8 +531,21 @@ function drawSpace() {
   }
   canvas.dataset.goals = goals.length;
   canvas.dataset.leaves = view.leaves.length;
+  // Demonstrations: a teal square where each took the hand.
+  for (const d of view.demos) {
+    if (d.reached.length <= Math.max(a, b)) continue;
+    const x = f.px(d.reached[a]), y = f.py(d.reached[b]);
+    g.strokeStyle = "#00897b"; g.lineWidth = 2;
+    g.strokeRect(x - 4, y - 4, 8, 8);
+    g.lineWidth = 1;
+  }
   canvas.dataset.social = view.social.length;
+  canvas.dataset.demos = view.demos.length;
 }
+
+// Demonstrate mode (the arm bodies): a click asks the arm's teacher for a
+// posture reaching that point and gives it as a demonstration.
+const teachable = () => ["arm", "episodic-arm"].includes(view.info?.body);
 
 $("goal-space").addEventListener("click", async (ev) => {
   if (!view.info) return;
@@ -539,6 +557,15 @@ $("goal-space").addEventListener("click", async (ev) => {
   const goal = space().map(([lo, hi]) => (lo + hi) / 2);
   goal[dims[0]] = round2(f.gx(px));
   goal[dims[1]] = round2(f.gy(py));
+  if ($("demonstrate").checked && teachable()) {
+    try {
+      const res = await api("POST", `/experiments/${view.id}/demonstrations`, { at: [goal] });
+      say(`demonstration of (${goal.map((v) => v.toFixed(1)).join(", ")}) given at round ${res.round}`, true);
+    } catch (e) {
+      say(e.message);
+    }
+    return;
+  }
   try {
     const res = await api("POST", `/experiments/${view.id}/goals`, { goals: [goal] });
     say(`goal (${goal.map((v) => v.toFixed(1)).join(", ")}) given at round ${res.round}`, true);
@@ -570,6 +597,16 @@ function drawPose() {
     px = (x) => w / 2 + (x - cx) * s; py = (y) => h / 2 - (y - cy) * s;
     g.strokeStyle = "#999";
     g.beginPath(); g.moveTo(px(0) - 6, py(0)); g.lineTo(px(0) + 6, py(0)); g.moveTo(px(0), py(0) - 6); g.lineTo(px(0), py(0) + 6); g.stroke();
+  }
+  // The last demonstration's posture, ghosted beside the learner's own.
+  const demo = view.demos[view.demos.length - 1];
+  $("pose").dataset.ghost = demo ? 1 : 0;
+  if (demo) {
+    g.strokeStyle = "rgba(0, 137, 123, .45)";
+    g.lineWidth = 4;
+    g.beginPath();
+    demo.posture.forEach(([x, y], i) => (i ? g.lineTo(px(x), py(y)) : g.moveTo(px(x), py(y))));
+    g.stroke();
   }
   g.strokeStyle = "#2364aa";
   g.lineWidth = 2;

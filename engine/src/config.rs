@@ -14,6 +14,7 @@ use crate::learner::synergy::SynergyParams;
 use crate::maturation::MaturationConfig;
 use crate::memory::IndexKind;
 use crate::region_tree::RegionParams;
+use crate::social::SocialConfig;
 use crate::strategy::{IacParams, StrategyKind};
 
 /// Which body (and lower level) the run explores.
@@ -90,6 +91,9 @@ pub struct Config {
     /// IAC's parameters (other strategies ignore them).
     #[serde(default)]
     pub iac: IacParams,
+    /// Demonstrations: their mimicry and the scripted teacher.
+    #[serde(default)]
+    pub social: SocialConfig,
 }
 
 /// A config value that cannot be run, with the dotted path of its field.
@@ -196,6 +200,7 @@ impl Config {
             memory: MemoryConfig::default(),
             maturation: MaturationConfig::default(),
             iac: IacParams::default(),
+            social: SocialConfig::default(),
         }
     }
 
@@ -282,6 +287,15 @@ impl Config {
                 axes: crate::body::playground::MOTOR_AXES.map(str::to_owned).to_vec(),
                 view: crate::body::playground::VIEW_AXES,
             }),
+        }
+    }
+
+    /// The space of whole commands a demonstration gives: the arm's
+    /// postures, the other bodies' command space.
+    pub fn demonstration_space(&self) -> crate::space::Bounds {
+        match self.command_space() {
+            Some(c) => c.bounds,
+            None => crate::body::PlanarArm::new(&self.arm).joint_space(),
         }
     }
 
@@ -427,6 +441,10 @@ impl Config {
             if !matches!(self.body, BodyKind::Playground | BodyKind::Quadruped) {
                 return Err(err("strategy", "IAC needs a body commanded one whole action at a time (body = \"playground\" or \"quadruped\")"));
             }
+        }
+        self.social.validate().map_err(|e| e.within("social"))?;
+        if self.social.teacher.every > 0 && !matches!(self.body, BodyKind::Arm | BodyKind::EpisodicArm) {
+            return Err(err("social.teacher.every", "the scripted teacher is the arm's inverse kinematics: it needs body = \"arm\" or \"episodic-arm\""));
         }
         let m = &self.maturation;
         m.validate().map_err(|e| e.within("maturation"))?;

@@ -9,6 +9,7 @@ use crate::goal_selection::Mode;
 use crate::learner::Attempt;
 use crate::maturation::{StageChange, StageKind};
 use crate::region_tree::{RegionId, Split};
+use crate::social::Demonstrator;
 
 /// Which space a region tree partitions.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
@@ -42,6 +43,11 @@ pub enum Event {
     /// An action chosen by IAC: the motor command, the sensory outcome, the
     /// error of the prediction made before it, and the leaf it was filed in.
     Action { step: u64, command: Vec<f64>, outcome: Vec<f64>, error: f64, mode: Mode, region: RegionId },
+    /// A demonstration was done and mimicked: the command given, the outcome
+    /// the learner observed, its posture then (for drawing), and the
+    /// outcomes of its perturbed repetitions; `step` is the step after the
+    /// last of them, `steps` the steps they all took.
+    Demonstration { step: u64, steps: u64, by: Demonstrator, command: Vec<f64>, reached: Vec<f64>, posture: Vec<[f64; 2]>, mimicry: Vec<Vec<f64>> },
     /// The Playground's behaviour (Fig. 2) over the windows ending at its
     /// step, every 100 actions.
     Behaviour(Frequencies),
@@ -100,7 +106,8 @@ impl Event {
             | Event::Maturation { step, .. }
             | Event::Stage { step, .. }
             | Event::SeedAdded { step, .. }
-            | Event::Action { step, .. } => *step,
+            | Event::Action { step, .. }
+            | Event::Demonstration { step, .. } => *step,
             Event::Evaluation(e) => e.step,
             Event::Behaviour(f) => f.step,
             Event::DevelopmentalStage(s) => s.step,

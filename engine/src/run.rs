@@ -7,7 +7,7 @@ use rand::SeedableRng;
 use serde::{Deserialize, Serialize};
 
 use crate::Rng;
-use crate::body::{Playground, Quadruped};
+use crate::body::{PlanarArm, Playground, Quadruped};
 use crate::config::{BodyKind, Config, ConfigError};
 use crate::developmental_stages::Development;
 use crate::event::Event;
@@ -17,6 +17,7 @@ use crate::learner::episodic_arm::EpisodicArmLearner;
 use crate::learner::synergy::{EpisodicBody, SynergyLearner};
 use crate::learner::{AnyLearner, Learner};
 use crate::region_tree::RegionParams;
+use crate::social::{Demonstrator, ScriptedTeacher};
 use crate::space::Bounds;
 use crate::strategy::{AnyStrategy, Strategy, Unsupported};
 
@@ -34,10 +35,9 @@ pub enum GoalError {
 /// A demonstration the run cannot take.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
 pub enum DemonstrationError {
-    #[error("{0} takes no demonstrations (IAC does: it chooses whole actions)")]
-    Unsupported(&'static str),
-    /// The command is not a point of the motor space (the goal error's words, for a command).
-    #[error("{}", .0.to_string().replace("goal space", "motor space").replace("goal", "command"))]
+    /// The command is not a point of the body's command space (the goal
+    /// error's words, for a command).
+    #[error("{}", .0.to_string().replace("goal space", "command space").replace("goal", "command"))]
     Command(GoalError),
 }
 
@@ -64,8 +64,10 @@ pub struct Run {
     rng: Rng,
     pending: VecDeque<Event>,
     social: VecDeque<Vec<f64>>,
-    /// Actions given by a person (IAC), done next, ahead of social goals.
+    /// Commands demonstrated by a person, done next, ahead of social goals.
     demonstrations: VecDeque<Vec<f64>>,
+    /// The scripted teacher, when the config has one.
+    teacher: Option<ScriptedTeacher>,
     scratch: Vec<Event>,
     evals: Vec<crate::evaluation::Evaluation>,
     /// The Playground's behaviour curves and stage detector, fed every action.
@@ -110,6 +112,7 @@ impl Run {
         let strategy = AnyStrategy::new(&config, learner.get());
         let rng = Rng::seed_from_u64(config.seed);
         let development = (config.body == BodyKind::Playground).then(|| Development::for_body(&Playground::new(config.playground.clone())));
+        let teacher = (config.social.teacher.every > 0).then(|| ScriptedTeacher::new(config.social.teacher, config.seed));
         Ok(Self {
             config,
             test_goals,
@@ -119,6 +122,7 @@ impl Run {
             pending: VecDeque::new(),
             social: VecDeque::new(),
             demonstrations: VecDeque::new(),
+            teacher,
             scratch: Vec::new(),
             evals: Vec::new(),
             development,
@@ -168,14 +172,12 @@ impl Run {
         Ok(())
     }
 
-    /// Queues a demonstration: a whole motor command, done next (before any
-    /// queued social goal) and learned from as the strategy's own action.
-    /// Only strategies that choose whole actions (IAC) take them.
+    /// Queues a demonstration by a person: a whole command of the body (a
+    /// point of [`Learner::demonstration_space`]: a posture of the arm, a
+    /// synergy, a playground action), done next, before any queued social
+    /// goal, and mimicked (see [`crate::social`]).
     pub fn demonstrate(&mut self, command: Vec<f64>) -> Result<(), DemonstrationError> {
-        if self.strategy().iac().is_none() {
-            return Err(DemonstrationError::Unsupported(self.config.strategy.as_str()));
-        }
-        check_goal(&self.learner().motor_space().bounds, &command).map_err(DemonstrationError::Command)?;
+        check_goal(&self.learner().demonstration_space(), &command).map_err(DemonstrationError::Command)?;
         self.demonstrations.push_back(command);
         Ok(())
     }
@@ -282,9 +284,17 @@ impl Run {
     fn learn(&mut self) {
         self.scratch.clear();
         self.rounds += 1;
+        // The teacher's posture first: it needs the learner unborrowed.
+        let taught = match &mut self.teacher {
+            Some(t) if self.demonstrations.is_empty() && t.due(self.rounds) => t.posture(&PlanarArm::new(&self.config.arm), &self.test_goals),
+            _ => None,
+        };
         let (learner, strategy) = (self.learner.get_mut(), self.strategy.get_mut());
+        let mimicry = &self.config.social.mimicry;
         if let Some(command) = self.demonstrations.pop_front() {
-            strategy.demonstrate(learner, &command, &mut self.rng, &mut self.scratch);
+            strategy.demonstrate(learner, &command, mimicry, Demonstrator::Person, &mut self.rng, &mut self.scratch);
+        } else if let Some(command) = taught {
+            strategy.demonstrate(learner, &command, mimicry, Demonstrator::Teacher, &mut self.rng, &mut self.scratch);
         } else if let Some(goal) = self.social.pop_front() {
             strategy.pursue(learner, &goal, &mut self.rng, &mut self.scratch);
         } else {
@@ -307,6 +317,9 @@ impl Run {
 
     fn flush_evaluations(&mut self) {
         self.learner.get_mut().drain_evaluations(&mut self.evals);
+        if let (Some(t), Some(last)) = (&mut self.teacher, self.evals.last()) {
+            t.observe(last);
+        }
         self.pending.extend(self.evals.drain(..).map(Event::Evaluation));
     }
 
@@ -337,6 +350,7 @@ impl Run {
             rng: &self.rng,
             social: &self.social,
             demonstrations: &self.demonstrations,
+            teacher: &self.teacher,
             development: &self.development,
             rounds: self.rounds,
             finished: self.finished,
@@ -402,6 +416,7 @@ impl Run {
             pending: VecDeque::new(),
             social: saved.social,
             demonstrations: saved.demonstrations,
+            teacher: saved.teacher,
             scratch: Vec::new(),
             evals: Vec::new(),
             development: saved.development,
@@ -468,6 +483,7 @@ struct SavedRef<'a> {
     rng: &'a Rng,
     social: &'a VecDeque<Vec<f64>>,
     demonstrations: &'a VecDeque<Vec<f64>>,
+    teacher: &'a Option<ScriptedTeacher>,
     development: &'a Option<Development>,
     rounds: u64,
     finished: bool,
@@ -484,6 +500,7 @@ struct Saved {
     rng: Rng,
     social: VecDeque<Vec<f64>>,
     demonstrations: VecDeque<Vec<f64>>,
+    teacher: Option<ScriptedTeacher>,
     development: Option<Development>,
     rounds: u64,
     finished: bool,
@@ -804,13 +821,22 @@ mod tests {
             }
             let _ = run.set_modes(ModeProbabilities { p1: 0.2, p2: 0.5, p3: 0.3 });
             let _ = run.set_region_params(RegionParams { g_max: 20, zeta: 10, candidate_cuts: 3, mean_weight: 1.0 });
-            // IAC only (the others refuse it): a person's action, done next.
-            let _ = run.demonstrate(vec![-1.0, 0.0, 0.7, 0.656, -0.643, -1.0]);
+            // A person's demonstration, done next: a point of each body's command space.
+            let command = run
+                .learner()
+                .demonstration_space()
+                .intervals()
+                .iter()
+                .enumerate()
+                .map(|(i, [lo, hi])| lo + (0.3 + 0.05 * i as f64).min(0.9) * (hi - lo))
+                .collect();
+            run.demonstrate(command).unwrap();
         }
     }
 
     /// A demonstration is done at the next round, ahead of a social goal,
-    /// logged as social and filed in IAC's regions; bad ones are refused.
+    /// with its mimicry, logged as social and filed in IAC's regions; bad
+    /// ones are refused.
     #[test]
     fn a_demonstration_is_done_next_and_learned_from() {
         let text = "strategy = \"iac\"\nsteps = 50\nseed = 2\nbody = \"playground\"\n";
@@ -826,14 +852,89 @@ mod tests {
             panic!("{events:?}")
         };
         assert_eq!((command, outcome.as_slice()), (&bite_the_ear, [0.0, 1.0 / 3.0, 1.0, outcome[3]].as_slice()), "the ear is held");
+        // Then five perturbed repetitions, and the demonstration reported after them.
+        let actions = events.iter().filter(|e| matches!(e, Event::Action { mode: Mode::Social, .. })).count();
+        let Some(Event::Demonstration { by: Demonstrator::Person, command, reached, mimicry, step, .. }) = events.last() else { panic!("{events:?}") };
+        assert_eq!((actions, mimicry.len(), *step), (6, 5, 7));
+        assert_eq!((command, reached[2]), (&bite_the_ear, 1.0));
         events.clear();
         run.round(&mut events);
         assert!(events.iter().any(|e| matches!(e, Event::GoalChosen { mode: Mode::Social, .. })), "then the social goal: {events:?}");
         let e = run.demonstrate(vec![0.0; 5]).unwrap_err().to_string();
-        assert_eq!(e, "command has 5 coordinates, the motor space has 6");
-        assert!(run.demonstrate(vec![0.0, 0.0, 0.0, 2.0, 0.0, 0.0]).unwrap_err().to_string().contains("outside the motor space"));
+        assert_eq!(e, "command has 5 coordinates, the command space has 6");
+        assert!(run.demonstrate(vec![0.0, 0.0, 0.0, 2.0, 0.0, 0.0]).unwrap_err().to_string().contains("outside the command space"));
+        // The arm takes postures, within its joint limits.
         let mut arm = Run::new(config("sagg-riac", 100, 1), goals()).unwrap();
-        assert!(arm.demonstrate(vec![0.0; 7]).unwrap_err().to_string().contains("IAC"));
+        assert!(arm.demonstrate(vec![4.0; 7]).unwrap_err().to_string().contains("outside the command space"));
+        assert!(arm.demonstrate(vec![f64::NAN; 7]).unwrap_err().to_string().contains("not a finite number"));
+        arm.demonstrate(vec![0.1; 7]).unwrap();
+    }
+
+    /// The arm moves to a demonstrated posture by micro-actions and observes
+    /// where its hand got: for a posture from the teacher, its point.
+    #[test]
+    fn the_arm_moves_to_a_demonstrated_posture_and_observes_its_hand() {
+        let mut c = config("sagg-riac", 5000, 1);
+        c.social.mimicry.repetitions = 2;
+        let arm = PlanarArm::new(&c.arm);
+        let posture = crate::social::teacher::arm_posture(&arm, [20.0, 25.0]).unwrap();
+        let mut run = Run::new(c, goals()).unwrap();
+        run.demonstrate(posture.clone()).unwrap();
+        let mut events = Vec::new();
+        run.round(&mut events);
+        let Some(Event::Demonstration { reached, mimicry, posture: drawn, step, .. }) = events.iter().find(|e| matches!(e, Event::Demonstration { .. })) else {
+            panic!("{events:?}")
+        };
+        assert!((reached[0] - 20.0).hypot(reached[1] - 25.0) < 1e-6, "{reached:?}");
+        let joints = arm.joints(&posture);
+        assert!(drawn.iter().zip(&joints).all(|(a, b)| (a[0] - b[0]).hypot(a[1] - b[1]) < 1e-9), "the body drawn at the posture");
+        assert_eq!(mimicry.len(), 2);
+        // The move took ⌈max |θ| / 0.01⌉ micro-actions from rest, each stored.
+        let first = (posture.iter().map(|t| t.abs()).fold(0.0, f64::max) / 0.01).ceil() as u64;
+        assert!(*step > first && run.learner().memory_len() as u64 >= first, "{step} steps, {first} for the move");
+    }
+
+    /// A demonstration at a test goal makes the next evaluation there better
+    /// than without it (the episodic arm, one seed, hand-checked numbers).
+    #[test]
+    fn a_demonstration_at_a_point_improves_the_evaluation_there() {
+        let text = "strategy = \"sagg-riac\"\nsteps = 400\nseed = 5\nbody = \"episodic-arm\"\n[arm]\ndofs = 15\n[episodic]\nbootstrap = 100\n[evaluation]\nevery = 400\n";
+        let config: Config = toml::from_str(text).unwrap();
+        let goal = [12.0, -38.0];
+        let error_at_goal = |demonstrate: bool| {
+            let mut run = Run::new(config.clone(), vec![goal.to_vec()]).unwrap();
+            if demonstrate {
+                run.demonstrate(crate::social::teacher::arm_posture(&PlanarArm::new(&config.arm), goal).unwrap()).unwrap();
+            }
+            let last = run.by_ref().filter_map(|e| if let Event::Evaluation(e) = e { Some(e) } else { None }).last().unwrap();
+            assert_eq!(last.step, 400);
+            last.errors[0]
+        };
+        let (without, with) = (error_at_goal(false), error_at_goal(true));
+        eprintln!("error at the goal: {without} without, {with} with the demonstration");
+        assert!(with < 0.5 * without && with < 1.0, "error at the goal: {without} without, {with} with the demonstration");
+    }
+
+    /// A scripted teacher demonstrates every N rounds, the same way for the
+    /// same seed; at "worst" it aims at the test goal reached worst.
+    #[test]
+    fn a_scripted_teacher_demonstrates_every_n_rounds() {
+        let text = "strategy = \"sagg-riac\"\nsteps = 600\nseed = 2\nbody = \"episodic-arm\"\n[arm]\ndofs = 7\n[episodic]\nbootstrap = 100\n[evaluation]\nevery = 50\n[social.teacher]\nevery = 10\nat = \"worst\"\n";
+        let config: Config = toml::from_str(text).unwrap();
+        let mut run = Run::new(config.clone(), goals()).unwrap();
+        let events: Vec<Event> = run.by_ref().collect();
+        let taught: Vec<&Event> = events.iter().filter(|e| matches!(e, Event::Demonstration { by: Demonstrator::Teacher, .. })).collect();
+        assert!(!taught.is_empty() && taught.len() as u64 <= run.rounds() / 10, "{} of {} rounds", taught.len(), run.rounds());
+        assert_eq!(events, Run::new(config, goals()).unwrap().collect::<Vec<_>>());
+        // Each aimed at a test goal (the worst then): its hand gets there.
+        for e in &taught[1..] {
+            let Event::Demonstration { reached, .. } = e else { unreachable!() };
+            assert!(goals().iter().any(|g| (g[0] - reached[0]).hypot(g[1] - reached[1]) < 1e-6), "{reached:?}");
+        }
+        let mut bad = Config::new(StrategyKind::SaggRiac, 100);
+        bad.body = BodyKind::Quadruped;
+        bad.social.teacher.every = 5;
+        assert_eq!(bad.validate().unwrap_err().field, "social.teacher.every");
     }
 
     /// A restored run goes on as the run it was saved from would have, event
@@ -871,6 +972,12 @@ mod tests {
         let legs = vec![vec![5.0, 0.0, 0.0], vec![-3.0, 2.0, 0.5]];
         cases.push(("quadruped".into(), toml::from_str(quadruped).unwrap(), legs));
         // Past a few splits (C1 = 20): the regions, their exemplars and errors are in the snapshots.
+        // A scripted teacher: its random stream and the worst test goal are in the snapshots.
+        let taught = format!("{episodic}[social.teacher]\nevery = 7\nat = \"worst\"\n");
+        cases.push(("episodic arm, taught".into(), toml::from_str(&taught).unwrap(), goals()));
+        let mut taught = config("sagg-riac", 3000, 4);
+        (taught.reaching.timeout, taught.social.teacher.every) = (10, 9);
+        cases.push(("arm, taught".into(), taught, goals()));
         let playground = "strategy = \"iac\"\nsteps = 400\nseed = 3\nbody = \"playground\"\n[iac]\nc1 = 20\n[evaluation]\nevery = 100\n";
         let effects = vec![vec![0.0, 1.0, 0.0, 0.5], vec![0.0, 1.0 / 3.0, 1.0, 0.05]];
         cases.push(("playground".into(), toml::from_str(playground).unwrap(), effects));

@@ -64,7 +64,8 @@ pub enum Action {
     Goals {
         goals: Vec<Vec<f64>>,
     },
-    /// Demonstrations: whole motor commands, done next in this order (IAC).
+    /// Demonstrations: whole commands of the body (the arm's postures),
+    /// done and mimicked next, in this order.
     Demonstrations {
         commands: Vec<Vec<f64>>,
     },
@@ -111,9 +112,8 @@ pub fn check(run: &Run, action: &Action) -> Result<(), String> {
             .iter()
             .enumerate()
             .try_for_each(|(i, g)| babble_engine::run::check_goal(run.learner().goal_space(), g).map_err(|e| format!("goals[{i}]: {e}"))),
-        Action::Demonstrations { .. } if run.strategy().iac().is_none() => Err(format!("{strategy} takes no demonstrations (IAC does)")),
         Action::Demonstrations { commands } => commands.iter().enumerate().try_for_each(|(i, c)| {
-            babble_engine::run::check_goal(&run.learner().motor_space().bounds, c)
+            babble_engine::run::check_goal(&run.learner().demonstration_space(), c)
                 .map_err(|e| format!("commands[{i}]: {}", babble_engine::run::DemonstrationError::Command(e)))
         }),
         _ => Ok(()),

@@ -26,6 +26,10 @@
 //!   (test error at each evaluation, competence of each goal, the largest
 //!   interest among the leaves);
 //! - `interventions`: `TextLog`, one line per intervention;
+//! - `goal_space/demonstrations` (`Points2D`, where each demonstration took
+//!   the hand) and `arm/demonstration` (`LineStrips2D`, the demonstrated
+//!   posture, translucent; `body/demonstration` for other bodies), one row
+//!   per demonstration, labelled with who gave it;
 //! - for McSAGG-RIAC: `curves/psi` (ψ after each attempt),
 //!   `maturation/stages` (`TextLog`, one line per stage) and
 //!   `goal_space/seeds` (the goal-space seeds of eq. 8);
@@ -314,6 +318,21 @@ impl Recorder {
                     for (name, v) in ["nothing", "ear", "toy", "adult"].iter().zip(f.looking) {
                         self.rec.log(format!("behaviour/looking/{name}"), &rerun::Scalars::new([v]))?;
                     }
+                }
+                Event::Demonstration { reached, posture, by, mimicry, .. } => {
+                    let by = serde_json::to_value(by)?;
+                    let label = format!("{} · {} repetitions", by.as_str().unwrap_or_default(), mimicry.len());
+                    if self.goal_dims >= 2 {
+                        let p = [(reached[0] as f32, reached[1] as f32)];
+                        let c = rerun::Color::from_rgb(0, 137, 123);
+                        self.rec.log("goal_space/demonstrations", &rerun::Points2D::new(p).with_colors([c]).with_radii([1.5]).with_labels([label.clone()]))?;
+                    }
+                    let ghost: Vec<[f32; 2]> = posture.iter().map(|&[x, y]| [x as f32, y as f32]).collect();
+                    let entity = if self.pose == "arm/pose" { "arm/demonstration" } else { "body/demonstration" };
+                    self.rec.log(
+                        entity,
+                        &rerun::LineStrips2D::new([ghost]).with_colors([rerun::Color::from_unmultiplied_rgba(0, 137, 123, 110)]).with_labels([label]),
+                    )?;
                 }
                 Event::DevelopmentalStage(s) => {
                     let text = format!("stage {} ({}) from action {}, detected at {}", s.stage, s.pattern.as_str(), s.from, s.step);

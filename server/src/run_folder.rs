@@ -7,6 +7,9 @@
 //! - `evaluation-goals.csv`: each evaluation's every test goal, where its
 //!   reaching ended and the error (a row per evaluation and goal), from which
 //!   `evaluation.csv`'s mean and median can be recomputed;
+//! - `demonstrations.csv`: one row per demonstration (by a person or the
+//!   scripted teacher): the command given, the outcome the learner observed
+//!   and how many perturbed repetitions followed;
 //! - `regions.json`: the region tree, every region with its creation step;
 //! - `summary.json`: final figures;
 //! - `maturation.csv` (McSAGG-RIAC only): ψ and each constraint after every
@@ -29,7 +32,7 @@
 //!   [`crate::session`]).
 //!
 //! Nothing in the data files depends on the clock or the machine: the same
-//! config gives byte-identical `goals.csv`, `evaluation.csv`, `evaluation-goals.csv`, `regions.json`,
+//! config gives byte-identical `goals.csv`, `evaluation.csv`, `evaluation-goals.csv`, `demonstrations.csv`, `regions.json`,
 //! `summary.json` and `maturation.csv`.
 
 use std::fs::File;
@@ -54,6 +57,7 @@ pub mod file {
     pub const GOALS: &str = "goals.csv";
     pub const EVALUATION: &str = "evaluation.csv";
     pub const EVALUATION_GOALS: &str = "evaluation-goals.csv";
+    pub const DEMONSTRATIONS: &str = "demonstrations.csv";
     pub const REGIONS: &str = "regions.json";
     pub const SUMMARY: &str = "summary.json";
     pub const MATURATION: &str = "maturation.csv";
@@ -72,7 +76,7 @@ pub mod file {
 }
 
 /// The files every finished run holds.
-pub const FILES: [&str; 6] = [file::CONFIG, file::GOALS, file::EVALUATION, file::EVALUATION_GOALS, file::REGIONS, file::SUMMARY];
+pub const FILES: [&str; 7] = [file::CONFIG, file::GOALS, file::EVALUATION, file::EVALUATION_GOALS, file::DEMONSTRATIONS, file::REGIONS, file::SUMMARY];
 
 /// The extra files of a run with a maturational clock.
 pub const MATURATION_FILES: [&str; 5] = [file::MATURATION, file::FIG10A_PNG, file::FIG10A_SVG, file::FIG10B_PNG, file::FIG10B_SVG];
@@ -86,11 +90,12 @@ pub const PLAYGROUND_FILES: [&str; 4] = [file::EXPERIMENTATIONS, file::PRIMITIVE
 
 /// Every file a run folder may hold, in the order the module docs describe
 /// them: what can be downloaded, and what `--force` removes.
-pub const ALL: [&str; 19] = [
+pub const ALL: [&str; 20] = [
     file::CONFIG,
     file::GOALS,
     file::EVALUATION,
     file::EVALUATION_GOALS,
+    file::DEMONSTRATIONS,
     file::REGIONS,
     file::SUMMARY,
     file::MATURATION,
@@ -220,6 +225,12 @@ pub struct Summary {
     /// Of those, the share inside the arm's reachable half disc.
     pub goals_reachable_fraction: Option<f64>,
     pub social_goals: u64,
+    /// Demonstrations done (by people and by the scripted teacher), and the
+    /// steps they and their mimicry took.
+    #[serde(default)]
+    pub demonstrations: u64,
+    #[serde(default)]
+    pub demonstration_steps: u64,
     pub attempts: u64,
     pub regions: usize,
     pub leaves: usize,
@@ -285,6 +296,8 @@ pub struct WriterState {
     own_goals: u64,
     own_goals_reachable: u64,
     social_goals: u64,
+    demonstrations: u64,
+    demonstration_steps: u64,
     attempts: u64,
     last_evaluation: Option<EvaluationPoint>,
     psi: f64,
@@ -292,7 +305,7 @@ pub struct WriterState {
     stages: Vec<StageRecord>,
     seeds: Vec<SeedRecord>,
     /// Bytes of each CSV file written so far (its header included), in the
-    /// order goals, evaluation, evaluation goals, maturation, primitives.
+    /// order goals, evaluation, evaluation goals, demonstrations, maturation, primitives.
     lengths: Vec<u64>,
 }
 
@@ -341,6 +354,7 @@ pub struct RunWriter {
     goals: CsvFile,
     evaluation: CsvFile,
     evaluation_goals: CsvFile,
+    demonstrations: CsvFile,
     /// The test goals, for `evaluation-goals.csv`.
     test_goals: Vec<Vec<f64>>,
     /// `maturation.csv`, for strategies with a clock.
@@ -397,6 +411,10 @@ impl RunWriter {
         }
         header.push("error".to_owned());
         w.evaluation_goals.write_record(&header)?;
+        let mut header = vec!["step".to_owned(), "by".to_owned(), "repetitions".to_owned()];
+        header.extend((0..config.demonstration_space().dims()).map(|d| format!("command_{d}")));
+        header.extend((0..dims).map(|d| format!("reached_{d}")));
+        w.demonstrations.write_record(&header)?;
         let ranges = w.range_columns;
         if let Some(csv) = &mut w.maturation {
             let mut header: Vec<String> = ["step", "psi", "period", "tolerance", "radius", "sigma"].map(String::from).to_vec();
@@ -425,7 +443,7 @@ impl RunWriter {
 
     fn open(folder: &RunFolder, config: &Config, test_goals: &[Vec<f64>], state: Option<WriterState>) -> Result<Self> {
         let mcsagg = config.strategy == StrategyKind::McsaggRiac;
-        let mut names = vec![file::GOALS, file::EVALUATION, file::EVALUATION_GOALS];
+        let mut names = vec![file::GOALS, file::EVALUATION, file::EVALUATION_GOALS, file::DEMONSTRATIONS];
         if mcsagg {
             names.push(file::MATURATION);
         }
@@ -450,6 +468,7 @@ impl RunWriter {
         }
         let mut files = files.into_iter();
         let (goals, evaluation, evaluation_goals) = (files.next().expect("goals"), files.next().expect("evaluation"), files.next().expect("evaluation goals"));
+        let demonstrations = files.next().expect("demonstrations");
         let maturation = if mcsagg { files.next() } else { None };
         let primitives = files.next();
         let state = state.unwrap_or_default();
@@ -458,6 +477,7 @@ impl RunWriter {
             goals,
             evaluation,
             evaluation_goals,
+            demonstrations,
             test_goals: test_goals.to_vec(),
             maturation,
             primitives,
@@ -483,6 +503,7 @@ impl RunWriter {
         self.goals.flush()?;
         self.evaluation.flush()?;
         self.evaluation_goals.flush()?;
+        self.demonstrations.flush()?;
         if let Some(m) = &mut self.maturation {
             m.flush()?;
         }
@@ -497,8 +518,16 @@ impl RunWriter {
     pub fn state(&mut self) -> Result<WriterState> {
         self.flush()?;
         let mut lengths = Vec::new();
-        for f in
-            [Some(&self.goals), Some(&self.evaluation), Some(&self.evaluation_goals), self.maturation.as_ref(), self.primitives.as_ref()].into_iter().flatten()
+        for f in [
+            Some(&self.goals),
+            Some(&self.evaluation),
+            Some(&self.evaluation_goals),
+            Some(&self.demonstrations),
+            self.maturation.as_ref(),
+            self.primitives.as_ref(),
+        ]
+        .into_iter()
+        .flatten()
         {
             let file = &f.get_ref().file;
             file.sync_data()?;
@@ -559,6 +588,15 @@ impl RunWriter {
                 self.row.push(f.step.to_string());
                 self.row.extend(f.primitives.iter().chain(&f.looking).chain(&f.patterns).map(f64::to_string));
                 csv.write_record(&self.row)?;
+                self.unflushed += 1;
+            }
+            Event::Demonstration { step, by, command, reached, mimicry, steps, .. } => {
+                s.demonstrations += 1;
+                s.demonstration_steps += steps;
+                self.row.clear();
+                self.row.extend([step.to_string(), serde_json::to_value(by)?.as_str().unwrap_or_default().to_owned(), mimicry.len().to_string()]);
+                self.row.extend(command.iter().chain(reached).map(f64::to_string));
+                self.demonstrations.write_record(&self.row)?;
                 self.unflushed += 1;
             }
             // The stages go into summary.json from the run's detector.
@@ -631,6 +669,8 @@ impl RunWriter {
             goals: s.own_goals,
             goals_reachable_fraction: (self.reach.is_some() && s.own_goals > 0).then(|| s.own_goals_reachable as f64 / s.own_goals as f64),
             social_goals: s.social_goals,
+            demonstrations: s.demonstrations,
+            demonstration_steps: s.demonstration_steps,
             attempts: s.attempts,
             regions: tree.map_or_else(|| run.strategy().iac().map_or(0, |i| i.regions().len()), |t| t.regions().len()),
             leaves: tree.map_or_else(|| run.strategy().iac().map_or(0, |i| i.regions().iter().filter(|r| r.is_leaf()).count()), |t| t.leaves().len()),

@@ -281,8 +281,9 @@ fn bad_input_is_answered_with_4xx_naming_the_field_and_the_run_goes_on() {
     assert!(e.contains("outside"), "{e}");
     s.refused("POST", &format!("{p}/goals"), r#"{"goals": [[30]]}"#, 422, Some("goals[0]"));
     s.refused("POST", &format!("{p}/goals"), r#"{"goals": []}"#, 422, Some("goals"));
-    let e = s.refused("POST", &format!("{p}/demonstrations"), r#"{"commands": [[0, 0, 0, 0, 0, 0, 0]]}"#, 422, Some("commands"));
-    assert!(e.contains("IAC"), "{e}");
+    // A posture outside the joint limits [−π, π].
+    let e = s.refused("POST", &format!("{p}/demonstrations"), r#"{"commands": [[0, 0, 0, 0, 0, 0, 3.5]]}"#, 422, Some("commands[0]"));
+    assert!(e.contains("outside the command space"), "{e}");
     let e = s.refused("PATCH", &format!("{p}/params"), r#"{"p1": 0.5, "p2": 0.4, "p3": 0.3}"#, 422, Some("p1+p2+p3"));
     assert!(e.contains("1.2"), "{e}");
     s.refused("PATCH", &format!("{p}/params"), r#"{"p1": 0.5, "p2": 0.5}"#, 422, Some("p3"));
@@ -644,6 +645,55 @@ fn a_quadruped_experiment_shows_its_gait_and_records_it() {
     let boxes = rows.get("/body/parts").copied().unwrap_or(0);
     assert!(boxes >= frames.len() && boxes % frames.len() == 0, "whole gaits of {} frames: {boxes} rows", frames.len());
     assert!(!rows.contains_key("/arm/pose") && !rows.contains_key("/goal_space/reachable"), "{rows:?}");
+}
+
+/// Demonstrations to the arm: postures given as commands or as points the
+/// teacher solves, refused with the field to blame when bad, recorded in
+/// demonstrations.csv and Rerun, and replayed byte for byte.
+#[test]
+fn an_arm_experiment_is_shown_how_and_replays_it() {
+    let tmp = TempDir::new("server-demonstrations");
+    let s = Server::start(&tmp.join("runs"), &["--no-default"]);
+    let id = s.create("arm7-sagg-riac", 3, json!({"steps": 4000, "evaluation.every": 2000}), None, true);
+    let p = format!("/api/experiments/{id}/demonstrations");
+    let r = s.send("POST", &p, json!({"at": [[30.0, 10.0]]}));
+    assert_eq!((r["accepted"].as_u64(), r["commands"][0].as_array().map(Vec::len)), (Some(1), Some(7)), "{r}");
+    s.send("POST", &p, json!({"commands": [[0.1, 0.2, 0.3, 0.0, -0.2, 0.1, 0.0]]}));
+    // Bad ones change nothing and name the field.
+    let e = s.refused("POST", &p, r#"{"commands": [[0.1, 0.2]]}"#, 422, Some("commands[0]"));
+    assert!(e.contains("command space has 7"), "{e}");
+    s.refused("POST", &p, r#"{"commands": [[0, 0, 0, 9, 0, 0, 0]]}"#, 422, Some("commands[0]"));
+    s.refused("POST", &p, r#"{"commands": [[0, 0, 0, NaN, 0, 0, 0]]}"#, 400, None);
+    s.refused("POST", &p, r#"{"commands": [[0, 0, 0, 1e400, 0, 0, 0]]}"#, 400, None);
+    let e = s.refused("POST", &p, r#"{"at": [[49.0, 40.0]]}"#, 422, Some("at[0]"));
+    assert!(e.contains("no posture"), "{e}");
+    s.refused("POST", &p, r#"{"at": [[30.0]]}"#, 422, Some("at[0]"));
+    s.refused("POST", &p, r#"{"at": [[30, 10]], "commands": [[0, 0, 0, 0, 0, 0, 0]]}"#, 422, Some("commands"));
+    s.refused("POST", &p, r#"{}"#, 422, Some("commands"));
+    s.refused("POST", &p, r#"{"commands": []}"#, 422, Some("commands"));
+    s.refused("POST", "/api/experiments/nobody/demonstrations", r#"{"at": [[30, 10]]}"#, 404, None);
+    let log = s.get(&format!("/api/experiments/{id}/events"));
+    assert_eq!(log.as_array().unwrap().iter().filter(|x| x["action"] == "demonstrations").count(), 2, "{log}");
+    s.send("POST", &format!("/api/experiments/{id}/resume"), json!({}));
+    s.wait_for(&id, "the end", |e| e["status"] == "finished");
+    let dir = s.folder(&id);
+    let (header, rows) = read_csv(&dir.join("demonstrations.csv"));
+    assert_eq!(header[..4], ["step", "by", "repetitions", "command_0"], "{header:?}");
+    assert_eq!(rows.len(), 2, "{rows:?}");
+    let reached: Vec<f64> = ["reached_0", "reached_1"].iter().map(|c| rows[0][header.iter().position(|h| h == c).unwrap()].parse().unwrap()).collect();
+    assert!((reached[0] - 30.0).hypot(reached[1] - 10.0) < 1e-6, "the arm got where the teacher aimed: {reached:?}");
+    assert_eq!((rows[0][1].as_str(), rows[0][2].as_str()), ("person", "5"));
+    let summary = read_json(&dir.join("summary.json"));
+    assert_eq!(summary["demonstrations"].as_u64(), Some(2), "{summary}");
+    assert!(summary["demonstration_steps"].as_u64() > Some(12), "{summary}");
+    let rows = recording_rows(&dir.join("recording.rrd"));
+    assert_eq!((rows.get("/goal_space/demonstrations").copied(), rows.get("/arm/demonstration").copied()), (Some(2), Some(2)), "{rows:?}");
+    ok(&tmp.0, &["replay", dir.to_str().unwrap(), "--out", tmp.join("replay").to_str().unwrap()]);
+    assert_same_run_files(&dir, &tmp.join("replay"), "the replay of a demonstrated run differs");
+    // A body the teacher does not know takes commands only.
+    let q = s.create("quadruped-sagg-riac", 1, json!({"steps": 20}), None, true);
+    let e = s.refused("POST", &format!("/api/experiments/{q}/demonstrations"), r#"{"at": [[1, 2, 0]]}"#, 422, Some("at"));
+    assert!(e.contains("give commands"), "{e}");
 }
 
 // ---------------------------------------------------------------------------
@@ -1112,7 +1162,7 @@ fn a_playground_experiment_is_steered_and_retuned_live() {
     // A demonstration: bite the ear (head turned to it, a crouch within reach).
     s.send("POST", &format!("{p}/demonstrations"), json!({"commands": [[-1.0, 0.0, 0.7, 0.656, -0.643, -1.0]]}));
     let e = s.refused("POST", &format!("{p}/demonstrations"), r#"{"commands": [[0.0, 0.0]]}"#, 422, Some("commands[0]"));
-    assert!(e.contains("motor space has 6"), "{e}");
+    assert!(e.contains("command space has 6"), "{e}");
     s.refused("POST", &format!("{p}/demonstrations"), r#"{"commands": [[0, 0, 0, 3, 0, 0]]}"#, 422, Some("commands[0]"));
     s.refused("POST", &format!("{p}/demonstrations"), r#"{"commands": []}"#, 422, Some("commands"));
     s.send("POST", &format!("{p}/step"), json!({"rounds": 5}));

@@ -120,6 +120,26 @@ try {
     await until("the learner's attempt at it to be drawn", async () => page.evaluate(() => window.babble.social.some((s) => s.reached)));
   });
 
+  await check("demonstrate mode: a click gives the teacher's posture as a demonstration, drawn beside the arm", async () => {
+    const canvas = page.locator("#goal-space");
+    const box = await canvas.boundingBox();
+    const s = (box.width - 20) / 300;
+    assert.ok(await page.locator("#demonstrate-label").isVisible(), "the arm can be taught");
+    await page.locator("#demonstrate").check();
+    await canvas.click({ position: { x: (box.width - 150 * s) / 2 + 30 * s, y: box.height / 2 - 10 * s } });
+    const log = await until("a demonstrations entry in the server's log", async () => {
+      const l = await getJson(`/api/experiments/${exp.id}/events`);
+      return l.find((x) => x.action === "demonstrations") ? l : null;
+    });
+    assert.equal(log.find((x) => x.action === "demonstrations").commands[0].length, 15, "a posture of the 15 joints");
+    await until("the page's log to show it", async () => (await page.locator("#log").textContent()).includes("a posture of 15 joints"));
+    await until("the demonstration's marker", async () => Number(await canvas.getAttribute("data-demos")) > 0);
+    const reached = await page.evaluate(() => window.babble.demos[0].reached);
+    assert.ok(Math.hypot(reached[0] - 30, reached[1] - 10) < 2, `the hand where clicked: ${reached}`);
+    await until("the posture ghosted beside the arm", async () => (await page.locator("#pose").getAttribute("data-ghost")) === "1");
+    await page.locator("#demonstrate").uncheck();
+  });
+
   await check("the newcomer's path: pause, then download the run folder as one zip", async () => {
     await page.locator("#pause").click();
     await until("the server to say paused", async () => (await getJson(`/api/experiments/${exp.id}`)).status === "paused");

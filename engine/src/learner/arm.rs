@@ -121,6 +121,10 @@ impl ReachingParams {
 /// nothing and is not stored.
 const STILL: f64 = 1e-12;
 
+/// The most micro-actions a demonstration's move takes: from one joint
+/// limit to the other (2π) at the default amplitude 0.01 is 629.
+pub const DEMONSTRATION_STEPS: u32 = 1000;
+
 /// Planning steps (a neighbour search and a Jacobian each) that one call of
 /// [`Learner::evaluate_some`] advances each chain of test goals under way
 /// by: a call takes about this many steps of one thread.
@@ -596,6 +600,39 @@ impl Learner for ArmLearner {
     fn motor_context(&self, out: &mut Vec<f64>) {
         out.clear();
         out.extend_from_slice(&self.theta);
+    }
+
+    /// Postures: a demonstration shows where to put the arm.
+    fn demonstration_space(&self) -> Bounds {
+        self.body.joint_space()
+    }
+
+    /// Moves from the current posture to the demonstrated one along the
+    /// straight line in joint space, by micro-actions of at most the
+    /// exploration amplitude per joint, each stored as the learner's own
+    /// are (a demonstration shows the way, not only where it ends). Stops
+    /// at the posture, at a stop (a joint limit, the wall, a maturational
+    /// range), after [`DEMONSTRATION_STEPS`] micro-actions, or when the
+    /// budget is spent; the hand where it got.
+    fn imitate(&mut self, command: &[f64], _rng: &mut Rng) -> Option<Vec<f64>> {
+        let a = self.params.explore_amplitude;
+        for done in 0..DEMONSTRATION_STEPS {
+            let mut far: f64 = 0.0;
+            for ((c, t), g) in self.command.iter_mut().zip(&self.theta).zip(command) {
+                far = far.max((g - t).abs());
+                *c = (g - t).clamp(-a, a);
+            }
+            if far < STILL {
+                break;
+            }
+            if self.micro_action().is_none() {
+                return (done > 0).then(|| self.hand.to_vec());
+            }
+            if self.moved.iter().all(|m| m.abs() <= STILL) {
+                break;
+            }
+        }
+        Some(self.hand.to_vec())
     }
 
     fn babble(&mut self, command: &[f64], predict: bool, _rng: &mut Rng) -> Option<f64> {

@@ -121,6 +121,21 @@ pub trait Learner: Send {
     /// Executes one motor command, learning from it. With `predict`, returns the
     /// error of the prediction the learner's model made beforehand.
     fn babble(&mut self, command: &[f64], predict: bool, rng: &mut Rng) -> Option<f64>;
+    /// The space of whole commands a demonstration gives: a posture of the
+    /// arm, the episodic bodies' motor space.
+    fn demonstration_space(&self) -> Bounds {
+        self.motor_space().bounds.clone()
+    }
+    /// Does a whole command given by a demonstrator (a point of
+    /// [`demonstration_space`](Self::demonstration_space)), learning from
+    /// what it observes as from its own experimentations; the outcome it
+    /// observed, or None once the budget is spent. Episodic bodies do it
+    /// as one experimentation.
+    fn imitate(&mut self, command: &[f64], rng: &mut Rng) -> Option<Vec<f64>> {
+        let before = self.steps();
+        self.babble(command, false, rng);
+        (self.steps() > before).then(|| self.outcome())
+    }
     /// Evaluations completed since the last call, in the order they fell due.
     fn drain_evaluations(&mut self, out: &mut Vec<Evaluation>);
     /// The evaluation under way, for learners that defer theirs (the arm's

@@ -37,6 +37,7 @@ use crate::event::{Event, TreeSpace};
 use crate::goal_selection::Mode;
 use crate::learner::Learner;
 use crate::region_tree::RegionId;
+use crate::social::{Demonstrator, MimicryParams};
 use crate::space::Bounds;
 
 /// IAC's parameters, with the paper's values as defaults.
@@ -317,9 +318,10 @@ impl Strategy for Iac {
         self.act(learner, command, mode, rng, events);
     }
 
-    /// A person's action: predicted, done and filed as IAC's own are, logged as social.
-    fn demonstrate(&mut self, learner: &mut dyn Learner, command: &[f64], rng: &mut Rng, events: &mut Vec<Event>) {
-        self.act(learner, command.to_vec(), Mode::Social, rng, events);
+    /// A demonstrated action and its mimicry: each predicted, done and
+    /// filed as IAC's own are, logged as social.
+    fn demonstrate(&mut self, learner: &mut dyn Learner, command: &[f64], mimicry: &MimicryParams, by: Demonstrator, rng: &mut Rng, events: &mut Vec<Event>) {
+        crate::social::mimic(learner, command, mimicry, by, rng, events, |l, c, rng, events| self.act(l, c.to_vec(), Mode::Social, rng, events));
     }
 
     fn set_iac_params(&mut self, params: IacParams) -> Result<(), Unsupported> {
@@ -333,15 +335,17 @@ impl Strategy for Iac {
 }
 
 impl Iac {
-    /// Does `command`, files the exemplar and its prediction error, reports the action.
-    fn act(&mut self, learner: &mut dyn Learner, command: Vec<f64>, mode: Mode, rng: &mut Rng, events: &mut Vec<Event>) {
-        let Some(error) = learner.babble(&command, true, rng) else { return };
+    /// Does `command`, files the exemplar and its prediction error, reports
+    /// the action; the outcome, or None once the budget is spent.
+    fn act(&mut self, learner: &mut dyn Learner, command: Vec<f64>, mode: Mode, rng: &mut Rng, events: &mut Vec<Event>) -> Option<Vec<f64>> {
+        let error = learner.babble(&command, true, rng)?;
         let outcome = learner.outcome();
         let step = learner.steps();
         let at = events.len();
         let region = self.add(&command, &outcome, error, step, events);
         // The action before the split it caused.
-        events.insert(at, Event::Action { step, command, outcome, error, mode, region });
+        events.insert(at, Event::Action { step, command, outcome: outcome.clone(), error, mode, region });
+        Some(outcome)
     }
 }
 

@@ -28,6 +28,7 @@ use crate::goal_selection::{Mode, ModeProbabilities};
 use crate::learner::{Attempt, Learner};
 use crate::maturation::Maturation;
 use crate::region_tree::{RegionParams, RegionTree};
+use crate::social::{Demonstrator, MimicryParams};
 
 /// The strategies a preset can name.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
@@ -118,9 +119,12 @@ pub trait Strategy: Send {
         Err(Unsupported { strategy: self.kind().as_str(), parameter: "region tree (g_max, zeta)" })
     }
 
-    /// Does `command`, given by a person (a demonstration), and learns from it
-    /// as from its own actions; for strategies that choose whole actions.
-    fn demonstrate(&mut self, _learner: &mut dyn Learner, _command: &[f64], _rng: &mut Rng, _events: &mut Vec<Event>) {}
+    /// Does a demonstrated `command` and mimics it (see [`crate::social`]).
+    /// Goal-babbling strategies leave it to the learner: what it observes
+    /// goes to its memory, not to the region tree.
+    fn demonstrate(&mut self, learner: &mut dyn Learner, command: &[f64], mimicry: &MimicryParams, by: Demonstrator, rng: &mut Rng, events: &mut Vec<Event>) {
+        crate::social::mimic(learner, command, mimicry, by, rng, events, |l, c, rng, _| l.imitate(c, rng));
+    }
 
     /// IAC's regions of the sensorimotor space and their learning progress.
     fn iac(&self) -> Option<&Iac> {

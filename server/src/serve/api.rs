@@ -13,6 +13,7 @@ use babble_engine::config::BodyKind;
 use babble_engine::goal_selection::ModeProbabilities;
 use babble_engine::region_tree::RegionParams;
 use babble_engine::run::{DemonstrationError, check_goal};
+use babble_engine::social::teacher::arm_posture;
 use babble_engine::strategy::{IacParams, StrategyKind};
 use serde::{Deserialize, Serialize};
 use utoipa::ToSchema;
@@ -438,37 +439,72 @@ pub async fn goals(AxState(state): AxState<AppState>, Path(id): Path<String>, Bo
 #[derive(Debug, Deserialize, ToSchema)]
 #[serde(deny_unknown_fields)]
 pub struct DemonstrationsRequest {
-    /// Whole motor commands (points of the motor space), done next in this
-    /// order and learned from as the learner's own actions (IAC only).
-    pub commands: Vec<Vec<f64>>,
+    /// Whole commands of the body: postures of the arm (joint angles), the
+    /// quadruped's synergies, the playground's actions; done and mimicked
+    /// next, in this order.
+    pub commands: Option<Vec<Vec<f64>>>,
+    /// Or points of the goal space, each turned into the posture the arm's
+    /// teacher (its inverse kinematics) reaches it with; arm bodies only.
+    pub at: Option<Vec<Vec<f64>>>,
 }
 
-/// Social guidance by demonstration: actions for the learner to do next.
+#[derive(Serialize, ToSchema)]
+pub struct DemonstrationsAccepted {
+    pub accepted: usize,
+    /// The commands queued (for `at`, the teacher's postures).
+    pub commands: Vec<Vec<f64>>,
+    #[serde(flatten)]
+    pub landed: Landed,
+}
+
+/// Social guidance by demonstration: whole commands for the learner to do
+/// and mimic next, given as commands or as points the arm's teacher solves.
 #[utoipa::path(post, path = "/api/experiments/{id}/demonstrations", params(("id" = String, Path)), request_body = DemonstrationsRequest,
-    responses((status = 200, body = GoalsAccepted), (status = 404, body = ErrorBody), (status = 409, body = ErrorBody), (status = 422, body = ErrorBody)))]
+    responses((status = 200, body = DemonstrationsAccepted), (status = 404, body = ErrorBody), (status = 409, body = ErrorBody), (status = 422, body = ErrorBody)))]
 pub async fn demonstrations(
     AxState(state): AxState<AppState>,
     Path(id): Path<String>,
     Body(req): Body<DemonstrationsRequest>,
-) -> Result<Json<GoalsAccepted>, ApiError> {
+) -> Result<Json<DemonstrationsAccepted>, ApiError> {
     let e = state.get(&id)?;
-    if e.config.strategy != StrategyKind::Iac {
-        return Err(ApiError::invalid("commands", format!("{} takes no demonstrations (IAC does: it chooses whole actions)", e.config.strategy.as_str())));
-    }
-    if req.commands.is_empty() || req.commands.len() > MAX_GOALS {
-        return Err(ApiError::invalid("commands", format!("{} commands; give 1 to {MAX_GOALS}", req.commands.len())));
-    }
-    // IAC's bodies are commanded one whole action at a time: the command space is the body's.
-    let space = match e.config.body {
-        BodyKind::Quadruped => babble_engine::body::QuadrupedConfig::synergy_space(),
-        _ => babble_engine::body::Playground::motor_space(),
+    let c = &e.config;
+    let commands = match (req.commands, req.at) {
+        (Some(commands), None) => {
+            count("commands", commands.len())?;
+            let space = c.demonstration_space();
+            for (i, command) in commands.iter().enumerate() {
+                check_goal(&space, command).map_err(|err| ApiError::invalid(format!("commands[{i}]"), DemonstrationError::Command(err).to_string()))?;
+            }
+            commands
+        }
+        (None, Some(points)) => {
+            count("at", points.len())?;
+            if !matches!(c.body, BodyKind::Arm | BodyKind::EpisodicArm) {
+                return Err(ApiError::invalid("at", "the teacher is the arm's inverse kinematics: for this body give commands"));
+            }
+            let arm = babble_engine::body::PlanarArm::new(&c.arm);
+            let mut postures = Vec::with_capacity(points.len());
+            for (i, p) in points.iter().enumerate() {
+                check_goal(&e.goal_space, p).map_err(|err| ApiError::invalid(format!("at[{i}]"), err.to_string()))?;
+                let posture = arm_posture(&arm, [p[0], p[1]])
+                    .ok_or_else(|| ApiError::invalid(format!("at[{i}]"), format!("no posture of the arm reaches ({}, {})", p[0], p[1])))?;
+                postures.push(posture);
+            }
+            postures
+        }
+        _ => return Err(ApiError::invalid("commands", "give either commands or at")),
     };
-    for (i, c) in req.commands.iter().enumerate() {
-        check_goal(&space, c).map_err(|err| ApiError::invalid(format!("commands[{i}]"), DemonstrationError::Command(err).to_string()))?;
+    let accepted = commands.len();
+    let landed = e.act(Action::Demonstrations { commands: commands.clone() }).await?;
+    Ok(Json(DemonstrationsAccepted { accepted, commands, landed }))
+}
+
+/// `n` demonstrations are between 1 and [`MAX_GOALS`], or `field` is to blame.
+fn count(field: &str, n: usize) -> Result<(), ApiError> {
+    if n == 0 || n > MAX_GOALS {
+        return Err(ApiError::invalid(field, format!("{n} demonstrations; give 1 to {MAX_GOALS}")));
     }
-    let accepted = req.commands.len();
-    let landed = e.act(Action::Demonstrations { commands: req.commands }).await?;
-    Ok(Json(GoalsAccepted { accepted, landed }))
+    Ok(())
 }
 
 /// The intervention log: every pause, resume, step, speed change, retune and

@@ -54,6 +54,7 @@ but GET needs `Authorization: Bearer TOKEN`."
         api::GoalsRequest,
         api::GoalsAccepted,
         api::DemonstrationsRequest,
+        api::DemonstrationsAccepted,
         experiment::Landed,
         live::Progress,
         live::Status,

@@ -88,7 +88,7 @@ pub fn fails(cwd: &Path, args: &[&str]) -> String {
     String::from_utf8(out.stderr).expect("utf-8 stderr")
 }
 
-pub const RUN_FILES: [&str; 6] = ["config.toml", "goals.csv", "evaluation.csv", "evaluation-goals.csv", "regions.json", "summary.json"];
+pub const RUN_FILES: [&str; 7] = ["config.toml", "goals.csv", "evaluation.csv", "evaluation-goals.csv", "demonstrations.csv", "regions.json", "summary.json"];
 
 /// The files of a finished run's folder, whichever driver wrote it: the data
 /// files, the intervention log (empty if nobody steered) and the recording.
