@@ -17,7 +17,7 @@ use crate::learner::episodic_arm::EpisodicArmLearner;
 use crate::learner::synergy::{EpisodicBody, SynergyLearner};
 use crate::learner::{AnyLearner, Learner};
 use crate::region_tree::RegionParams;
-use crate::social::{Demonstrator, ScriptedTeacher};
+use crate::social::{Demonstrator, ScriptedTeacher, TeacherGives};
 use crate::space::Bounds;
 use crate::strategy::{AnyStrategy, Strategy, Unsupported};
 
@@ -284,18 +284,25 @@ impl Run {
     fn learn(&mut self) {
         self.scratch.clear();
         self.rounds += 1;
-        // The teacher's posture first: it needs the learner unborrowed.
-        let taught = match &mut self.teacher {
-            Some(t) if self.demonstrations.is_empty() && t.due(self.rounds) => t.posture(&PlanarArm::new(&self.config.arm), &self.test_goals),
-            _ => None,
-        };
+        // The teacher's lesson first: it needs the learner unborrowed.
+        let (mut taught, mut told) = (None, None);
+        if let Some(t) = &mut self.teacher
+            && self.demonstrations.is_empty()
+            && t.due(self.rounds)
+            && let Some((point, posture)) = t.lesson(&PlanarArm::new(&self.config.arm), &self.test_goals)
+        {
+            match t.gives() {
+                TeacherGives::Demonstration => taught = Some(posture),
+                TeacherGives::Goal => told = Some(point.to_vec()),
+            }
+        }
         let (learner, strategy) = (self.learner.get_mut(), self.strategy.get_mut());
         let mimicry = &self.config.social.mimicry;
         if let Some(command) = self.demonstrations.pop_front() {
             strategy.demonstrate(learner, &command, mimicry, Demonstrator::Person, &mut self.rng, &mut self.scratch);
         } else if let Some(command) = taught {
             strategy.demonstrate(learner, &command, mimicry, Demonstrator::Teacher, &mut self.rng, &mut self.scratch);
-        } else if let Some(goal) = self.social.pop_front() {
+        } else if let Some(goal) = told.or_else(|| self.social.pop_front()) {
             strategy.pursue(learner, &goal, &mut self.rng, &mut self.scratch);
         } else {
             strategy.explore(learner, &mut self.rng, &mut self.scratch);
@@ -925,12 +932,19 @@ mod tests {
         let events: Vec<Event> = run.by_ref().collect();
         let taught: Vec<&Event> = events.iter().filter(|e| matches!(e, Event::Demonstration { by: Demonstrator::Teacher, .. })).collect();
         assert!(!taught.is_empty() && taught.len() as u64 <= run.rounds() / 10, "{} of {} rounds", taught.len(), run.rounds());
-        assert_eq!(events, Run::new(config, goals()).unwrap().collect::<Vec<_>>());
+        assert_eq!(events, Run::new(config.clone(), goals()).unwrap().collect::<Vec<_>>());
         // Each aimed at a test goal (the worst then): its hand gets there.
         for e in &taught[1..] {
             let Event::Demonstration { reached, .. } = e else { unreachable!() };
             assert!(goals().iter().any(|g| (g[0] - reached[0]).hypot(g[1] - reached[1]) < 1e-6), "{reached:?}");
         }
+        // The control condition: the same points as social goals, no demonstration.
+        let mut told = config.clone();
+        told.social.teacher.gives = crate::social::TeacherGives::Goal;
+        let events: Vec<Event> = Run::new(told, goals()).unwrap().collect();
+        let social = events.iter().filter(|e| matches!(e, Event::GoalChosen { mode: Mode::Social, .. })).count();
+        assert!(!events.iter().any(|e| matches!(e, Event::Demonstration { .. })));
+        assert!(social >= taught.len(), "{social} social goals, {} demonstrations", taught.len());
         let mut bad = Config::new(StrategyKind::SaggRiac, 100);
         bad.body = BodyKind::Quadruped;
         bad.social.teacher.every = 5;

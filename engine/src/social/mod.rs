@@ -62,14 +62,27 @@ pub enum TeacherTarget {
     Worst,
 }
 
-/// A scripted teacher: a demonstration every `every` rounds, for the arm
-/// bodies (the teacher is the arm's inverse kinematics).
+/// What a scripted teacher gives.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum TeacherGives {
+    /// A demonstration: the posture that reaches its point.
+    #[default]
+    Demonstration,
+    /// Only the point, as a social goal: the learner must find the way
+    /// itself (the control condition of a demonstration).
+    Goal,
+}
+
+/// A scripted teacher: a demonstration (or a goal) every `every` rounds,
+/// for the arm bodies (the teacher is the arm's inverse kinematics).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct TeacherParams {
     /// Rounds between two demonstrations (0: no scripted teacher).
     pub every: u64,
     pub at: TeacherTarget,
+    pub gives: TeacherGives,
 }
 
 /// `[social]`: demonstrations and the scripted teacher.
@@ -172,21 +185,26 @@ impl ScriptedTeacher {
         self.worst = evaluation.errors.iter().enumerate().max_by(|a, b| a.1.total_cmp(b.1)).map(|(i, _)| i);
     }
 
-    /// The posture demonstrating the next point for `arm`: the worst test
-    /// goal, or (before any evaluation, or when the teacher cannot reach
-    /// it) a point drawn uniformly in the reachable half disc.
-    pub fn posture(&mut self, arm: &crate::body::PlanarArm, test_goals: &[Vec<f64>]) -> Option<Vec<f64>> {
+    pub fn gives(&self) -> TeacherGives {
+        self.params.gives
+    }
+
+    /// The next point to teach for `arm` and the posture that reaches it:
+    /// the worst test goal, or (before any evaluation, or when no posture
+    /// reaches it) a point drawn uniformly in the reachable half disc.
+    pub fn lesson(&mut self, arm: &crate::body::PlanarArm, test_goals: &[Vec<f64>]) -> Option<([f64; 2], Vec<f64>)> {
         use rand::Rng as _;
         if self.params.at == TeacherTarget::Worst
             && let Some(g) = self.worst.and_then(|i| test_goals.get(i))
             && let Some(p) = teacher::arm_posture(arm, [g[0], g[1]])
         {
-            return Some(p);
+            return Some(([g[0], g[1]], p));
         }
         let reach = arm.total_length();
         (0..100).find_map(|_| {
             let (r, a) = (reach * self.rng.random::<f64>().sqrt(), (self.rng.random::<f64>() - 0.5) * std::f64::consts::PI);
-            teacher::arm_posture(arm, [r * a.cos(), r * a.sin()])
+            let point = [r * a.cos(), r * a.sin()];
+            teacher::arm_posture(arm, point).map(|p| (point, p))
         })
     }
 }
