@@ -132,7 +132,8 @@ pub fn perturbed(command: &[f64], space: &crate::space::Bounds, sigma: f64, rng:
 /// A demonstration and its mimicry: `command` done by `each` (which does a
 /// command, learns from it and gives the outcome observed, None once the
 /// budget is spent), then `params.repetitions` perturbed copies of it
-/// within `space`; reports one [`Event::Demonstration`] after them.
+/// within the learner's demonstration space; reports one
+/// [`Event::Demonstration`] after them.
 #[allow(clippy::too_many_arguments)]
 pub fn mimic(
     learner: &mut dyn Learner,

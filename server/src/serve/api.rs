@@ -482,13 +482,17 @@ pub async fn demonstrations(
             if !matches!(c.body, BodyKind::Arm | BodyKind::EpisodicArm) {
                 return Err(ApiError::invalid("at", "the teacher is the arm's inverse kinematics: for this body give commands"));
             }
-            let arm = babble_engine::body::PlanarArm::new(&c.arm);
-            let mut postures = Vec::with_capacity(points.len());
             for (i, p) in points.iter().enumerate() {
                 check_goal(&e.goal_space, p).map_err(|err| ApiError::invalid(format!("at[{i}]"), err.to_string()))?;
-                let posture = arm_posture(&arm, [p[0], p[1]])
-                    .ok_or_else(|| ApiError::invalid(format!("at[{i}]"), format!("no posture of the arm reaches ({}, {})", p[0], p[1])))?;
-                postures.push(posture);
+            }
+            // Milliseconds a point for a long arm: off the async workers.
+            let arm = babble_engine::body::PlanarArm::new(&c.arm);
+            let solved = tokio::task::spawn_blocking(move || points.iter().map(|p| arm_posture(&arm, [p[0], p[1]]).ok_or([p[0], p[1]])).collect::<Vec<_>>())
+                .await
+                .map_err(|err| ApiError::internal(format!("the teacher failed: {err}")))?;
+            let mut postures = Vec::with_capacity(solved.len());
+            for (i, posture) in solved.into_iter().enumerate() {
+                postures.push(posture.map_err(|[x, y]| ApiError::invalid(format!("at[{i}]"), format!("no posture of the arm reaches ({x}, {y})")))?);
             }
             postures
         }
