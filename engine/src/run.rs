@@ -877,6 +877,18 @@ mod tests {
         arm.demonstrate(vec![0.1; 7]).unwrap();
     }
 
+    /// The config's demonstration space (what the server checks requests
+    /// against) is the learner's (what the run checks), for every body.
+    #[test]
+    fn the_config_and_the_learner_agree_on_what_a_demonstration_is() {
+        for body in ["arm", "episodic-arm", "quadruped", "playground"] {
+            let strategy = if body == "playground" { "iac" } else { "sagg-riac" };
+            let c: Config = toml::from_str(&format!("strategy = \"{strategy}\"\nsteps = 10\nbody = \"{body}\"\n")).unwrap();
+            let goals = vec![vec![0.0; c.goal_space().dims()]];
+            assert_eq!(Run::new(c.clone(), goals).unwrap().learner().demonstration_space(), c.demonstration_space(), "{body}");
+        }
+    }
+
     /// The arm moves to a demonstrated posture by micro-actions and observes
     /// where its hand got: for a posture from the teacher, its point.
     #[test]
