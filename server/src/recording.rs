@@ -97,6 +97,18 @@ pub struct Recorder {
     split_seen: bool,
 }
 
+/// Boxes projected on the dimensions `[a, b]`, each labelled by its value.
+fn projected_boxes<'a>(boxes: impl Iterator<Item = (&'a babble_engine::space::Bounds, f64)>, [a, b]: [usize; 2]) -> rerun::Boxes2D {
+    let (mut mins, mut sizes, mut labels) = (Vec::new(), Vec::new(), Vec::new());
+    for (bounds, value) in boxes {
+        let [x, y] = [a, b].map(|d| bounds.intervals()[d]);
+        mins.push((x[0] as f32, y[0] as f32));
+        sizes.push(((x[1] - x[0]) as f32, (y[1] - y[0]) as f32));
+        labels.push(format!("{value:.3}"));
+    }
+    rerun::Boxes2D::from_mins_and_sizes(mins, sizes).with_labels(labels)
+}
+
 /// Colour of a competence in [−1, 0]: red (poor) to green (reached).
 fn competence_colour(c: f64) -> rerun::Color {
     let t = (1.0 + c).clamp(0.0, 1.0) as f32;
@@ -385,30 +397,17 @@ impl Recorder {
         if !std::mem::take(&mut self.split_seen) {
             return Ok(());
         }
-        if let (Some([a, b]), Some(iac)) = (self.sensorimotor, run.strategy().iac()) {
-            let (mut mins, mut sizes, mut labels) = (Vec::new(), Vec::new(), Vec::new());
-            for (id, r) in iac.regions().iter().enumerate().filter(|(_, r)| r.is_leaf()) {
-                let [x, y] = [a, b].map(|d| r.bounds.intervals()[d]);
-                mins.push((x[0] as f32, y[0] as f32));
-                sizes.push(((x[1] - x[0]) as f32, (y[1] - y[0]) as f32));
-                labels.push(format!("{:.3}", iac.progress(id)));
-            }
-            self.rec.log("sensorimotor/regions", &rerun::Boxes2D::from_mins_and_sizes(mins, sizes).with_labels(labels))?;
+        if let (Some(view), Some(iac)) = (self.sensorimotor, run.strategy().iac()) {
+            let boxes = projected_boxes(iac.leaves().map(|(id, r)| (&r.bounds, iac.progress(id))), view);
+            self.rec.log("sensorimotor/regions", &boxes)?;
             return Ok(());
         }
         if !self.tree_in_goal_space || self.goal_dims < 2 {
             return Ok(());
         }
         let Some(tree) = run.strategy().regions() else { return Ok(()) };
-        let (mut mins, mut sizes, mut labels) = (Vec::new(), Vec::new(), Vec::new());
-        for &l in tree.leaves() {
-            let r = tree.region(l);
-            let [x, y] = [0, 1].map(|d| r.bounds.intervals()[d]);
-            mins.push((x[0] as f32, y[0] as f32));
-            sizes.push(((x[1] - x[0]) as f32, (y[1] - y[0]) as f32));
-            labels.push(format!("{:.3}", r.interest()));
-        }
-        self.rec.log("goal_space/regions", &rerun::Boxes2D::from_mins_and_sizes(mins, sizes).with_labels(labels))?;
+        let boxes = projected_boxes(tree.leaves().iter().map(|&l| (&tree.region(l).bounds, tree.region(l).interest())), [0, 1]);
+        self.rec.log("goal_space/regions", &boxes)?;
         Ok(())
     }
 

@@ -673,7 +673,7 @@ impl RunWriter {
             demonstration_steps: s.demonstration_steps,
             attempts: s.attempts,
             regions: tree.map_or_else(|| run.strategy().iac().map_or(0, |i| i.regions().len()), |t| t.regions().len()),
-            leaves: tree.map_or_else(|| run.strategy().iac().map_or(0, |i| i.regions().iter().filter(|r| r.is_leaf()).count()), |t| t.leaves().len()),
+            leaves: tree.map_or_else(|| run.strategy().iac().map_or(0, |i| i.leaves().count()), |t| t.leaves().len()),
             memory_samples: run.learner().memory_len(),
             maturation,
             playground,

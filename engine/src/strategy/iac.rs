@@ -229,6 +229,11 @@ impl Iac {
         &self.regions
     }
 
+    /// The leaves (regions not split), with their ids.
+    pub fn leaves(&self) -> impl Iterator<Item = (RegionId, &Region)> {
+        self.regions.iter().enumerate().filter(|(_, r)| r.is_leaf())
+    }
+
     /// The leaf whose box holds `point` (below a cut goes to the first child).
     pub fn leaf_of(&self, point: &[f64]) -> RegionId {
         let mut id = 0;

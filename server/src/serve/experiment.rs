@@ -607,8 +607,7 @@ impl Worker {
 /// learning progress. Motor-space trees (ACTUATOR-RIAC) are not drawn.
 fn leaves_json(run: &Run) -> String {
     let leaves: Vec<Leaf> = if let Some(iac) = run.strategy().iac() {
-        let regions = iac.regions().iter().enumerate().filter(|(_, r)| r.is_leaf());
-        regions
+        iac.leaves()
             .map(|(id, r)| Leaf { id, bounds: r.bounds.intervals().to_vec(), interest: iac.progress(id), samples: r.len(), created_at: r.created_at })
             .collect()
     } else if let Some(tree) = run.strategy().regions().filter(|_| run.config().strategy.is_goal_babbling()) {
