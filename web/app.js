@@ -143,6 +143,7 @@ function apply(msg) {
   } else if (view.info) {
     Object.assign(view.info, msg.progress);
   }
+  renderIslands();
   for (const e of msg.events) take(e);
   if (msg.leaves) {
     view.leaves = msg.leaves;
@@ -186,6 +187,7 @@ function take(e) {
       break;
     case "status":
       if (view.info) Object.assign(view.info, strip(e));
+      renderIslands();
       renderFiles();
       break;
     case "maturation":
@@ -337,7 +339,8 @@ function renderLog() {
     const li = document.createElement("li");
     const { round, step, action, ...rest } = x;
     const detail = action === "modes" ? `p1 ${fmt2(rest.modes.p1)}, p2 ${fmt2(rest.modes.p2)}, p3 ${fmt2(rest.modes.p3)}`
-      : action === "goals" ? rest.goals.map((g) => `(${g.map((v) => v.toFixed(1)).join(", ")})`).join(" ")
+      : action === "goals" ? rest.goals.map((g) => `(${g.map((v) => v.toFixed(1)).join(", ")})`).join(" ") + (rest.island ? " opening an island" : "")
+      : action === "remove-island" ? `island ${rest.island}`
       : action === "regions" ? treeText(rest.params)
       : action === "iac" ? iacText(rest.params)
       : action === "demonstrations" ? rest.commands.map((c) => c.length > 6 ? `(a posture of ${c.length} joints)` : `(${c.map((v) => v.toFixed(2)).join(", ")})`).join(" ")
@@ -411,6 +414,8 @@ function setupProjection() {
   $("space-hint-goals").hidden = sensorimotor();
   $("demonstrate-label").hidden = !teachable();
   if (!teachable()) $("demonstrate").checked = false;
+  $("island-label").hidden = !islandable();
+  if (!islandable()) $("island").checked = false;
   $("space-hint-actions").hidden = !sensorimotor();
   $("projection-label").hidden = n <= 2;
   if (n > 2) {
@@ -539,8 +544,59 @@ function drawSpace() {
     g.strokeRect(x - 4, y - 4, 8, 8);
     g.lineWidth = 1;
   }
+  // Islands: a dashed teal circle of their current radius, numbered.
+  const islands = view.info.islands ?? [];
+  for (const i of islands) {
+    if (i.center.length <= Math.max(a, b)) continue;
+    const x = f.px(i.center[a]), y = f.py(i.center[b]);
+    g.strokeStyle = "#00897b"; g.setLineDash([5, 4]); g.lineWidth = 1.5;
+    g.beginPath(); g.ellipse(x, y, i.radius * f.sx, i.radius * f.sy, 0, 0, 2 * Math.PI); g.stroke();
+    g.setLineDash([]); g.lineWidth = 1;
+    g.fillStyle = "#00695c"; g.font = "11px sans-serif";
+    g.fillText(`island ${i.id}`, x + 4, y - 4);
+  }
   canvas.dataset.social = view.social.length;
   canvas.dataset.demos = view.demos.length;
+  canvas.dataset.islands = islands.length;
+}
+
+// Islands of exploration (SAGG-RIAC, SAGG-Random; McSAGG-RIAC's are its seeds).
+const islandable = () => ["sagg-riac", "sagg-random", "mcsagg-riac"].includes(view.info?.strategy);
+
+// The open islands, from the status: the list is rebuilt only when which
+// islands are open changes (a click on a button must not meet a new one),
+// their growing radius and fading bonus are updated in place.
+function renderIslands() {
+  const open = view.info?.islands ?? [];
+  $("islands-panel").hidden = !view.info?.islands;
+  const list = $("islands");
+  const ids = open.map((i) => i.id).join(",");
+  if (list.dataset.ids !== ids) {
+    list.dataset.ids = ids;
+    list.replaceChildren(...open.map((i) => {
+      const li = document.createElement("li");
+      li.dataset.island = i.id;
+      const text = document.createElement("span");
+      const remove = document.createElement("button");
+      remove.textContent = "remove";
+      remove.title = `close island ${i.id}: its goals stop at the next round`;
+      remove.onclick = async () => {
+        try {
+          const res = await api("DELETE", `/experiments/${view.id}/islands/${i.id}`);
+          say(`island ${i.id} removed at round ${res.round}`, true);
+        } catch (e) {
+          say(e.message);
+        }
+      };
+      li.append(text, " ", remove);
+      return li;
+    }));
+    if (!open.length) list.replaceChildren(Object.assign(document.createElement("li"), { textContent: "none open: tick island and click the goal space" }));
+  }
+  for (const i of open) {
+    const span = list.querySelector(`li[data-island="${i.id}"] span`);
+    if (span) span.textContent = `island ${i.id} at (${i.center.map((v) => v.toFixed(1)).join(", ")}) · r ${i.radius.toFixed(1)} · ${i.goals} goals · share ${i.share.toFixed(3)} · progress ${i.progress.toFixed(3)} · since step ${i.opened_at.toLocaleString()}`;
+  }
 }
 
 // Demonstrate mode (the arm bodies): a click asks the arm's teacher for a
@@ -567,8 +623,9 @@ $("goal-space").addEventListener("click", async (ev) => {
     return;
   }
   try {
-    const res = await api("POST", `/experiments/${view.id}/goals`, { goals: [goal] });
-    say(`goal (${goal.map((v) => v.toFixed(1)).join(", ")}) given at round ${res.round}`, true);
+    const island = $("island").checked && islandable();
+    const res = await api("POST", `/experiments/${view.id}/goals`, island ? { goals: [goal], island } : { goals: [goal] });
+    say(`goal (${goal.map((v) => v.toFixed(1)).join(", ")}) given${island ? ", opening an island," : ""} at round ${res.round}`, true);
   } catch (e) {
     say(e.message);
   }

@@ -60,7 +60,7 @@ fn sagg_riac(steps: u64, seed: u64) -> (f64, f64) {
         Vec::new(),
         &EvaluationConfig { every: 0, ..EvaluationConfig::default() },
     );
-    let mut strategy = SaggRiac::new(c.quadruped.goal_space.clone(), c.modes, c.regions);
+    let mut strategy = SaggRiac::new(c.quadruped.goal_space.clone(), c.modes, c.regions, c.social.island);
     let mut rng = Rng::seed_from_u64(seed);
     let mut events = Vec::new();
     let start = Instant::now();

@@ -443,6 +443,9 @@ impl Config {
             }
         }
         self.social.validate().map_err(|e| e.within("social"))?;
+        if self.social.teacher.every > 0 && self.social.teacher.gives == crate::social::TeacherGives::Island && !self.strategy.is_goal_babbling() {
+            return Err(err("social.teacher.gives", "\"island\" needs a goal-babbling strategy (sagg-riac, sagg-random or mcsagg-riac)"));
+        }
         if self.social.teacher.every > 0 && !matches!(self.body, BodyKind::Arm | BodyKind::EpisodicArm) {
             return Err(err("social.teacher.every", "the scripted teacher is the arm's inverse kinematics: it needs body = \"arm\" or \"episodic-arm\""));
         }

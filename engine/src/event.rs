@@ -82,6 +82,13 @@ pub enum Event {
     Stage { step: u64, from: u64, index: u32, kind: StageKind, psi: f64 },
     /// A goal-space seed was planted: a new sphere of goals grows from `point`.
     SeedAdded { step: u64, point: Vec<f64>, radius: f64, social: bool },
+    /// A social goal opened an island of exploration around `center`
+    /// ([`crate::social::island`]): `share` is the share of the goals its
+    /// raised interest (SAGG-RIAC) or its turn (SAGG-Random) gives it now,
+    /// halved every half life.
+    IslandOpened { step: u64, island: u32, center: Vec<f64>, radius: f64, share: f64 },
+    /// A person closed island `island`.
+    IslandRemoved { step: u64, island: u32 },
 }
 
 impl Event {
@@ -91,6 +98,10 @@ impl Event {
 
     pub fn split(space: TreeSpace, parent: RegionId, s: Split) -> Self {
         Event::RegionSplit { step: s.step, space, parent, dim: s.dim, cut: s.cut, children: s.children }
+    }
+
+    pub fn island_opened(i: &crate::social::island::Island) -> Self {
+        Event::IslandOpened { step: i.opened_at, island: i.id, center: i.center.clone(), radius: i.radius, share: i.share }
     }
 
     pub fn stage(step: u64, s: StageChange) -> Self {
@@ -106,6 +117,8 @@ impl Event {
             | Event::Maturation { step, .. }
             | Event::Stage { step, .. }
             | Event::SeedAdded { step, .. }
+            | Event::IslandOpened { step, .. }
+            | Event::IslandRemoved { step, .. }
             | Event::Action { step, .. }
             | Event::Demonstration { step, .. } => *step,
             Event::Evaluation(e) => e.step,

@@ -21,6 +21,9 @@ pub enum Mode {
     LowestCompetence,
     /// Given by a person (social guidance, §4).
     Social,
+    /// Mode 1 drew an island a person opened (see [`crate::social::island`]),
+    /// or SAGG-Random gave it its share.
+    Island,
     /// Not a goal-space choice (motor babbling of the ACTUATOR strategies).
     Motor,
 }
@@ -33,6 +36,7 @@ impl Mode {
             Mode::Random => "random",
             Mode::LowestCompetence => "lowest-competence",
             Mode::Social => "social",
+            Mode::Island => "island",
             Mode::Motor => "motor",
         }
     }
@@ -123,6 +127,10 @@ pub fn draw_index(weights: &[f64], u: f64) -> usize {
 pub struct GoalChoice {
     pub mode: Mode,
     pub region: RegionId,
+    /// Mode 1 drew the island of this index among those given to
+    /// [`GoalSelector::choose_among`]: the caller draws the goal in it (and
+    /// `region` is 0 until it does).
+    pub island: Option<usize>,
 }
 
 /// The goal generator of SAGG-RIAC; holds only scratch buffers besides the modes,
@@ -150,25 +158,39 @@ impl GoalSelector {
     /// the goal is drawn uniformly in leaf ∩ domain. With [`WholeSpace`] this is
     /// SAGG-RIAC's choice, random draws included.
     pub fn choose_within(&mut self, tree: &RegionTree, domain: &impl GoalDomain, rng: &mut Rng, goal: &mut Vec<f64>) -> GoalChoice {
+        self.choose_among(tree, domain, &[], rng, goal)
+    }
+
+    /// [`Self::choose_within`] with islands of interests `islands` competing
+    /// with the leaves in mode 1 (eq. 3 over both). When it draws an island
+    /// the goal is left to the caller ([`GoalChoice::island`]). With no
+    /// islands it draws exactly what [`Self::choose_within`] does.
+    pub fn choose_among(&mut self, tree: &RegionTree, domain: &impl GoalDomain, islands: &[f64], rng: &mut Rng, goal: &mut Vec<f64>) -> GoalChoice {
         self.candidates.clear();
         self.candidates.extend(tree.leaves().iter().copied().filter(|&l| domain.meets(&tree.region(l).bounds)));
         let leaves = &self.candidates;
-        let mode = if tree.leaves().len() < 2 || leaves.is_empty() { Mode::Uniform } else { self.modes.pick(rng.random()) };
+        let regions = tree.leaves().len() + islands.len();
+        let mode = if regions < 2 || leaves.len() + islands.len() == 0 { Mode::Uniform } else { self.modes.pick(rng.random()) };
         let region = match mode {
             Mode::Interest => {
                 self.interests.clear();
                 self.interests.extend(leaves.iter().map(|&l| tree.region(l).interest()));
+                self.interests.extend_from_slice(islands);
                 region_probabilities(&self.interests, &mut self.probabilities);
-                leaves[draw_index(&self.probabilities, rng.random())]
+                let k = draw_index(&self.probabilities, rng.random());
+                if k >= leaves.len() {
+                    return GoalChoice { mode: Mode::Island, region: 0, island: Some(k - leaves.len()) };
+                }
+                leaves[k]
             }
-            Mode::LowestCompetence => lowest_mean_of(tree, leaves),
+            Mode::LowestCompetence if !leaves.is_empty() => lowest_mean_of(tree, leaves),
             _ => {
                 domain.sample_in(tree.space(), rng, goal);
-                return GoalChoice { mode, region: tree.leaf_of(goal) };
+                return GoalChoice { mode, region: tree.leaf_of(goal), island: None };
             }
         };
         domain.sample_in(&tree.region(region).bounds, rng, goal);
-        GoalChoice { mode, region }
+        GoalChoice { mode, region, island: None }
     }
 }
 

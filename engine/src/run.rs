@@ -19,7 +19,7 @@ use crate::learner::{AnyLearner, Learner};
 use crate::region_tree::RegionParams;
 use crate::social::{Demonstrator, ScriptedTeacher, TeacherGives};
 use crate::space::Bounds;
-use crate::strategy::{AnyStrategy, Strategy, Unsupported};
+use crate::strategy::{AnyStrategy, Strategy, StrategyKind, Unsupported};
 
 /// A goal from outside the learner that cannot be attempted.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
@@ -63,7 +63,9 @@ pub struct Run {
     strategy: AnyStrategy,
     rng: Rng,
     pending: VecDeque<Event>,
-    social: VecDeque<Vec<f64>>,
+    social: VecDeque<SocialGoal>,
+    /// Islands a person closed, closed at the next round.
+    closing: VecDeque<u32>,
     /// Commands demonstrated by a person, done next, ahead of social goals.
     demonstrations: VecDeque<Vec<f64>>,
     /// The scripted teacher, when the config has one.
@@ -121,6 +123,7 @@ impl Run {
             rng,
             pending: VecDeque::new(),
             social: VecDeque::new(),
+            closing: VecDeque::new(),
             demonstrations: VecDeque::new(),
             teacher,
             scratch: Vec::new(),
@@ -168,8 +171,46 @@ impl Run {
     /// strategy's own goals (§4, §7 of SPEC).
     pub fn inject_goal(&mut self, goal: Vec<f64>) -> Result<(), GoalError> {
         check_goal(self.learner().goal_space(), &goal)?;
-        self.social.push_back(goal);
+        self.social.push_back(SocialGoal { goal, island: false });
         Ok(())
+    }
+
+    /// Queues a social goal that also opens an island of exploration around
+    /// itself when it is pursued (see [`crate::social::island`]). Under
+    /// McSAGG-RIAC every social goal plants a seed, its island, so this is
+    /// [`Self::inject_goal`] there.
+    pub fn inject_island(&mut self, goal: Vec<f64>) -> Result<(), IslandError> {
+        self.check_island(&goal)?;
+        let island = self.config.strategy != StrategyKind::McsaggRiac;
+        self.social.push_back(SocialGoal { goal, island });
+        Ok(())
+    }
+
+    /// Closes island `id` at the next round (its goals stop there), with an
+    /// [`Event::IslandRemoved`].
+    pub fn remove_island(&mut self, id: u32) -> Result<(), IslandError> {
+        self.check_remove_island(id)?;
+        self.closing.push_back(id);
+        Ok(())
+    }
+
+    /// Whether [`Self::remove_island`] would take `id` now.
+    pub fn check_remove_island(&self, id: u32) -> Result<(), IslandError> {
+        let strategy = self.strategy.get();
+        let islands = strategy.islands().ok_or(IslandError::Unsupported(strategy.kind().as_str()))?;
+        if islands.get(id).is_none() || self.closing.contains(&id) {
+            return Err(IslandError::Unknown(id));
+        }
+        Ok(())
+    }
+
+    /// Whether [`Self::inject_island`] would take `goal` now.
+    pub fn check_island(&self, goal: &[f64]) -> Result<(), IslandError> {
+        let strategy = self.strategy.get();
+        if strategy.kind() != StrategyKind::McsaggRiac && strategy.islands().is_none() {
+            return Err(IslandError::Unsupported(strategy.kind().as_str()));
+        }
+        check_goal(self.learner().goal_space(), goal).map_err(IslandError::Goal)
     }
 
     /// Queues a demonstration by a person: a whole command of the body (a
@@ -284,6 +325,11 @@ impl Run {
     fn learn(&mut self) {
         self.scratch.clear();
         self.rounds += 1;
+        while let Some(id) = self.closing.pop_front() {
+            if self.strategy.get_mut().remove_island(id) == Ok(true) {
+                self.scratch.push(Event::IslandRemoved { step: self.learner().steps(), island: id });
+            }
+        }
         // The teacher's lesson first: it needs the learner unborrowed.
         let (mut taught, mut told) = (None, None);
         if let Some(t) = &mut self.teacher
@@ -293,7 +339,9 @@ impl Run {
         {
             match t.gives() {
                 TeacherGives::Demonstration => taught = Some(posture),
-                TeacherGives::Goal => told = Some(point.to_vec()),
+                TeacherGives::Goal => told = Some(SocialGoal { goal: point.to_vec(), island: false }),
+                // The config checked that the strategy opens islands.
+                TeacherGives::Island => told = Some(SocialGoal { goal: point.to_vec(), island: self.config.strategy != StrategyKind::McsaggRiac }),
             }
         }
         let (learner, strategy) = (self.learner.get_mut(), self.strategy.get_mut());
@@ -302,7 +350,11 @@ impl Run {
             strategy.demonstrate(learner, &command, mimicry, Demonstrator::Person, &mut self.rng, &mut self.scratch);
         } else if let Some(command) = taught {
             strategy.demonstrate(learner, &command, mimicry, Demonstrator::Teacher, &mut self.rng, &mut self.scratch);
-        } else if let Some(goal) = told.or_else(|| self.social.pop_front()) {
+        } else if let Some(SocialGoal { goal, island }) = told.or_else(|| self.social.pop_front()) {
+            if island {
+                // Checked when queued: the strategy opens islands.
+                let _ = strategy.open_island(&goal, learner.steps(), &mut self.scratch);
+            }
             strategy.pursue(learner, &goal, &mut self.rng, &mut self.scratch);
         } else {
             strategy.explore(learner, &mut self.rng, &mut self.scratch);
@@ -356,6 +408,7 @@ impl Run {
             strategy: &self.strategy,
             rng: &self.rng,
             social: &self.social,
+            closing: &self.closing,
             demonstrations: &self.demonstrations,
             teacher: &self.teacher,
             development: &self.development,
@@ -422,6 +475,7 @@ impl Run {
             rng: saved.rng,
             pending: VecDeque::new(),
             social: saved.social,
+            closing: saved.closing,
             demonstrations: saved.demonstrations,
             teacher: saved.teacher,
             scratch: Vec::new(),
@@ -462,7 +516,25 @@ pub enum Work {
 /// What [`Run::snapshot`] bytes begin with, before the format's version.
 const SNAPSHOT_MAGIC: &[u8] = b"BABBLESNAP";
 /// Changes with anything that changes the bytes of a snapshot.
-const SNAPSHOT_VERSION: u32 = 10;
+const SNAPSHOT_VERSION: u32 = 11;
+
+/// A queued social goal, and whether it opens an island.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+struct SocialGoal {
+    goal: Vec<f64>,
+    island: bool,
+}
+
+/// Why an island cannot be opened or closed.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum IslandError {
+    #[error("{0} opens no islands: islands are for the goal-babbling strategies sagg-riac, sagg-random and mcsagg-riac (whose islands are its seeds)")]
+    Unsupported(&'static str),
+    #[error("no open island has id {0}")]
+    Unknown(u32),
+    #[error(transparent)]
+    Goal(GoalError),
+}
 
 /// Why bytes are not a run [`Run::restore`] can give back.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
@@ -488,7 +560,8 @@ struct SavedRef<'a> {
     learner: &'a AnyLearner,
     strategy: &'a AnyStrategy,
     rng: &'a Rng,
-    social: &'a VecDeque<Vec<f64>>,
+    social: &'a VecDeque<SocialGoal>,
+    closing: &'a VecDeque<u32>,
     demonstrations: &'a VecDeque<Vec<f64>>,
     teacher: &'a Option<ScriptedTeacher>,
     development: &'a Option<Development>,
@@ -505,7 +578,8 @@ struct Saved {
     learner: AnyLearner,
     strategy: AnyStrategy,
     rng: Rng,
-    social: VecDeque<Vec<f64>>,
+    social: VecDeque<SocialGoal>,
+    closing: VecDeque<u32>,
     demonstrations: VecDeque<Vec<f64>>,
     teacher: Option<ScriptedTeacher>,
     development: Option<Development>,
@@ -838,7 +912,88 @@ mod tests {
                 .map(|(i, [lo, hi])| lo + (0.3 + 0.05 * i as f64).min(0.9) * (hi - lo))
                 .collect();
             run.demonstrate(command).unwrap();
+            // An island, for the strategies that open them, closed later.
+            let centre: Vec<f64> = run.learner().goal_space().intervals().iter().map(|[lo, hi]| lo + 0.4 * (hi - lo)).collect();
+            let _ = run.inject_island(centre);
         }
+        if round == 45
+            && let Some(id) = run.strategy().islands().and_then(|i| i.list().first()).map(|i| i.id)
+        {
+            run.remove_island(id).unwrap();
+        }
+    }
+
+    /// A social goal that opens an island: the goals near it rise well above
+    /// what the same run draws there without it, and the island's goals stop
+    /// once a person removes it; the events and the refusals are as documented. SAGG-RIAC
+    /// and SAGG-Random, on the episodic arm.
+    #[test]
+    fn an_island_draws_goals_around_its_point_until_it_is_removed() {
+        let near = [25.0, -40.0];
+        for strategy in ["sagg-riac", "sagg-random"] {
+            let text = format!(
+                "strategy = \"{strategy}\"\nsteps = 3000\nseed = 5\nbody = \"episodic-arm\"\n[arm]\ndofs = 7\n[episodic]\nbootstrap = 100\n[evaluation]\nevery = 1000\n"
+            );
+            let config: Config = toml::from_str(&text).unwrap();
+            let goals_near = |island: bool| {
+                let mut run = Run::new(config.clone(), goals()).unwrap();
+                let mut events = Vec::new();
+                while run.rounds() < 1200 {
+                    run.round(&mut events);
+                }
+                if island {
+                    run.inject_island(near.to_vec()).unwrap();
+                }
+                let from = events.len();
+                for _ in 0..400 {
+                    run.round(&mut events);
+                }
+                let opened: Vec<Event> = events[from..].iter().filter(|e| matches!(e, Event::IslandOpened { .. })).cloned().collect();
+                let count = |evs: &[Event]| {
+                    evs.iter()
+                        .filter(|e| matches!(e, Event::GoalChosen { goal, mode, .. } if *mode != Mode::Social && crate::space::distance(goal, &near) <= 15.0))
+                        .count()
+                };
+                let during = count(&events[from..]);
+                if !island {
+                    assert!(opened.is_empty() && run.strategy().islands().unwrap().is_empty());
+                    return during;
+                }
+                let [Event::IslandOpened { island: id, center, radius, share, .. }] = &opened[..] else { panic!("{strategy}: {opened:?}") };
+                assert_eq!((center.as_slice(), *radius), (near.as_slice(), 15.0), "{strategy}");
+                assert_eq!(*share, 0.33, "{strategy}");
+                let id = *id;
+                run.remove_island(id).unwrap();
+                assert_eq!(run.remove_island(id), Err(IslandError::Unknown(id)), "already closing");
+                let from = events.len();
+                for _ in 0..200 {
+                    run.round(&mut events);
+                }
+                assert!(matches!(events[from], Event::IslandRemoved { island, .. } if island == id), "{strategy}: {:?}", events[from]);
+                assert!(!events[from..].iter().any(|e| matches!(e, Event::GoalChosen { mode: Mode::Island, .. })), "{strategy}");
+                assert!(run.strategy().islands().unwrap().is_empty());
+                during
+            };
+            let without = goals_near(false);
+            let with = goals_near(true);
+            // SAGG-Random draws 0.33 of its goals there at first, SAGG-RIAC a
+            // third of its mode-1 goals (p1 = 0.7), both halving every 200
+            // goals: over 400 goals 0.54 of that, 71 and 50 goals.
+            assert!(with >= without + 40 && with >= 3 * without, "{strategy}: {with} goals near the island against {without} without it");
+            // After the removal no goal is the island's (asserted above), though
+            // SAGG-RIAC's tree may keep some interest there from what was
+            // learned in it: seed 5 drew 9 / 64 / 16 goals there without the
+            // island, with it, and in the 200 after; SAGG-Random 3 / 55 / 3.
+        }
+        let mut actuator = Run::new(config("actuator-random", 100, 1), goals()).unwrap();
+        assert_eq!(actuator.inject_island(vec![30.0, 0.0]), Err(IslandError::Unsupported("actuator-random")));
+        assert_eq!(actuator.remove_island(0), Err(IslandError::Unsupported("actuator-random")));
+        let mut sagg = Run::new(config("sagg-riac", 100, 1), goals()).unwrap();
+        assert!(matches!(sagg.inject_island(vec![f64::NAN, 0.0]), Err(IslandError::Goal(GoalError::NotFinite { .. }))));
+        assert_eq!(sagg.remove_island(3), Err(IslandError::Unknown(3)));
+        let mut bad = config("actuator-random", 100, 1);
+        (bad.social.teacher.every, bad.social.teacher.gives) = (5, crate::social::TeacherGives::Island);
+        assert_eq!(bad.validate().unwrap_err().field, "social.teacher.gives");
     }
 
     /// A demonstration is done at the next round, ahead of a social goal,

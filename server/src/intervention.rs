@@ -60,9 +60,16 @@ pub enum Action {
     Iac {
         params: IacParams,
     },
-    /// Social-guidance goals, attempted next in this order.
+    /// Social-guidance goals, attempted next in this order; with `island`
+    /// each opens an island of exploration around itself.
     Goals {
         goals: Vec<Vec<f64>>,
+        #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+        island: bool,
+    },
+    /// Close an island of exploration.
+    RemoveIsland {
+        island: u32,
     },
     /// Demonstrations: whole commands of the body (the arm's postures),
     /// done and mimicked next, in this order.
@@ -75,7 +82,16 @@ impl Action {
     /// Whether the action changes what the run computes. Pause, resume, step
     /// and speed only change *when* it computes, so a replay skips them.
     pub fn shapes_the_run(&self) -> bool {
-        matches!(self, Action::Stop | Action::Modes { .. } | Action::Regions { .. } | Action::Iac { .. } | Action::Goals { .. } | Action::Demonstrations { .. })
+        matches!(
+            self,
+            Action::Stop
+                | Action::Modes { .. }
+                | Action::Regions { .. }
+                | Action::Iac { .. }
+                | Action::Goals { .. }
+                | Action::RemoveIsland { .. }
+                | Action::Demonstrations { .. }
+        )
     }
 
     pub fn name(&self) -> &'static str {
@@ -89,6 +105,7 @@ impl Action {
             Action::Regions { .. } => "regions",
             Action::Iac { .. } => "iac",
             Action::Goals { .. } => "goals",
+            Action::RemoveIsland { .. } => "remove-island",
             Action::Demonstrations { .. } => "demonstrations",
         }
     }
@@ -108,10 +125,12 @@ pub fn check(run: &Run, action: &Action) -> Result<(), String> {
         Action::Regions { .. } if run.strategy().regions().is_none() => Err(format!("{strategy} has no region tree")),
         Action::Iac { .. } if run.strategy().iac().is_none() => Err(format!("{strategy} has no IAC parameters")),
         Action::Iac { params } => params.validate().map_err(|e| e.to_string()),
-        Action::Goals { goals } => goals
+        Action::Goals { goals, island: false } => goals
             .iter()
             .enumerate()
             .try_for_each(|(i, g)| babble_engine::run::check_goal(run.learner().goal_space(), g).map_err(|e| format!("goals[{i}]: {e}"))),
+        Action::Goals { goals, island: true } => goals.iter().enumerate().try_for_each(|(i, g)| run.check_island(g).map_err(|e| format!("goals[{i}]: {e}"))),
+        Action::RemoveIsland { island } => run.check_remove_island(*island).map_err(|e| e.to_string()),
         Action::Demonstrations { commands } => commands.iter().enumerate().try_for_each(|(i, c)| {
             babble_engine::run::check_goal(&run.learner().demonstration_space(), c)
                 .map_err(|e| format!("commands[{i}]: {}", babble_engine::run::DemonstrationError::Command(e)))
@@ -127,11 +146,17 @@ pub fn apply(run: &mut Run, action: &Action) -> Result<()> {
         Action::Modes { modes } => run.set_modes(*modes)?,
         Action::Regions { params } => run.set_region_params(*params)?,
         Action::Iac { params } => run.set_iac_params(*params)?,
-        Action::Goals { goals } => {
+        Action::Goals { goals, island: false } => {
             for g in goals {
                 run.inject_goal(g.clone())?;
             }
         }
+        Action::Goals { goals, island: true } => {
+            for g in goals {
+                run.inject_island(g.clone())?;
+            }
+        }
+        Action::RemoveIsland { island } => run.remove_island(*island)?,
         Action::Demonstrations { commands } => {
             for c in commands {
                 run.demonstrate(c.clone())?;

@@ -284,6 +284,7 @@ impl Recorder {
             self.rec.log("curves/interest", &rerun::Scalars::new([top]))?;
         }
         self.leaves(run)?;
+        self.islands(run, events)?;
         if self.written.elapsed() >= WRITE_EVERY {
             self.write()?;
         }
@@ -387,6 +388,29 @@ impl Recorder {
             self.rec.log("body/parts", &boxes)?;
         }
         self.rec.disable_timeline("sim_time");
+        Ok(())
+    }
+
+    /// The open islands of exploration as circles of their current radius,
+    /// labelled by id and decayed bonus; logged while any is open (they
+    /// grow) and once more when one closes.
+    fn islands(&mut self, run: &Run, events: &[Event]) -> Result<()> {
+        let Some(islands) = run.strategy().islands() else { return Ok(()) };
+        let changed = events.iter().any(|e| matches!(e, Event::IslandOpened { .. } | Event::IslandRemoved { .. }));
+        if islands.is_empty() && !changed {
+            return Ok(());
+        }
+        let zeta = run.strategy().regions().map_or(20, |t| t.params().zeta);
+        let views: Vec<_> = islands.views(zeta).into_iter().filter(|i| i.center.len() >= 2).collect();
+        let circles = views.iter().map(|i| {
+            (0..=48).map(|k| {
+                let a = k as f64 / 48.0 * std::f64::consts::TAU;
+                [(i.center[0] + i.radius * a.cos()) as f32, (i.center[1] + i.radius * a.sin()) as f32]
+            })
+        });
+        let labels = views.iter().map(|i| format!("island {} · share {:.3}", i.id, i.share));
+        let strips = rerun::LineStrips2D::new(circles).with_labels(labels).with_colors([rerun::Color::from_rgb(0, 137, 123)]);
+        self.rec.log("goal_space/islands", &strips)?;
         Ok(())
     }
 

@@ -231,6 +231,12 @@ pub struct Summary {
     pub demonstrations: u64,
     #[serde(default)]
     pub demonstration_steps: u64,
+    /// Islands of exploration opened by social goals, and the goals the
+    /// strategy drew in them (counted in `goals` too).
+    #[serde(default)]
+    pub islands: Vec<IslandRecord>,
+    #[serde(default)]
+    pub island_goals: u64,
     pub attempts: u64,
     pub regions: usize,
     pub leaves: usize,
@@ -288,6 +294,18 @@ pub struct SeedRecord {
     pub social: bool,
 }
 
+/// An island of exploration over a run.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct IslandRecord {
+    pub island: u32,
+    pub center: Vec<f64>,
+    /// Its radius when it opened (it grows with the goals drawn in it).
+    pub radius: f64,
+    pub opened_at: u64,
+    /// The step a person closed it at; absent if it stayed open.
+    pub removed_at: Option<u64>,
+}
+
 /// What a run writer has counted so far, beside its files: with the files'
 /// lengths, enough to go on writing after a restart exactly as if there had
 /// been none.
@@ -304,6 +322,10 @@ pub struct WriterState {
     psi_max_at: Option<u64>,
     stages: Vec<StageRecord>,
     seeds: Vec<SeedRecord>,
+    #[serde(default)]
+    islands: Vec<IslandRecord>,
+    #[serde(default)]
+    island_goals: u64,
     /// Bytes of each CSV file written so far (its header included), in the
     /// order goals, evaluation, evaluation goals, demonstrations, maturation, primitives.
     lengths: Vec<u64>,
@@ -544,6 +566,7 @@ impl RunWriter {
                 Mode::Motor => {}
                 _ => {
                     s.own_goals += 1;
+                    s.island_goals += u64::from(*mode == Mode::Island);
                     if let Some(r) = self.reach
                         && goal[0] >= 0.0
                         && goal[0].hypot(goal[1]) <= r
@@ -627,6 +650,14 @@ impl RunWriter {
                 }
                 s.stages.push(StageRecord { index: *index, kind: *kind, from: *from, to: *from, psi_from: *psi, psi_to: *psi, detected_at: *step });
             }
+            Event::IslandOpened { step, island, center, radius, .. } => {
+                s.islands.push(IslandRecord { island: *island, center: center.clone(), radius: *radius, opened_at: *step, removed_at: None });
+            }
+            Event::IslandRemoved { step, island } => {
+                if let Some(r) = s.islands.iter_mut().find(|r| r.island == *island) {
+                    r.removed_at = Some(*step);
+                }
+            }
             Event::SeedAdded { step, point, social, .. } => {
                 if self.maturation.is_some() {
                     s.seeds.push(SeedRecord { step: *step, point: point.clone(), social: *social });
@@ -671,6 +702,8 @@ impl RunWriter {
             social_goals: s.social_goals,
             demonstrations: s.demonstrations,
             demonstration_steps: s.demonstration_steps,
+            islands: s.islands,
+            island_goals: s.island_goals,
             attempts: s.attempts,
             regions: tree.map_or_else(|| run.strategy().iac().map_or(0, |i| i.regions().len()), |t| t.regions().len()),
             leaves: tree.map_or_else(|| run.strategy().iac().map_or(0, |i| i.leaves().count()), |t| t.leaves().len()),

@@ -491,8 +491,11 @@ mod tests {
             return;
         }
         match s.run().rounds() {
-            5 => drop(s.land(Action::Goals { goals: vec![vec![25.0, 5.0]] })),
+            5 => drop(s.land(Action::Goals { goals: vec![vec![25.0, 5.0]], island: false })),
+            // An island (refused by strategies that open none), closed at round 10.
+            6 => drop(s.land(Action::Goals { goals: vec![vec![40.0, -20.0]], island: true })),
             9 => drop(s.land(Action::Modes { modes: ModeProbabilities { p1: 0.4, p2: 0.4, p3: 0.2 } })),
+            10 => drop(s.land(Action::RemoveIsland { island: 0 })),
             _ => {}
         }
     }
@@ -581,9 +584,9 @@ mod tests {
         let mut s = Session::create(f.clone(), config("sagg-random"), goals(), &Options::default()).unwrap();
         let modes = ModeProbabilities { p1: 0.4, p2: 0.4, p3: 0.2 };
         assert!(matches!(s.land(Action::Modes { modes }), Err(LandError::Refused(_))));
-        assert!(matches!(s.land(Action::Goals { goals: vec![vec![500.0, 0.0]] }), Err(LandError::Refused(_))));
+        assert!(matches!(s.land(Action::Goals { goals: vec![vec![500.0, 0.0]], island: false }), Err(LandError::Refused(_))));
         assert_eq!(std::fs::read(f.path(file::INTERVENTIONS)).unwrap(), b"");
-        s.land(Action::Goals { goals: vec![vec![20.0, 0.0]] }).unwrap();
+        s.land(Action::Goals { goals: vec![vec![20.0, 0.0]], island: false }).unwrap();
         let log = intervention::read(&f.path(file::INTERVENTIONS)).unwrap();
         assert_eq!(log.len(), 1);
     }

@@ -569,6 +569,7 @@ fn the_openapi_document_lists_every_route_and_the_dashboard_is_served() {
         ("/api/experiments/{id}/speed", "post"),
         ("/api/experiments/{id}/params", "patch"),
         ("/api/experiments/{id}/goals", "post"),
+        ("/api/experiments/{id}/islands/{island}", "delete"),
         ("/api/experiments/{id}/demonstrations", "post"),
         ("/api/experiments/{id}/events", "get"),
         ("/api/experiments/{id}/stream", "get"),
@@ -694,6 +695,53 @@ fn an_arm_experiment_is_shown_how_and_replays_it() {
     let q = s.create("quadruped-sagg-riac", 1, json!({"steps": 20}), None, true);
     let e = s.refused("POST", &format!("/api/experiments/{q}/demonstrations"), r#"{"at": [[1, 2, 0]]}"#, 422, Some("at"));
     assert!(e.contains("give commands"), "{e}");
+}
+
+/// An island of exploration: opened by a social goal, listed with the
+/// experiment, drawing goals marked "island" in goals.csv, removed on
+/// request, refused with the field or a 404 when bad, in summary.json and
+/// Rerun, and replayed byte for byte.
+#[test]
+fn an_island_is_opened_listed_removed_and_replayed() {
+    let tmp = TempDir::new("server-islands");
+    let s = Server::start(&tmp.join("runs"), &["--no-default"]);
+    let id = s.create("arm7-sagg-riac", 2, json!({"steps": 12000, "evaluation.every": 6000}), None, true);
+    s.send("POST", &format!("/api/experiments/{id}/goals"), json!({"goals": [[40.0, -20.0]], "island": true}));
+    s.send("POST", &format!("/api/experiments/{id}/step"), json!({"rounds": 15}));
+    let e = s.wait_for(&id, "the island", |e| e["status"] == "paused" && e["islands"].as_array().is_some_and(|i| i.len() == 1));
+    let island = &e["islands"][0];
+    assert_eq!((island["id"].as_u64(), island["center"].clone()), (Some(0), json!([40.0, -20.0])), "{e}");
+    assert!(island["radius"].as_f64().unwrap() >= 15.0 && island["share"].as_f64().unwrap() > 0.0, "{island}");
+    let p = format!("/api/experiments/{id}/islands");
+    s.refused("DELETE", &format!("{p}/7"), "", 404, None);
+    s.refused("DELETE", &format!("{p}/x"), "", 404, None);
+    s.refused("DELETE", "/api/experiments/nobody/islands/0", "", 404, None);
+    s.refused("POST", &format!("/api/experiments/{id}/goals"), r#"{"goals": [[400, 0]], "island": true}"#, 422, Some("goals[0]"));
+    s.refused("POST", &format!("/api/experiments/{id}/goals"), r#"{"goals": [[40, 0]], "island": 3}"#, 422, None);
+    let r = s.send("DELETE", &format!("{p}/0"), json!(null));
+    assert!(r["round"].is_u64(), "{r}");
+    let log = s.get(&format!("/api/experiments/{id}/events"));
+    let actions: Vec<&str> = log.as_array().unwrap().iter().filter_map(|x| x["action"].as_str()).collect();
+    assert!(actions.contains(&"goals") && actions.contains(&"remove-island"), "{log}");
+    s.send("POST", &format!("/api/experiments/{id}/resume"), json!({}));
+    s.wait_for(&id, "the end", |e| e["status"] == "finished");
+    let dir = s.folder(&id);
+    let island_goals = goals_after(&dir, 0).iter().filter(|g| g.0 == "island").count() as u64;
+    assert!(island_goals > 0, "goals drawn in the island");
+    let summary = read_json(&dir.join("summary.json"));
+    assert_eq!(summary["island_goals"].as_u64(), Some(island_goals), "{summary}");
+    let record = &summary["islands"][0];
+    assert_eq!(record["center"], json!([40.0, -20.0]), "{summary}");
+    assert!(record["removed_at"].as_u64() >= record["opened_at"].as_u64(), "{summary}");
+    let rows = recording_rows(&dir.join("recording.rrd"));
+    assert!(rows.get("/goal_space/islands").copied().unwrap_or(0) >= 2, "opened, grown, closed: {rows:?}");
+    ok(&tmp.0, &["replay", dir.to_str().unwrap(), "--out", tmp.join("replay").to_str().unwrap()]);
+    assert_same_run_files(&dir, &tmp.join("replay"), "the replay of a run with an island differs");
+    // A strategy without goals of its own opens none.
+    let a = s.create("arm7-actuator-random", 1, json!({"steps": 20}), None, true);
+    let e = s.refused("POST", &format!("/api/experiments/{a}/goals"), r#"{"goals": [[30, 0]], "island": true}"#, 422, Some("island"));
+    assert!(e.contains("opens no islands"), "{e}");
+    s.refused("DELETE", &format!("/api/experiments/{a}/islands/0"), "", 422, Some("island"));
 }
 
 // ---------------------------------------------------------------------------
@@ -1049,6 +1097,7 @@ fn a_fuzz_of_every_route_gets_no_5xx_and_the_experiment_keeps_going() {
         Just("steps_per_s"),
         Just("rounds"),
         Just("goals"),
+        Just("island"),
         Just("preset"),
         Just("seed"),
         Just("speed"),
@@ -1077,6 +1126,8 @@ fn a_fuzz_of_every_route_gets_no_5xx_and_the_experiment_keeps_going() {
         Just(("POST", "speed")),
         Just(("PATCH", "params")),
         Just(("POST", "goals")),
+        Just(("DELETE", "islands/0")),
+        Just(("DELETE", "islands/4294967296")),
         Just(("GET", "events")),
         Just(("GET", "files")),
         Just(("GET", "files/goals.csv")),

@@ -140,6 +140,28 @@ try {
     await page.locator("#demonstrate").uncheck();
   });
 
+  await check("island mode: a click opens an island, drawn and listed, and its remove button closes it", async () => {
+    const canvas = page.locator("#goal-space");
+    const box = await canvas.boundingBox();
+    const s = (box.width - 20) / 300;
+    assert.ok(await page.locator("#island-label").isVisible(), "SAGG-RIAC opens islands");
+    await page.locator("#island").check();
+    await canvas.click({ position: { x: (box.width - 150 * s) / 2 + 40 * s, y: box.height / 2 + 30 * s } });
+    await until("a goals entry opening an island in the server's log", async () => {
+      const l = await getJson(`/api/experiments/${exp.id}/events`);
+      return l.some((x) => x.action === "goals" && x.island);
+    });
+    await until("the page's log to show it", async () => (await page.locator("#log").textContent()).includes("opening an island"));
+    await until("the island drawn", async () => Number(await canvas.getAttribute("data-islands")) === 1);
+    const item = page.locator("#islands li[data-island]");
+    await until("the island listed", async () => (await item.count()) === 1);
+    assert.match(await item.textContent(), /island 0 at \((39|40)\.\d, -(29|30)\.\d\)/);
+    await item.locator("button").click();
+    await until("remove-island in the server's log", async () => (await getJson(`/api/experiments/${exp.id}/events`)).some((x) => x.action === "remove-island" && x.island === 0));
+    await until("the island gone from the page", async () => Number(await canvas.getAttribute("data-islands")) === 0 && (await item.count()) === 0);
+    await page.locator("#island").uncheck();
+  });
+
   await check("the newcomer's path: pause, then download the run folder as one zip", async () => {
     await page.locator("#pause").click();
     await until("the server to say paused", async () => (await getJson(`/api/experiments/${exp.id}`)).status === "paused");

@@ -21,6 +21,7 @@
 //! the body and produces the command a demonstration of a point would give;
 //! a scripted teacher (`[social.teacher]`) gives one every N rounds.
 
+pub mod island;
 pub mod teacher;
 
 use serde::{Deserialize, Serialize};
@@ -72,6 +73,9 @@ pub enum TeacherGives {
     /// Only the point, as a social goal: the learner must find the way
     /// itself (the control condition of a demonstration).
     Goal,
+    /// The point as a social goal that opens an island of exploration
+    /// around itself ([`island`]; a seed under McSAGG-RIAC).
+    Island,
 }
 
 /// A scripted teacher: a demonstration (or a goal) every `every` rounds,
@@ -91,6 +95,7 @@ pub struct TeacherParams {
 pub struct SocialConfig {
     pub mimicry: MimicryParams,
     pub teacher: TeacherParams,
+    pub island: island::IslandParams,
 }
 
 impl SocialConfig {
@@ -103,6 +108,7 @@ impl SocialConfig {
         if !(0.0..=1.0).contains(&m.sigma) {
             return Err(ConfigError::new("mimicry.sigma", format!("{} must be a fraction of the range, in [0, 1]", m.sigma)));
         }
+        self.island.validate().map_err(|e| e.within("island"))?;
         if self.teacher.every > crate::config::limits::STEPS {
             return Err(ConfigError::new("teacher.every", format!("{} is past the step limit", self.teacher.every)));
         }

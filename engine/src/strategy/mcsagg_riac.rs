@@ -41,7 +41,11 @@ impl McSaggRiac {
         rest: Vec<f64>,
         budget: u64,
     ) -> Self {
-        Self { sagg: SaggRiac::new(goal_space, modes, regions), maturation: Maturation::new(maturation, dofs, rest, budget), announce_first_seed: true }
+        Self {
+            sagg: SaggRiac::new(goal_space, modes, regions, Default::default()),
+            maturation: Maturation::new(maturation, dofs, rest, budget),
+            announce_first_seed: true,
+        }
     }
 
     pub fn maturation(&self) -> &Maturation {

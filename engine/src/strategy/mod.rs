@@ -28,6 +28,7 @@ use crate::goal_selection::{Mode, ModeProbabilities};
 use crate::learner::{Attempt, Learner};
 use crate::maturation::Maturation;
 use crate::region_tree::{RegionParams, RegionTree};
+use crate::social::island::Islands;
 use crate::social::{Demonstrator, MimicryParams};
 
 /// The strategies a preset can name.
@@ -126,6 +127,23 @@ pub trait Strategy: Send {
         crate::social::mimic(learner, command, mimicry, by, rng, events, |l, c, rng, _| l.imitate(c, rng));
     }
 
+    /// Opens an island of exploration around `center` (a social goal about
+    /// to be pursued), reporting an [`Event::IslandOpened`]; see
+    /// [`crate::social::island`].
+    fn open_island(&mut self, _center: &[f64], _step: u64, _events: &mut Vec<Event>) -> Result<(), Unsupported> {
+        Err(Unsupported { strategy: self.kind().as_str(), parameter: "islands" })
+    }
+
+    /// Closes island `id`; false if it has none of that id.
+    fn remove_island(&mut self, _id: u32) -> Result<bool, Unsupported> {
+        Err(Unsupported { strategy: self.kind().as_str(), parameter: "islands" })
+    }
+
+    /// The islands opened so far, for strategies that open them.
+    fn islands(&self) -> Option<&Islands> {
+        None
+    }
+
     /// IAC's regions of the sensorimotor space and their learning progress.
     fn iac(&self) -> Option<&Iac> {
         None
@@ -189,8 +207,8 @@ impl AnyStrategy {
     pub fn new(config: &Config, learner: &dyn Learner) -> Self {
         let (modes, regions) = (config.modes, config.regions);
         match config.strategy {
-            StrategyKind::SaggRiac => Self::SaggRiac(Box::new(SaggRiac::new(learner.goal_space().clone(), modes, regions))),
-            StrategyKind::SaggRandom => Self::SaggRandom(Box::new(SaggRandom::new(learner.goal_space().clone()))),
+            StrategyKind::SaggRiac => Self::SaggRiac(Box::new(SaggRiac::new(learner.goal_space().clone(), modes, regions, config.social.island))),
+            StrategyKind::SaggRandom => Self::SaggRandom(Box::new(SaggRandom::new(learner.goal_space().clone(), config.social.island))),
             StrategyKind::ActuatorRandom => Self::ActuatorRandom(Box::new(ActuatorRandom::new(learner.motor_space().clone()))),
             StrategyKind::ActuatorRiac => Self::ActuatorRiac(Box::new(ActuatorRiac::new(learner.motor_space().clone(), modes, regions))),
             StrategyKind::McsaggRiac => Self::McsaggRiac(Box::new(McSaggRiac::new(

@@ -8,6 +8,7 @@ use crate::event::{Event, TreeSpace};
 use crate::goal_selection::{GoalSelector, Mode, ModeProbabilities};
 use crate::learner::{Attempt, Learner};
 use crate::region_tree::{RegionParams, RegionTree};
+use crate::social::island::{IslandParams, Islands};
 use crate::space::Bounds;
 
 /// SAGG-RIAC's region tree, goal selection and attempts: also the core of
@@ -20,11 +21,24 @@ pub struct SaggRiac {
     /// The goal being attempted.
     pub(super) goal: Vec<f64>,
     attempts: Vec<Attempt>,
+    /// Islands opened by social goals, competing with the leaves in mode 1
+    /// (McSAGG-RIAC, built on this, plants seeds instead and opens none).
+    pub(super) islands: Islands,
+    #[serde(skip)]
+    island_interests: Vec<f64>,
 }
 
 impl SaggRiac {
-    pub fn new(goal_space: Bounds, modes: ModeProbabilities, regions: RegionParams) -> Self {
-        Self { tree: RegionTree::new(goal_space, regions), selector: GoalSelector::new(modes), goal: Vec::new(), attempts: Vec::new() }
+    pub fn new(goal_space: Bounds, modes: ModeProbabilities, regions: RegionParams, islands: IslandParams) -> Self {
+        let islands = Islands::new(islands, &goal_space);
+        Self {
+            tree: RegionTree::new(goal_space, regions),
+            selector: GoalSelector::new(modes),
+            goal: Vec::new(),
+            attempts: Vec::new(),
+            islands,
+            island_interests: Vec::new(),
+        }
     }
 
     /// Attempts [`Self::goal`]. Every attempt, sub-goals included, is a
@@ -39,8 +53,10 @@ impl SaggRiac {
         events: &mut Vec<Event>,
         mut observe: impl FnMut(&Attempt, &mut Vec<Event>),
     ) {
-        let tree = &mut self.tree;
+        let (tree, islands) = (&mut self.tree, &mut self.islands);
+        islands.count_goal();
         attempt_goal(learner, &self.goal, mode, region, rng, events, &mut self.attempts, |a, events| {
+            islands.observe(&a.goal, a.competence);
             let leaf = tree.leaf_of(&a.goal);
             if let Some(split) = tree.add(&a.goal, a.competence, a.step) {
                 events.push(Event::split(TreeSpace::Goal, leaf, split));
@@ -64,8 +80,32 @@ impl Strategy for SaggRiac {
     }
 
     fn explore(&mut self, learner: &mut dyn Learner, rng: &mut Rng, events: &mut Vec<Event>) {
-        let choice = self.selector.choose(&self.tree, rng, &mut self.goal);
+        if !self.islands.is_empty() {
+            let tree = &self.tree;
+            let leaves: Vec<f64> = tree.leaves().iter().map(|&l| tree.region(l).interest()).collect();
+            self.islands.interests(tree.params().zeta, &leaves, &mut self.island_interests);
+        } else {
+            self.island_interests.clear();
+        }
+        let mut choice = self.selector.choose_among(&self.tree, &crate::goal_selection::WholeSpace, &self.island_interests, rng, &mut self.goal);
+        if let Some(k) = choice.island {
+            self.islands.sample(k, self.tree.space(), rng, &mut self.goal);
+            choice.region = self.tree.leaf_of(&self.goal);
+        }
         self.attempt(learner, choice.mode, Some(choice.region), rng, events, |_, _| {});
+    }
+
+    fn open_island(&mut self, center: &[f64], step: u64, events: &mut Vec<Event>) -> Result<(), Unsupported> {
+        events.push(Event::island_opened(self.islands.open(center, step)));
+        Ok(())
+    }
+
+    fn remove_island(&mut self, id: u32) -> Result<bool, Unsupported> {
+        Ok(self.islands.remove(id))
+    }
+
+    fn islands(&self) -> Option<&Islands> {
+        Some(&self.islands)
     }
 
     fn pursue(&mut self, learner: &mut dyn Learner, goal: &[f64], rng: &mut Rng, events: &mut Vec<Event>) {

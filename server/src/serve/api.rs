@@ -12,6 +12,7 @@ use babble_engine::body::PlaygroundConfig;
 use babble_engine::config::BodyKind;
 use babble_engine::goal_selection::ModeProbabilities;
 use babble_engine::region_tree::RegionParams;
+use babble_engine::run::IslandError;
 use babble_engine::run::{DemonstrationError, check_goal};
 use babble_engine::social::teacher::arm_posture;
 use babble_engine::strategy::{IacParams, StrategyKind};
@@ -411,6 +412,11 @@ pub async fn params(AxState(state): AxState<AppState>, Path(id): Path<String>, B
 pub struct GoalsRequest {
     /// Goals in S', attempted next in this order, ahead of the learner's own.
     pub goals: Vec<Vec<f64>>,
+    /// Each goal also opens an island of exploration around itself
+    /// (SAGG-RIAC, SAGG-Random; under McSAGG-RIAC every social goal plants
+    /// a seed, its island).
+    #[serde(default)]
+    pub island: bool,
 }
 
 #[derive(Serialize, ToSchema)]
@@ -431,9 +437,27 @@ pub async fn goals(AxState(state): AxState<AppState>, Path(id): Path<String>, Bo
     for (i, g) in req.goals.iter().enumerate() {
         check_goal(&e.goal_space, g).map_err(|err| ApiError::invalid(format!("goals[{i}]"), err.to_string()))?;
     }
+    if req.island && !e.config.strategy.is_goal_babbling() {
+        return Err(ApiError::invalid("island", IslandError::Unsupported(e.config.strategy.as_str()).to_string()));
+    }
     let accepted = req.goals.len();
-    let landed = e.act(Action::Goals { goals: req.goals }).await?;
+    let landed = e.act(Action::Goals { goals: req.goals, island: req.island }).await?;
     Ok(Json(GoalsAccepted { accepted, landed }))
+}
+
+/// Social guidance: closes an island of exploration; its goals stop at the
+/// next round. The open islands are in the experiment's `islands`.
+#[utoipa::path(delete, path = "/api/experiments/{id}/islands/{island}", params(("id" = String, Path), ("island" = u32, Path)),
+    responses((status = 200, body = Landed), (status = 404, body = ErrorBody), (status = 409, body = ErrorBody), (status = 422, body = ErrorBody)))]
+pub async fn remove_island(AxState(state): AxState<AppState>, Path((id, island)): Path<(String, String)>) -> Result<Json<Landed>, ApiError> {
+    let e = state.get(&id)?;
+    let island: u32 = island.parse().map_err(|_| ApiError::not_found(format!("no island {island:?}: islands are numbered 0, 1, ...")))?;
+    match e.progress().islands {
+        None => return Err(ApiError::invalid("island", IslandError::Unsupported(e.config.strategy.as_str()).to_string())),
+        Some(open) if !open.iter().any(|i| i.id == island) => return Err(ApiError::not_found(IslandError::Unknown(island).to_string())),
+        Some(_) => {}
+    }
+    Ok(Json(e.act(Action::RemoveIsland { island }).await?))
 }
 
 #[derive(Debug, Deserialize, ToSchema)]

@@ -18,6 +18,7 @@ use std::time::{Duration, Instant};
 
 use anyhow::{Context, Result};
 use babble_engine::run::Work;
+use babble_engine::social::island::IslandView;
 use babble_engine::space::Bounds;
 use babble_engine::{Config, Event, Run};
 use serde::Serialize;
@@ -135,6 +136,7 @@ impl Experiment {
                     live.progress.modes = session.run().strategy().modes();
                     live.progress.regions = session.run().strategy().regions().map(|t| t.params());
                     live.progress.iac = session.run().strategy().iac().map(|i| i.params());
+                    live.progress.islands = island_views(session.run());
                 }
                 Start::Resume { .. } => live.progress.status = Status::Resuming,
             }
@@ -507,7 +509,12 @@ impl Worker {
                 self.speed = *steps_per_s;
                 self.pace = (now, steps);
             }
-            Action::Modes { .. } | Action::Regions { .. } | Action::Iac { .. } | Action::Goals { .. } | Action::Demonstrations { .. } => {}
+            Action::Modes { .. }
+            | Action::Regions { .. }
+            | Action::Iac { .. }
+            | Action::Goals { .. }
+            | Action::RemoveIsland { .. }
+            | Action::Demonstrations { .. } => {}
         }
         let status = if self.stop {
             Status::Stopped
@@ -593,6 +600,7 @@ impl Worker {
         live.progress.modes = run.strategy().modes();
         live.progress.regions = run.strategy().regions().map(|t| t.params());
         live.progress.iac = run.strategy().iac().map(|i| i.params());
+        live.progress.islands = island_views(run);
         if leaves {
             self.leaves_drawn = now;
             live.set_leaves(leaves_json(run));
@@ -620,6 +628,12 @@ fn leaves_json(run: &Run) -> String {
         Vec::new()
     };
     serde_json::to_string(&leaves).expect("leaves serialise")
+}
+
+/// The islands open now, for strategies that open them.
+fn island_views(run: &Run) -> Option<Vec<IslandView>> {
+    let zeta = run.strategy().regions().map_or(20, |t| t.params().zeta);
+    run.strategy().islands().map(|i| i.views(zeta))
 }
 
 pub fn status_json(p: &Progress) -> String {

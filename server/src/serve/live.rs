@@ -77,13 +77,30 @@ pub struct Progress {
     /// ε, C1, τ, θ, candidates and split now, for IAC.
     #[schema(value_type = Option<Object>)]
     pub iac: Option<IacParams>,
+    /// The islands of exploration open now (their radius grows), for the
+    /// strategies that open them: SAGG-RIAC and SAGG-Random.
+    #[schema(value_type = Option<Vec<Object>>)]
+    pub islands: Option<Vec<babble_engine::social::island::IslandView>>,
     pub error: Option<String>,
 }
 
 impl Progress {
     /// An experiment at step 0 with nothing set yet.
     pub fn new(status: Status) -> Self {
-        Self { status, step: 0, rounds: 0, steps_per_s: 0.0, speed: None, stepping: None, evaluating: None, modes: None, regions: None, iac: None, error: None }
+        Self {
+            status,
+            step: 0,
+            rounds: 0,
+            steps_per_s: 0.0,
+            speed: None,
+            stepping: None,
+            evaluating: None,
+            modes: None,
+            regions: None,
+            iac: None,
+            islands: None,
+            error: None,
+        }
     }
 }
 

@@ -144,6 +144,7 @@ pub fn router(state: AppState) -> Router {
         .route("/experiments/{id}/speed", post(api::speed))
         .route("/experiments/{id}/params", axum::routing::patch(api::params))
         .route("/experiments/{id}/goals", post(api::goals))
+        .route("/experiments/{id}/islands/{island}", axum::routing::delete(api::remove_island))
         .route("/experiments/{id}/demonstrations", post(api::demonstrations))
         .route("/experiments/{id}/events", get(api::events))
         .route("/experiments/{id}/gait", get(api::gait))

@@ -12,7 +12,7 @@ use super::{api, error, experiment, live, state, stream};
         title = "babble",
         description = "Curiosity-driven learners (SAGG-RIAC and its baselines) hosted live: create \
 experiments from presets, watch them over a WebSocket, pause, step, retune p1/p2/p3 and the region \
-tree, and give them social-guidance goals. Every change is logged with the round it landed at, so \
+tree, and give them social-guidance goals, islands of exploration and demonstrations. Every change is logged with the round it landed at, so \
 config + seed + log replay a run exactly. With a token set (`babble serve --bind …`), every request \
 but GET needs `Authorization: Bearer TOKEN`."
     ),
@@ -31,6 +31,7 @@ but GET needs `Authorization: Bearer TOKEN`."
         api::speed,
         api::params,
         api::goals,
+        api::remove_island,
         api::demonstrations,
         api::events,
         api::gait,
