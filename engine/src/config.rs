@@ -449,6 +449,12 @@ impl Config {
         if self.social.teacher.every > 0 && !matches!(self.body, BodyKind::Arm | BodyKind::EpisodicArm) {
             return Err(err("social.teacher.every", "the scripted teacher is the arm's inverse kinematics: it needs body = \"arm\" or \"episodic-arm\""));
         }
+        if let Some(p) = self.social.teacher.point
+            && matches!(self.body, BodyKind::Arm | BodyKind::EpisodicArm)
+            && !self.goal_space().contains(&p)
+        {
+            return Err(err("social.teacher.point", format!("{p:?} is outside the goal space {:?}", self.goal_space().intervals())));
+        }
         let m = &self.maturation;
         m.validate().map_err(|e| e.within("maturation"))?;
         if self.strategy == StrategyKind::McsaggRiac && self.body != BodyKind::Arm && m.constrains_micro_actions() {

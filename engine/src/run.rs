@@ -1116,6 +1116,20 @@ mod tests {
         bad.body = BodyKind::Quadruped;
         bad.social.teacher.every = 5;
         assert_eq!(bad.validate().unwrap_err().field, "social.teacher.every");
+        // One island at a fixed point, at round 10 only.
+        let mut once = config.clone();
+        let t = &mut once.social.teacher;
+        (t.at, t.point, t.times, t.gives) = (crate::social::TeacherTarget::Point, Some([20.0, -40.0]), 1, crate::social::TeacherGives::Island);
+        let events: Vec<Event> = Run::new(once.clone(), goals()).unwrap().collect();
+        let opened: Vec<&Event> = events.iter().filter(|e| matches!(e, Event::IslandOpened { .. })).collect();
+        assert!(matches!(opened[..], [Event::IslandOpened { center, .. }] if center == &[20.0, -40.0]), "{opened:?}");
+        let social: Vec<&Event> = events.iter().filter(|e| matches!(e, Event::GoalChosen { mode: Mode::Social, .. })).collect();
+        assert!(matches!(social[..], [Event::GoalChosen { goal, .. }] if goal == &[20.0, -40.0]), "{social:?}");
+        assert!(events.iter().any(|e| matches!(e, Event::GoalChosen { mode: Mode::Island, .. })));
+        for (point, field) in [(None, "social.teacher.point"), (Some([f64::NAN, 0.0]), "social.teacher.point"), (Some([-5.0, 0.0]), "social.teacher.point")] {
+            once.social.teacher.point = point;
+            assert_eq!(once.validate().unwrap_err().field, field, "{point:?}");
+        }
     }
 
     /// A restored run goes on as the run it was saved from would have, event

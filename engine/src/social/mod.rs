@@ -61,6 +61,8 @@ pub enum TeacherTarget {
     /// The test goal the last evaluation reached worst (uniform before the
     /// first evaluation).
     Worst,
+    /// Always `social.teacher.point`.
+    Point,
 }
 
 /// What a scripted teacher gives.
@@ -87,6 +89,10 @@ pub struct TeacherParams {
     pub every: u64,
     pub at: TeacherTarget,
     pub gives: TeacherGives,
+    /// The point of `at = "point"`, in the goal space.
+    pub point: Option<[f64; 2]>,
+    /// Lessons in all (0: no limit): `times = 1` gives one, at round `every`.
+    pub times: u64,
 }
 
 /// `[social]`: demonstrations and the scripted teacher.
@@ -109,8 +115,17 @@ impl SocialConfig {
             return Err(ConfigError::new("mimicry.sigma", format!("{} must be a fraction of the range, in [0, 1]", m.sigma)));
         }
         self.island.validate().map_err(|e| e.within("island"))?;
-        if self.teacher.every > crate::config::limits::STEPS {
-            return Err(ConfigError::new("teacher.every", format!("{} is past the step limit", self.teacher.every)));
+        let t = &self.teacher;
+        if t.every > crate::config::limits::STEPS {
+            return Err(ConfigError::new("teacher.every", format!("{} is past the step limit", t.every)));
+        }
+        match (t.at, t.point) {
+            (TeacherTarget::Point, None) => return Err(ConfigError::new("teacher.point", "at = \"point\" needs the point, as [x, y]")),
+            (TeacherTarget::Point, Some(p)) if !p.iter().all(|v| v.is_finite()) => {
+                return Err(ConfigError::new("teacher.point", format!("{p:?} must be finite")));
+            }
+            (TeacherTarget::Uniform | TeacherTarget::Worst, Some(_)) => return Err(ConfigError::new("teacher.point", "is only read with at = \"point\"")),
+            _ => {}
         }
         Ok(())
     }
@@ -173,18 +188,21 @@ pub struct ScriptedTeacher {
     rng: crate::Rng,
     /// The index of the test goal the last evaluation reached worst.
     worst: Option<usize>,
+    /// Lessons given so far.
+    given: u64,
 }
 
 impl ScriptedTeacher {
     pub fn new(params: TeacherParams, seed: u64) -> Self {
         use rand::SeedableRng as _;
         // Any fixed change of the seed gives a stream apart from the learner's.
-        Self { params, rng: crate::Rng::seed_from_u64(seed ^ 0x7e ^ (0x5eed << 32)), worst: None }
+        Self { params, rng: crate::Rng::seed_from_u64(seed ^ 0x7e ^ (0x5eed << 32)), worst: None, given: 0 }
     }
 
     /// Whether round `round` (1-based) is one for a demonstration.
     pub fn due(&self, round: u64) -> bool {
-        self.params.every > 0 && round.is_multiple_of(self.params.every)
+        let p = &self.params;
+        p.every > 0 && round.is_multiple_of(p.every) && (p.times == 0 || self.given < p.times)
     }
 
     /// Takes note of an evaluation, for [`TeacherTarget::Worst`].
@@ -197,10 +215,16 @@ impl ScriptedTeacher {
     }
 
     /// The next point to teach for `arm` and the posture that reaches it:
-    /// the worst test goal, or (before any evaluation, or when no posture
-    /// reaches it) a point drawn uniformly in the reachable half disc.
+    /// the fixed point (None when no posture reaches it), the worst test
+    /// goal, or (before any evaluation, or when no posture reaches it) a
+    /// point drawn uniformly in the reachable half disc. A lesson counts
+    /// against `times` even when there is none to give.
     pub fn lesson(&mut self, arm: &crate::body::PlanarArm, test_goals: &[Vec<f64>]) -> Option<([f64; 2], Vec<f64>)> {
         use rand::Rng as _;
+        self.given += 1;
+        if let (TeacherTarget::Point, Some(p)) = (self.params.at, self.params.point) {
+            return teacher::arm_posture(arm, p).map(|posture| (p, posture));
+        }
         if self.params.at == TeacherTarget::Worst
             && let Some(g) = self.worst.and_then(|i| test_goals.get(i))
             && let Some(p) = teacher::arm_posture(arm, [g[0], g[1]])
