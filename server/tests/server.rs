@@ -695,6 +695,16 @@ fn an_arm_experiment_is_shown_how_and_replays_it() {
     let q = s.create("quadruped-sagg-riac", 1, json!({"steps": 20}), None, true);
     let e = s.refused("POST", &format!("/api/experiments/{q}/demonstrations"), r#"{"at": [[1, 2, 0]]}"#, 422, Some("at"));
     assert!(e.contains("give commands"), "{e}");
+    // After a restart the dashboard draws the demonstrations from the folder,
+    // the arm's postures (base and 7 joints) included.
+    drop(s);
+    let s = Server::start(&tmp.join("runs"), &["--no-default"]);
+    let snapshot = read_stream(&s.url, &id, |v| v["type"] == "snapshot").pop().unwrap();
+    let demos: Vec<&Value> = snapshot["events"].as_array().unwrap().iter().filter(|e| e["type"] == "demonstration").collect();
+    assert_eq!(demos.len(), 2, "{snapshot}");
+    assert_eq!((demos[0]["posture"].as_array().map(Vec::len), demos[0]["by"].as_str()), (Some(8), Some("person")), "{}", demos[0]);
+    let hand = demos[0]["posture"][7].as_array().unwrap();
+    assert!((hand[0].as_f64().unwrap() - 30.0).hypot(hand[1].as_f64().unwrap() - 10.0) < 1e-6, "the posture's hand is the teacher's point: {hand:?}");
 }
 
 /// An island of exploration: opened by a social goal, listed with the

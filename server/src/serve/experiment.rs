@@ -257,10 +257,10 @@ impl Sink for LiveView {
 
     fn restored(&mut self, folder: &RunFolder, landed: &[Intervention]) {
         // What the snapshot saw is drawn from the files, as for a run found on disk.
-        let goal_tree = folder.read_config().is_ok_and(|c| c.strategy.is_goal_babbling());
+        let config = folder.read_config().ok();
         let mut live = lock(&self.live);
         live.reset();
-        if let Err(e) = super::history::load(folder.dir(), landed, goal_tree, &mut live) {
+        if let Err(e) = super::history::load(folder.dir(), landed, config.as_ref(), &mut live) {
             eprintln!("babble: {}: drawing only part of it: {e:#}", folder.dir().display());
         }
         *lock(&self.log) = landed.to_vec();

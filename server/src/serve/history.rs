@@ -1,13 +1,17 @@
 //! The journal of a run found on disk after a restart, rebuilt from its files,
 //! so that the dashboard draws an earlier run as it drew it live: goals from
 //! `goals.csv`, splits and leaves from `regions.json`, the curve from
-//! `evaluation.csv`, the playground's behaviour from `primitives.csv` (its
-//! stages from `summary.json` once it is finished), the interventions from the log.
+//! `evaluation.csv`, demonstrations from `demonstrations.csv`, the
+//! playground's behaviour from `primitives.csv` (its stages from
+//! `summary.json` once it is finished), the interventions from the log.
 
 use std::path::Path;
 
 use anyhow::{Context, Result};
-use babble_engine::Event;
+use babble_engine::body::PlanarArm;
+use babble_engine::config::BodyKind;
+use babble_engine::social::Demonstrator;
+use babble_engine::{Config, Event};
 use babble_engine::developmental_stages::Frequencies;
 use babble_engine::evaluation::Evaluation;
 use babble_engine::event::TreeSpace;
@@ -17,8 +21,10 @@ use super::live::{Leaf, Live};
 use crate::intervention::Intervention;
 use crate::run_folder::{RegionsFile, RunFolder, Summary, csv_reader};
 
-/// Fills `live` with what the folder `dir` recorded.
-pub fn load(dir: &Path, log: &[Intervention], goal_tree: bool, live: &mut Live) -> Result<()> {
+/// Fills `live` with what the folder `dir` recorded; `config` is the run's
+/// (None when its config.toml cannot be read).
+pub fn load(dir: &Path, log: &[Intervention], config: Option<&Config>, live: &mut Live) -> Result<()> {
+    let goal_tree = config.is_some_and(|c| c.strategy.is_goal_babbling());
     // (step, order within a step, JSON): goals before the splits they caused.
     let mut entries: Vec<(u64, u8, String)> = Vec::new();
     let goals = dir.join("goals.csv");
@@ -77,6 +83,31 @@ pub fn load(dir: &Path, log: &[Intervention], goal_tree: bool, live: &mut Live) 
             // The curve only: the dashboard draws no test goal's outcome.
             let e = Event::Evaluation(Evaluation { step, mean, median, reached: Vec::new(), errors: Vec::new() });
             entries.push((step, 2, serde_json::to_string(&e)?));
+        }
+    }
+    // Demonstrations: the marker where each took the hand, and for the arm
+    // bodies the posture given, ghosted (its joints from the command).
+    let demonstrations = dir.join("demonstrations.csv");
+    if demonstrations.is_file() {
+        let arm = config.filter(|c| matches!(c.body, BodyKind::Arm | BodyKind::EpisodicArm)).map(|c| PlanarArm::new(&c.arm));
+        let mut reader = csv_reader(&demonstrations)?;
+        let header: Vec<String> = reader.headers()?.iter().map(str::to_owned).collect();
+        let cols = |what: &str| header.iter().enumerate().filter(|(_, h)| h.starts_with(what)).map(|(i, _)| i).collect::<Vec<_>>();
+        let (command, reached) = (cols("command_"), cols("reached_"));
+        for row in reader.records() {
+            let row = row?;
+            let nums = |at: &[usize]| at.iter().map(|&i| row[i].parse::<f64>()).collect::<Result<Vec<_>, _>>();
+            let (command, reached) = (nums(&command)?, nums(&reached)?);
+            let e = Event::Demonstration {
+                step: row[0].parse()?,
+                steps: 0,
+                by: serde_json::from_value::<Demonstrator>(serde_json::Value::String(row[1].to_owned()))?,
+                posture: arm.as_ref().filter(|a| a.dofs() == command.len()).map(|a| a.joints(&command)).unwrap_or_default(),
+                command,
+                reached,
+                mimicry: Vec::new(),
+            };
+            entries.push((e.step(), 2, serde_json::to_string(&e)?));
         }
     }
     // The playground's behaviour curves, and its stages once the run is finished.
