@@ -599,9 +599,10 @@ function renderIslands() {
   }
 }
 
-// Demonstrate mode (the arm bodies): a click asks the arm's teacher for a
-// posture reaching that point and gives it as a demonstration.
-const teachable = () => ["arm", "episodic-arm"].includes(view.info?.body);
+// Demonstrate mode (the arm bodies and the quadruped): a click asks the
+// body's teacher for a command reaching that point (the arm's inverse
+// kinematics, the quadruped's synergy library) and gives it as a demonstration.
+const teachable = () => ["arm", "episodic-arm", "quadruped"].includes(view.info?.body);
 
 $("goal-space").addEventListener("click", async (ev) => {
   if (!view.info) return;

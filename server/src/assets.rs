@@ -216,6 +216,14 @@ pub fn test_goal_names(assets: &Path) -> Result<Vec<String>> {
     Ok(names)
 }
 
+/// The quadruped's teacher library, `assets/teachers/quadruped.toml` (see
+/// [`babble_engine::social::teacher::SynergyLibrary`]).
+pub fn quadruped_library(assets: &Path) -> Result<babble_engine::social::teacher::SynergyLibrary> {
+    let path = assets.join("teachers").join("quadruped.toml");
+    let text = std::fs::read_to_string(&path).with_context(|| format!("reading the quadruped's teacher library {}", path.display()))?;
+    toml::from_str(&text).with_context(|| format!("reading the quadruped's teacher library {}", path.display()))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -691,9 +691,27 @@ fn an_arm_experiment_is_shown_how_and_replays_it() {
     assert_eq!((rows.get("/goal_space/demonstrations").copied(), rows.get("/arm/demonstration").copied()), (Some(2), Some(2)), "{rows:?}");
     ok(&tmp.0, &["replay", dir.to_str().unwrap(), "--out", tmp.join("replay").to_str().unwrap()]);
     assert_same_run_files(&dir, &tmp.join("replay"), "the replay of a demonstrated run differs");
-    // A body the teacher does not know takes commands only.
-    let q = s.create("quadruped-sagg-riac", 1, json!({"steps": 20}), None, true);
-    let e = s.refused("POST", &format!("/api/experiments/{q}/demonstrations"), r#"{"at": [[1, 2, 0]]}"#, 422, Some("at"));
+    // The quadruped's teacher gives the synergy of its library whose outcome
+    // is nearest the point, and the quadruped does what the library says.
+    let q = s.create("quadruped-sagg-riac", 1, json!({"steps": 8}), None, true);
+    let r = s.send("POST", &format!("/api/experiments/{q}/demonstrations"), json!({"at": [[2.0, 1.0, 0.0]]}));
+    let synergy: Vec<f64> = serde_json::from_value(r["commands"][0].clone()).unwrap();
+    let library: babble_engine::social::teacher::SynergyLibrary = toml::from_str(&read_str(&assets().join("teachers/quadruped.toml"))).unwrap();
+    let space = babble_engine::body::quadruped::QuadrupedConfig::default().goal_space;
+    let (best, _) = library.best(&[2.0, 1.0, 0.0], &space).unwrap();
+    assert_eq!(synergy, library.synergy(best));
+    s.send("POST", &format!("/api/experiments/{q}/resume"), json!({}));
+    s.wait_for(&q, "the quadruped's end", |e| e["status"] == "finished");
+    let (header, rows) = read_csv(&s.folder(&q).join("demonstrations.csv"));
+    let at = |c: &str| rows[0][header.iter().position(|h| h == c).unwrap()].parse::<f64>().unwrap();
+    let reached = [at("reached_0"), at("reached_1"), at("reached_2")];
+    assert!(reached.iter().zip(library.outcomes[best]).all(|(a, b)| (a - b).abs() < 1e-6), "{reached:?} against {:?}", library.outcomes[best]);
+    // Another quadruped than the library's, and a body with no teacher.
+    let other = s.create("quadruped-sagg-riac", 1, json!({"steps": 8, "quadruped.friction": 0.5}), None, true);
+    let e = s.refused("POST", &format!("/api/experiments/{other}/demonstrations"), r#"{"at": [[1, 2, 0]]}"#, 422, Some("at"));
+    assert!(e.contains("another quadruped"), "{e}");
+    let p = s.create("playground-iac", 1, json!({"steps": 8}), None, true);
+    let e = s.refused("POST", &format!("/api/experiments/{p}/demonstrations"), r#"{"at": [[0, 1, 0, 0.5]]}"#, 422, Some("at"));
     assert!(e.contains("give commands"), "{e}");
     // After a restart the dashboard draws the demonstrations from the folder,
     // the arm's postures (base and 7 joints) included.

@@ -215,6 +215,17 @@ try {
     await until("a gait fetched", async () => page.evaluate(() => document.querySelector("#gait").dataset.frames > 0), 30000);
     const g = await page.locator("#gait").evaluate((c) => c.toDataURL());
     assert.notEqual(g, blank);
+    // Its teacher: a click in demonstrate mode gives the library's synergy for that point.
+    await page.locator("#projection").selectOption("0,1");
+    assert.ok(await page.locator("#demonstrate-label").isVisible(), "the quadruped can be taught");
+    await page.locator("#demonstrate").check();
+    const canvas = page.locator("#goal-space");
+    const box = await canvas.boundingBox();
+    await canvas.click({ position: { x: box.width / 2 + 8, y: box.height / 2 - 8 } });
+    await until("a demonstrations entry of a synergy in the server's log", async () =>
+      (await getJson(`/api/experiments/${id}/events`)).some((x) => x.action === "demonstrations" && x.commands[0].length === 24));
+    await until("the demonstration's marker", async () => Number(await canvas.getAttribute("data-demos")) > 0);
+    await page.locator("#demonstrate").uncheck();
     await page.screenshot({ path: join(artifacts, "dashboard-quadruped.png"), fullPage: true });
   });
 

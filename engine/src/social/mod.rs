@@ -18,8 +18,12 @@
 //! better competence of its later goals nearby.
 //!
 //! A **teacher** ([`teacher`]) is a solver outside the learner that knows
-//! the body and produces the command a demonstration of a point would give;
-//! a scripted teacher (`[social.teacher]`) gives one every N rounds.
+//! the body and produces the command a demonstration of a point would give:
+//! the arm's inverse kinematics, the quadruped's library of synergies. A
+//! scripted teacher (`[social.teacher]`, the arm's) gives one every N rounds.
+//!
+//! An **island** ([`island`]) is a region of exploration a social goal
+//! opens around itself.
 
 pub mod island;
 pub mod teacher;

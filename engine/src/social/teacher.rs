@@ -20,10 +20,27 @@
 //! would reach: of 300 points drawn away from the wall, none for the 15-DOF
 //! arm, 5 for the 7-DOF arm, more near the base for arms whose first
 //! segments carry most of the length (the golden arm).
+//!
+//! **The quadruped** ([`SynergyLibrary`]): no closed form maps a
+//! displacement to a synergy, so the teacher knows a large library of
+//! random synergies (uniform in S, each regenerated from the library's seed
+//! and its index) and the outcome each one had, computed once, offline, by
+//! the physics itself; it demonstrates the synergy whose outcome is nearest
+//! the point, in goal-space units scaled by each axis's range. The library
+//! is only as good as its coverage: its answer reaches the point within
+//! [`SynergyLibrary::best`]'s distance, which it reports. babble ships one
+//! for the default quadruped (`assets/teachers/quadruped.toml`, made by
+//! `cargo run --release -p babble-engine --example quadruped_library`).
 
 use std::f64::consts::{FRAC_PI_2, PI};
 
+use rand::SeedableRng as _;
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+
 use crate::body::PlanarArm;
+use crate::body::quadruped::{Quadruped, QuadrupedConfig};
+use crate::space::Bounds;
 
 /// How close a solution reaches its point.
 pub const ARM_TOLERANCE: f64 = 1e-9;
@@ -170,6 +187,54 @@ fn two_link(l1: f64, l2: f64, p: [f64; 2], half: f64) -> [Option<(f64, f64)>; 2]
     })
 }
 
+/// The quadruped's teacher: random synergies and the outcome each had.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SynergyLibrary {
+    /// Synergy i is drawn uniformly in S from a stream seeded by this and i.
+    pub seed: u64,
+    /// The outcome (u, v, θ) of each synergy, in order.
+    pub outcomes: Vec<[f64; 3]>,
+    /// The body the outcomes were computed with.
+    pub quadruped: QuadrupedConfig,
+}
+
+impl SynergyLibrary {
+    /// Runs `size` random synergies on `quadruped`, on every core.
+    pub fn build(quadruped: &QuadrupedConfig, size: usize, seed: u64) -> Self {
+        let body = Quadruped::new(quadruped.clone());
+        let outcomes = (0..size).into_par_iter().map(|i| body.experiment(&synergy(seed, i)).to_array()).collect();
+        Self { seed, outcomes, quadruped: quadruped.clone() }
+    }
+
+    pub fn len(&self) -> usize {
+        self.outcomes.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.outcomes.is_empty()
+    }
+
+    /// Synergy `i` of the library.
+    pub fn synergy(&self, i: usize) -> Vec<f64> {
+        synergy(self.seed, i)
+    }
+
+    /// The index of the synergy whose outcome is nearest `point`, distances
+    /// scaled by each axis's range in `space`, with that scaled distance
+    /// (0 at the point, 1 a whole range away); None for an empty library.
+    pub fn best(&self, point: &[f64], space: &Bounds) -> Option<(usize, f64)> {
+        let scaled = |o: &[f64; 3]| o.iter().zip(point).zip(space.intervals()).map(|((a, b), [lo, hi])| ((a - b) / (hi - lo)).powi(2)).sum::<f64>();
+        self.outcomes.iter().map(scaled).enumerate().min_by(|a, b| a.1.total_cmp(&b.1)).map(|(i, d2)| (i, d2.sqrt()))
+    }
+}
+
+/// Synergy `i` of the library of `seed`: uniform in S.
+fn synergy(seed: u64, i: usize) -> Vec<f64> {
+    let mut rng = crate::Rng::seed_from_u64(seed ^ (i as u64).wrapping_mul(0x9e37_79b9_7f4a_7c15));
+    QuadrupedConfig::synergy_space().sample(&mut rng)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -222,5 +287,36 @@ mod tests {
         assert_eq!(arm_posture(&arm, [-10.0, 0.0]), None);
         assert_eq!(arm_posture(&arm, [f64::NAN, 0.0]), None);
         assert!(arm_posture(&arm, [49.0, 0.0]).is_some());
+    }
+
+    /// The quadruped's library: each synergy, regenerated from the seed,
+    /// does what the library says it does; the teacher picks the outcome
+    /// nearest a point; the library reads back from its TOML as it was.
+    #[test]
+    fn the_quadruped_teacher_knows_what_its_synergies_do() {
+        let config = QuadrupedConfig::default();
+        let library = SynergyLibrary::build(&config, 8, 3);
+        let body = Quadruped::new(config.clone());
+        for i in [0, 5] {
+            assert_eq!(body.experiment(&library.synergy(i)).to_array(), library.outcomes[i]);
+        }
+        assert_ne!(library.synergy(0), library.synergy(1));
+        let space = &config.goal_space;
+        for (i, o) in library.outcomes.iter().enumerate() {
+            let (best, d) = library.best(o, space).unwrap();
+            assert!(d == 0.0 && library.outcomes[best] == library.outcomes[i]);
+        }
+        // A point a tenth of the u range past an outcome, off every other one.
+        let mut far = library.outcomes[2];
+        far[0] += 9.0;
+        let nearest = library
+            .outcomes
+            .iter()
+            .map(|o| ((o[0] - far[0]) / 90.0).hypot((o[1] - far[1]) / 90.0).hypot((o[2] - far[2]) / (4.0 * PI)))
+            .fold(f64::INFINITY, f64::min);
+        assert!((library.best(&far, space).unwrap().1 - nearest).abs() < 1e-12);
+        let text = toml::to_string(&library).unwrap();
+        assert_eq!(toml::from_str::<SynergyLibrary>(&text).unwrap(), library);
+        assert_eq!(SynergyLibrary { outcomes: Vec::new(), ..library }.best(&far, space), None);
     }
 }

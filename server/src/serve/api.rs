@@ -467,8 +467,9 @@ pub struct DemonstrationsRequest {
     /// quadruped's synergies, the playground's actions; done and mimicked
     /// next, in this order.
     pub commands: Option<Vec<Vec<f64>>>,
-    /// Or points of the goal space, each turned into the posture the arm's
-    /// teacher (its inverse kinematics) reaches it with; arm bodies only.
+    /// Or points of the goal space, each turned into a command by the body's
+    /// teacher: the posture the arm's inverse kinematics reaches it with, or
+    /// the synergy of the quadruped's library whose outcome is nearest.
     pub at: Option<Vec<Vec<f64>>>,
 }
 
@@ -503,11 +504,17 @@ pub async fn demonstrations(
         }
         (None, Some(points)) => {
             count("at", points.len())?;
-            if !matches!(c.body, BodyKind::Arm | BodyKind::EpisodicArm) {
-                return Err(ApiError::invalid("at", "the teacher is the arm's inverse kinematics: for this body give commands"));
-            }
             for (i, p) in points.iter().enumerate() {
                 check_goal(&e.goal_space, p).map_err(|err| ApiError::invalid(format!("at[{i}]"), err.to_string()))?;
+            }
+            if c.body == BodyKind::Quadruped {
+                return quadruped_lesson(&state, &e, points).await;
+            }
+            if !matches!(c.body, BodyKind::Arm | BodyKind::EpisodicArm) {
+                return Err(ApiError::invalid(
+                    "at",
+                    "the teachers are the arm's inverse kinematics and the quadruped's synergy library: for this body give commands",
+                ));
             }
             // Milliseconds a point for a long arm: off the async workers.
             let arm = babble_engine::body::PlanarArm::new(&c.arm);
@@ -522,6 +529,26 @@ pub async fn demonstrations(
         }
         _ => return Err(ApiError::invalid("commands", "give either commands or at")),
     };
+    let accepted = commands.len();
+    let landed = e.act(Action::Demonstrations { commands: commands.clone() }).await?;
+    Ok(Json(DemonstrationsAccepted { accepted, commands, landed }))
+}
+
+/// Demonstrations at `points` by the quadruped's teacher: for each, the
+/// library's synergy whose outcome is nearest.
+async fn quadruped_lesson(state: &AppState, e: &Experiment, points: Vec<Vec<f64>>) -> Result<Json<DemonstrationsAccepted>, ApiError> {
+    let library = state.quadruped_teacher().map_err(|why| ApiError::invalid("at", format!("the quadruped has no teacher: {why}")))?;
+    if library.quadruped != e.config.quadruped {
+        return Err(ApiError::invalid(
+            "at",
+            "the teacher's library (assets/teachers/quadruped.toml) was made for another quadruped: make one for this body with `cargo run --release -p babble-engine --example quadruped_library -- --quadruped BODY.toml`",
+        ));
+    }
+    let commands: Vec<Vec<f64>> = points
+        .iter()
+        .map(|p| library.best(p, &e.goal_space).map(|(i, _)| library.synergy(i)))
+        .collect::<Option<_>>()
+        .ok_or_else(|| ApiError::invalid("at", "the teacher's library is empty"))?;
     let accepted = commands.len();
     let landed = e.act(Action::Demonstrations { commands: commands.clone() }).await?;
     Ok(Json(DemonstrationsAccepted { accepted, commands, landed }))

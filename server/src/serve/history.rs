@@ -10,12 +10,12 @@ use std::path::Path;
 use anyhow::{Context, Result};
 use babble_engine::body::PlanarArm;
 use babble_engine::config::BodyKind;
-use babble_engine::social::Demonstrator;
-use babble_engine::{Config, Event};
 use babble_engine::developmental_stages::Frequencies;
 use babble_engine::evaluation::Evaluation;
 use babble_engine::event::TreeSpace;
 use babble_engine::goal_selection::Mode;
+use babble_engine::social::Demonstrator;
+use babble_engine::{Config, Event};
 
 use super::live::{Leaf, Live};
 use crate::intervention::Intervention;

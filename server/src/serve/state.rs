@@ -42,6 +42,8 @@ pub struct State {
     experiments: RwLock<BTreeMap<String, Arc<Experiment>>>,
     /// Turns true when the server is going down; streams watch it to close.
     pub closing: tokio::sync::watch::Sender<bool>,
+    /// The quadruped's teacher, read from the assets at its first use.
+    quadruped_teacher: std::sync::OnceLock<Result<Arc<babble_engine::social::teacher::SynergyLibrary>, String>>,
 }
 
 pub type AppState = Arc<State>;
@@ -85,7 +87,12 @@ pub fn check_speed(speed: Option<f64>, field: &str) -> Result<(), ApiError> {
 
 impl State {
     pub fn new(settings: Settings) -> Self {
-        Self { settings, experiments: RwLock::new(BTreeMap::new()), closing: tokio::sync::watch::Sender::new(false) }
+        Self { settings, experiments: RwLock::new(BTreeMap::new()), closing: tokio::sync::watch::Sender::new(false), quadruped_teacher: Default::default() }
+    }
+
+    /// The quadruped's teacher library, or why there is none.
+    pub fn quadruped_teacher(&self) -> Result<Arc<babble_engine::social::teacher::SynergyLibrary>, String> {
+        self.quadruped_teacher.get_or_init(|| assets::quadruped_library(&self.settings.assets).map(Arc::new).map_err(|e| format!("{e:#}"))).clone()
     }
 
     pub fn list(&self) -> Vec<Arc<Experiment>> {
