@@ -140,6 +140,7 @@ function apply(msg) {
     view.log = keepLog;
     view.info = msg.experiment;
     setupProjection();
+    renderOverlayChoices();
   } else if (view.info) {
     Object.assign(view.info, msg.progress);
   }
@@ -912,9 +913,15 @@ function drawPsi() {
 const overlays = new Map(); // id -> [[step, mean]]
 const chosen = new Set();
 
+// Only runs of the same body: their errors are in the same units. A run
+// ticked for another experiment is dropped when this one's body differs.
 function renderOverlayChoices() {
   const box = $("overlay");
-  const others = experiments.filter((x) => x.id !== view.id);
+  const body = view.info?.body;
+  const others = experiments.filter((x) => x.id !== view.id && body && x.body === body);
+  for (const id of [...chosen]) {
+    if (!others.some((x) => x.id === id)) { chosen.delete(id); overlays.delete(id); }
+  }
   box.replaceChildren(...others.map((x) => {
     const l = document.createElement("label");
     const c = document.createElement("input");

@@ -189,6 +189,8 @@ try {
     await until("the new experiment in the list", async () => (await page.locator(`#experiment option[value="${id}"]`).count()) > 0);
     await page.locator("#experiment").selectOption(id);
     await until("the ψ panel", async () => page.locator("#psi-panel").isVisible());
+    // Another arm run can be overlaid on its error curve (the quadruped's, below, cannot).
+    await until("the first arm run among the overlays", async () => (await page.locator("#overlay").textContent()).includes(exp.id));
     await until("ψ to move", async () => page.evaluate(() => window.babble.psi.some(([, psi]) => psi > 0)));
     await page.screenshot({ path: join(artifacts, "dashboard-mcsagg.png"), fullPage: true });
   });
@@ -204,6 +206,8 @@ try {
     await until("the new experiment in the list", async () => (await page.locator(`#experiment option[value="${id}"]`).count()) > 0);
     await page.locator("#experiment").selectOption(id);
     await until("the projection choice", async () => page.locator("#projection").isVisible());
+    // The arm runs are not offered as overlays of a quadruped's error (other units).
+    await until("no arm run among the overlays", async () => !(await page.locator("#overlay").textContent()).includes("arm"));
     const options = await page.locator("#projection option").allTextContents();
     assert.deepEqual(options, ["u × v", "u × θ", "v × θ"]);
     await until("goals drawn", async () => Number(await page.locator("#goal-space").getAttribute("data-goals")) > 0);
