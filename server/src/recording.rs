@@ -392,7 +392,7 @@ impl Recorder {
     }
 
     /// The open islands of exploration as circles of their current radius,
-    /// labelled by id and decayed bonus; logged while any is open (they
+    /// labelled by id and share left; logged while any is open (they
     /// grow) and once more when one closes.
     fn islands(&mut self, run: &Run, events: &[Event]) -> Result<()> {
         let Some(islands) = run.strategy().islands() else { return Ok(()) };

@@ -58,7 +58,7 @@ pub struct IslandParams {
 }
 
 impl Default for IslandParams {
-    /// A ball of 15 units on the arm, to 45 after 300 goals in it; a third of
+    /// A ball of 15 units on the arm, to 45 after 200 goals in it; a third of
     /// the interest-driven goals at first, half of that after 200 goals
     /// (about a fifteenth of a 200 000-step run of the 15-DOF arm). Not tuned.
     fn default() -> Self {
@@ -94,7 +94,8 @@ impl IslandParams {
     }
 }
 
-/// One island, as the dashboard and `regions.json` show it.
+/// One open island, as its strategy keeps it (and a snapshot saves it);
+/// viewers see [`IslandView`]s.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Island {
     pub id: u32,
@@ -128,7 +129,8 @@ pub struct IslandView {
     pub progress: f64,
 }
 
-/// Competences an island keeps for eq. 2 (ζ is validated below this).
+/// Competences an island keeps for eq. 2: its window is the tree's ζ, and a
+/// larger ζ sees the last KEEP (eq. 2 takes what there is).
 const KEEP: usize = 1024;
 
 /// A strategy's islands and the goal count their ages are measured in.
@@ -231,8 +233,6 @@ impl Islands {
     /// `out`, and grows the island.
     pub fn sample(&mut self, k: usize, space: &Bounds, rng: &mut Rng, out: &mut Vec<f64>) {
         let island = &self.list[k];
-        let dims = island.center.len();
-        out.clear();
         // Uniform in the ball by rejection from its bounding cube, kept
         // inside S′; the centre is in S′, so at least 2^−dims of the ball is.
         let mut found = false;
@@ -252,7 +252,6 @@ impl Islands {
         let island = &mut self.list[k];
         island.goals += 1;
         island.radius = (island.radius + grown).min(most);
-        debug_assert_eq!(out.len(), dims);
     }
 
     /// Files an attempt's competence in every island that holds its goal.

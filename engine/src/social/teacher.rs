@@ -27,8 +27,8 @@
 //! and its index) and the outcome each one had, computed once, offline, by
 //! the physics itself; it demonstrates the synergy whose outcome is nearest
 //! the point, in goal-space units scaled by each axis's range. The library
-//! is only as good as its coverage: its answer reaches the point within
-//! [`SynergyLibrary::best`]'s distance, which it reports. babble ships one
+//! is only as good as its coverage: its synergy lands within the distance
+//! [`SynergyLibrary::best`] returns of the point. babble ships one
 //! for the default quadruped (`assets/teachers/quadruped.toml`, made by
 //! `cargo run --release -p babble-engine --example quadruped_library`).
 

@@ -483,7 +483,8 @@ pub struct DemonstrationsAccepted {
 }
 
 /// Social guidance by demonstration: whole commands for the learner to do
-/// and mimic next, given as commands or as points the arm's teacher solves.
+/// and mimic next, given as commands or as points the body's teacher (the
+/// arm's inverse kinematics, the quadruped's synergy library) solves.
 #[utoipa::path(post, path = "/api/experiments/{id}/demonstrations", params(("id" = String, Path)), request_body = DemonstrationsRequest,
     responses((status = 200, body = DemonstrationsAccepted), (status = 404, body = ErrorBody), (status = 409, body = ErrorBody), (status = 422, body = ErrorBody)))]
 pub async fn demonstrations(
@@ -507,25 +508,7 @@ pub async fn demonstrations(
             for (i, p) in points.iter().enumerate() {
                 check_goal(&e.goal_space, p).map_err(|err| ApiError::invalid(format!("at[{i}]"), err.to_string()))?;
             }
-            if c.body == BodyKind::Quadruped {
-                return quadruped_lesson(&state, &e, points).await;
-            }
-            if !matches!(c.body, BodyKind::Arm | BodyKind::EpisodicArm) {
-                return Err(ApiError::invalid(
-                    "at",
-                    "the teachers are the arm's inverse kinematics and the quadruped's synergy library: for this body give commands",
-                ));
-            }
-            // Milliseconds a point for a long arm: off the async workers.
-            let arm = babble_engine::body::PlanarArm::new(&c.arm);
-            let solved = tokio::task::spawn_blocking(move || points.iter().map(|p| arm_posture(&arm, [p[0], p[1]]).ok_or([p[0], p[1]])).collect::<Vec<_>>())
-                .await
-                .map_err(|err| ApiError::internal(format!("the teacher failed: {err}")))?;
-            let mut postures = Vec::with_capacity(solved.len());
-            for (i, posture) in solved.into_iter().enumerate() {
-                postures.push(posture.map_err(|[x, y]| ApiError::invalid(format!("at[{i}]"), format!("no posture of the arm reaches ({x}, {y})")))?);
-            }
-            postures
+            if c.body == BodyKind::Quadruped { quadruped_lesson(&state, &e, &points)? } else { arm_lesson(c, points).await? }
         }
         _ => return Err(ApiError::invalid("commands", "give either commands or at")),
     };
@@ -534,9 +517,26 @@ pub async fn demonstrations(
     Ok(Json(DemonstrationsAccepted { accepted, commands, landed }))
 }
 
-/// Demonstrations at `points` by the quadruped's teacher: for each, the
+/// The postures the arm's teacher reaches `points` with; arm bodies only.
+async fn arm_lesson(c: &babble_engine::Config, points: Vec<Vec<f64>>) -> Result<Vec<Vec<f64>>, ApiError> {
+    if !matches!(c.body, BodyKind::Arm | BodyKind::EpisodicArm) {
+        return Err(ApiError::invalid("at", "the teachers are the arm's inverse kinematics and the quadruped's synergy library: for this body give commands"));
+    }
+    // Milliseconds a point for a long arm: off the async workers.
+    let arm = babble_engine::body::PlanarArm::new(&c.arm);
+    let solved = tokio::task::spawn_blocking(move || points.iter().map(|p| arm_posture(&arm, [p[0], p[1]]).ok_or([p[0], p[1]])).collect::<Vec<_>>())
+        .await
+        .map_err(|err| ApiError::internal(format!("the teacher failed: {err}")))?;
+    let mut postures = Vec::with_capacity(solved.len());
+    for (i, posture) in solved.into_iter().enumerate() {
+        postures.push(posture.map_err(|[x, y]| ApiError::invalid(format!("at[{i}]"), format!("no posture of the arm reaches ({x}, {y})")))?);
+    }
+    Ok(postures)
+}
+
+/// The synergies the quadruped's teacher gives for `points`: for each, the
 /// library's synergy whose outcome is nearest.
-async fn quadruped_lesson(state: &AppState, e: &Experiment, points: Vec<Vec<f64>>) -> Result<Json<DemonstrationsAccepted>, ApiError> {
+fn quadruped_lesson(state: &AppState, e: &Experiment, points: &[Vec<f64>]) -> Result<Vec<Vec<f64>>, ApiError> {
     let library = state.quadruped_teacher().map_err(|why| ApiError::invalid("at", format!("the quadruped has no teacher: {why}")))?;
     if library.quadruped != e.config.quadruped {
         return Err(ApiError::invalid(
@@ -544,14 +544,11 @@ async fn quadruped_lesson(state: &AppState, e: &Experiment, points: Vec<Vec<f64>
             "the teacher's library (assets/teachers/quadruped.toml) was made for another quadruped: make one for this body with `cargo run --release -p babble-engine --example quadruped_library -- --quadruped BODY.toml`",
         ));
     }
-    let commands: Vec<Vec<f64>> = points
+    points
         .iter()
         .map(|p| library.best(p, &e.goal_space).map(|(i, _)| library.synergy(i)))
         .collect::<Option<_>>()
-        .ok_or_else(|| ApiError::invalid("at", "the teacher's library is empty"))?;
-    let accepted = commands.len();
-    let landed = e.act(Action::Demonstrations { commands: commands.clone() }).await?;
-    Ok(Json(DemonstrationsAccepted { accepted, commands, landed }))
+        .ok_or_else(|| ApiError::invalid("at", "the teacher's library is empty"))
 }
 
 /// `n` demonstrations are between 1 and [`MAX_GOALS`], or `field` is to blame.
