@@ -206,11 +206,23 @@ impl Run {
 
     /// Whether [`Self::inject_island`] would take `goal` now.
     pub fn check_island(&self, goal: &[f64]) -> Result<(), IslandError> {
-        let strategy = self.strategy.get();
-        if strategy.kind() != StrategyKind::McsaggRiac && strategy.islands().is_none() {
-            return Err(IslandError::Unsupported(strategy.kind().as_str()));
-        }
+        self.check_islands(1)?;
         check_goal(self.learner().goal_space(), goal).map_err(IslandError::Goal)
+    }
+
+    /// Whether `count` more islands may be opened: the strategy opens them,
+    /// and with those open and queued there would be at most
+    /// [`MAX_ISLANDS`] (McSAGG-RIAC's seeds are not counted).
+    pub fn check_islands(&self, count: usize) -> Result<(), IslandError> {
+        let strategy = self.strategy.get();
+        let Some(islands) = strategy.islands() else {
+            return if strategy.kind() == StrategyKind::McsaggRiac { Ok(()) } else { Err(IslandError::Unsupported(strategy.kind().as_str())) };
+        };
+        let open = islands.list().len() + self.social.iter().filter(|g| g.island).count();
+        if open + count > MAX_ISLANDS {
+            return Err(IslandError::TooMany { open, asked: count });
+        }
+        Ok(())
     }
 
     /// Queues a demonstration by a person: a whole command of the body (a
@@ -518,6 +530,10 @@ const SNAPSHOT_MAGIC: &[u8] = b"BABBLESNAP";
 /// Changes with anything that changes the bytes of a snapshot.
 const SNAPSHOT_VERSION: u32 = 11;
 
+/// Islands open (or queued to open) at once: each goal choice weighs every
+/// one, and viewers are sent them all with each status.
+pub const MAX_ISLANDS: usize = 64;
+
 /// A queued social goal, and whether it opens an island.
 #[derive(Clone, Debug, Serialize, Deserialize)]
 struct SocialGoal {
@@ -532,6 +548,8 @@ pub enum IslandError {
     Unsupported(&'static str),
     #[error("no open island has id {0}")]
     Unknown(u32),
+    #[error("{open} islands are open or queued, and {asked} more would pass the limit of {MAX_ISLANDS}: remove some first")]
+    TooMany { open: usize, asked: usize },
     #[error(transparent)]
     Goal(GoalError),
 }
@@ -991,6 +1009,13 @@ mod tests {
         let mut sagg = Run::new(config("sagg-riac", 100, 1), goals()).unwrap();
         assert!(matches!(sagg.inject_island(vec![f64::NAN, 0.0]), Err(IslandError::Goal(GoalError::NotFinite { .. }))));
         assert_eq!(sagg.remove_island(3), Err(IslandError::Unknown(3)));
+        // At most MAX_ISLANDS open or queued at once.
+        for _ in 0..MAX_ISLANDS - 1 {
+            sagg.inject_island(vec![30.0, 0.0]).unwrap();
+        }
+        assert_eq!(sagg.check_islands(2), Err(IslandError::TooMany { open: MAX_ISLANDS - 1, asked: 2 }));
+        sagg.inject_island(vec![30.0, 0.0]).unwrap();
+        assert_eq!(sagg.inject_island(vec![30.0, 0.0]), Err(IslandError::TooMany { open: MAX_ISLANDS, asked: 1 }));
         let mut bad = config("actuator-random", 100, 1);
         (bad.social.teacher.every, bad.social.teacher.gives) = (5, crate::social::TeacherGives::Island);
         assert_eq!(bad.validate().unwrap_err().field, "social.teacher.gives");

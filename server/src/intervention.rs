@@ -129,7 +129,10 @@ pub fn check(run: &Run, action: &Action) -> Result<(), String> {
             .iter()
             .enumerate()
             .try_for_each(|(i, g)| babble_engine::run::check_goal(run.learner().goal_space(), g).map_err(|e| format!("goals[{i}]: {e}"))),
-        Action::Goals { goals, island: true } => goals.iter().enumerate().try_for_each(|(i, g)| run.check_island(g).map_err(|e| format!("goals[{i}]: {e}"))),
+        Action::Goals { goals, island: true } => {
+            run.check_islands(goals.len()).map_err(|e| e.to_string())?;
+            goals.iter().enumerate().try_for_each(|(i, g)| run.check_island(g).map_err(|e| format!("goals[{i}]: {e}")))
+        }
         Action::RemoveIsland { island } => run.check_remove_island(*island).map_err(|e| e.to_string()),
         Action::Demonstrations { commands } => commands.iter().enumerate().try_for_each(|(i, c)| {
             babble_engine::run::check_goal(&run.learner().demonstration_space(), c)

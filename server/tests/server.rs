@@ -746,6 +746,9 @@ fn an_island_is_opened_listed_removed_and_replayed() {
     s.refused("DELETE", "/api/experiments/nobody/islands/0", "", 404, None);
     s.refused("POST", &format!("/api/experiments/{id}/goals"), r#"{"goals": [[400, 0]], "island": true}"#, 422, Some("goals[0]"));
     s.refused("POST", &format!("/api/experiments/{id}/goals"), r#"{"goals": [[40, 0]], "island": 3}"#, 422, None);
+    let many = json!({"goals": vec![[30.0, 5.0]; 64], "island": true}).to_string();
+    let e = s.refused("POST", &format!("/api/experiments/{id}/goals"), &many, 422, Some("island"));
+    assert!(e.contains("limit of 64"), "{e}");
     let r = s.send("DELETE", &format!("{p}/0"), json!(null));
     assert!(r["round"].is_u64(), "{r}");
     let log = s.get(&format!("/api/experiments/{id}/events"));

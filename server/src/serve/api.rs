@@ -440,6 +440,11 @@ pub async fn goals(AxState(state): AxState<AppState>, Path(id): Path<String>, Bo
     if req.island && !e.config.strategy.is_goal_babbling() {
         return Err(ApiError::invalid("island", IslandError::Unsupported(e.config.strategy.as_str()).to_string()));
     }
+    // The run checks again, queued islands included (a 409 then).
+    let open = e.progress().islands.map_or(0, |i| i.len());
+    if req.island && open + req.goals.len() > babble_engine::run::MAX_ISLANDS {
+        return Err(ApiError::invalid("island", IslandError::TooMany { open, asked: req.goals.len() }.to_string()));
+    }
     let accepted = req.goals.len();
     let landed = e.act(Action::Goals { goals: req.goals, island: req.island }).await?;
     Ok(Json(GoalsAccepted { accepted, landed }))
