@@ -245,9 +245,9 @@ fn load_folder(id: &str, dir: &Path) -> Result<Experiment> {
     }
     progress.modes = Some(config.modes).filter(|_| config.strategy.is_goal_babbling());
     let preset = config.name.clone();
-    let exp = Experiment::new(id.to_owned(), dir.to_path_buf(), preset, config.clone(), progress);
+    let exp = Experiment::new(id.to_owned(), dir.to_path_buf(), preset, config, progress);
     // What the dashboard draws; a folder it cannot read is still listed.
-    if let Err(e) = super::history::load(dir, &log, Some(&config), &mut lock(&exp.live)) {
+    if let Err(e) = super::history::load(dir, &log, Some(&exp.config), &mut lock(&exp.live)) {
         eprintln!("babble: {}: drawing only part of it: {e:#}", dir.display());
     }
     *lock(&exp.log) = log;
