@@ -305,7 +305,7 @@ impl KdTree {
                         let far_rd = rd.max(diff * diff);
                         // The cut alone first: it is cheaper than the box.
                         if visit_cell(far_rd, out, k, b, read)
-                            && let Some(d2) = self.box_distance2(far, q)
+                            && let Some(d2) = self.box_distance2(far, q, |d| !visit_cell(d, out, k, b, read))
                             && let far_key = far_rd.max(d2)
                             && visit_cell(far_key, out, k, b, read)
                         {
@@ -315,7 +315,7 @@ impl KdTree {
                     }
                     Node::Leaf(leaf) => {
                         let leaf = &self.leaves[leaf as usize];
-                        if !leaf.ids.is_empty() && visit_cell(leaf.box_distance2(q), out, k, b, read) {
+                        if !leaf.ids.is_empty() && visit_cell(leaf.box_distance2(q, |d| !visit_cell(d, out, k, b, read)), out, k, b, read) {
                             read += 1;
                             leaf.offer_points(q, k, b, out);
                         }
@@ -327,15 +327,16 @@ impl KdTree {
         *tally = Tally { read, nodes };
     }
 
-    /// Squared distance from `q` to the box of node `at`, `None` for an
+    /// Squared distance from `q` to the box of node `at` (or, as
+    /// [`box_distance2`], a part of it already `far_enough`), `None` for an
     /// empty leaf (which has no box).
     #[inline]
-    fn box_distance2(&self, at: u32, q: &[f64]) -> Option<f64> {
+    fn box_distance2(&self, at: u32, q: &[f64], far_enough: impl Fn(f64) -> bool) -> Option<f64> {
         match self.nodes[at as usize] {
-            Node::Split { bbox, .. } => Some(box_distance2(self.boxes.row(bbox as usize), q)),
+            Node::Split { bbox, .. } => Some(box_distance2(self.boxes.row(bbox as usize), q, far_enough)),
             Node::Leaf(leaf) => {
                 let leaf = &self.leaves[leaf as usize];
-                (!leaf.ids.is_empty()).then(|| leaf.box_distance2(q))
+                (!leaf.ids.is_empty()).then(|| leaf.box_distance2(q, far_enough))
             }
         }
     }
@@ -364,7 +365,7 @@ impl KdTree {
             }
             Node::Leaf(leaf) => {
                 let leaf = &self.leaves[leaf as usize];
-                if leaf.ids.is_empty() || !visit_cell(leaf.box_distance2(q), out, k, b, tally.read) {
+                if leaf.ids.is_empty() || !visit_cell(leaf.box_distance2(q, |d| !visit_cell(d, out, k, b, tally.read)), out, k, b, tally.read) {
                     return;
                 }
                 tally.read += 1;
@@ -551,22 +552,64 @@ fn visit(d2: f64, out: &[Neighbour], k: usize, bound: f64) -> bool {
     if out.len() == k { d2 < out[k - 1].dist2 } else { d2 <= bound }
 }
 
-/// Squared distance from `q` to the box `bounds` (minima, then maxima).
+/// Squared distance from `q` to the box `bounds` (minima, then maxima), or
+/// the sum over its first axes once `far_enough` says that sum is: it only
+/// grows, so whatever a search decides from such a part it would decide
+/// from the whole distance. Summed axis after axis in every case, so the
+/// whole distance is always the same number.
 #[inline]
-fn box_distance2(bounds: &[f64], q: &[f64]) -> f64 {
+fn box_distance2(bounds: &[f64], q: &[f64], far_enough: impl Fn(f64) -> bool) -> f64 {
     let (lo, hi) = bounds.split_at(q.len());
+    // Branch free: at most one of the two is positive (l ≤ h), so the sum is
+    // exactly the distance along the axis. Which side of the box the query
+    // lies on is data the branch predictor cannot guess.
+    let along = |x: f64, l: f64, h: f64| {
+        let e = positive(l - x) + positive(x - h);
+        e * e
+    };
+    let ((qc, qr), (lc, lr), (hc, hr)) = (q.as_chunks::<4>(), lo.as_chunks::<4>(), hi.as_chunks::<4>());
     let mut to_box = 0.0;
-    for ((x, l), h) in q.iter().zip(lo).zip(hi) {
-        let e = if x < l {
-            l - x
-        } else if x > h {
-            x - h
-        } else {
-            0.0
-        };
-        to_box += e * e;
+    for ((x, l), h) in qc.iter().zip(lc).zip(hc) {
+        for i in 0..4 {
+            to_box += along(x[i], l[i], h[i]);
+        }
+        if far_enough(to_box) {
+            return to_box;
+        }
+    }
+    for ((x, l), h) in qr.iter().zip(lr).zip(hr) {
+        to_box += along(*x, *l, *h);
     }
     to_box
+}
+
+/// Squared distance from `p` to `q`, or the sum over its first axes once
+/// that passes `limit` (checked every 4 axes). Summed axis after axis, in
+/// the order of `space::distance2`, so that distances (and ties) are those
+/// of the other indexes.
+#[inline]
+fn partial_distance2(p: &[f64], q: &[f64], limit: f64) -> f64 {
+    let (pc, pr) = p.as_chunks::<4>();
+    let (qc, qr) = q.as_chunks::<4>();
+    let mut d2 = 0.0;
+    for (p, q) in pc.iter().zip(qc) {
+        for i in 0..4 {
+            d2 += (p[i] - q[i]) * (p[i] - q[i]);
+        }
+        if d2 > limit {
+            return d2;
+        }
+    }
+    for (x, y) in pr.iter().zip(qr) {
+        d2 += (x - y) * (x - y);
+    }
+    d2
+}
+
+/// `x` if positive, else 0, without a branch (`maxsd`).
+#[inline]
+fn positive(x: f64) -> f64 {
+    if x > 0.0 { x } else { 0.0 }
 }
 
 /// Whether growing the box `bounds` to hold `p` would change none of its
@@ -597,8 +640,8 @@ impl Leaf {
     /// Squared distance from `q` to this leaf's box; the leaf holds points
     /// (an empty one has no box, and both searches skip it before asking).
     #[inline]
-    fn box_distance2(&self, q: &[f64]) -> f64 {
-        box_distance2(&self.bounds, q)
+    fn box_distance2(&self, q: &[f64], far_enough: impl Fn(f64) -> bool) -> f64 {
+        box_distance2(&self.bounds, q, far_enough)
     }
 
     /// Offers this leaf's points (of ids below `b.below`) to `out`, the k best so far.
@@ -610,18 +653,7 @@ impl Leaf {
                 continue;
             }
             let limit = if out.len() == k { out[k - 1].dist2 } else { bound };
-            // Partial distance: stop summing once past the limit. Summed in
-            // the same order as `distance2`, so that distances (and ties)
-            // are those of the other indexes.
-            let mut d2 = 0.0;
-            for (pc, qc) in p.chunks(4).zip(q.chunks(4)) {
-                for (x, y) in pc.iter().zip(qc) {
-                    d2 += (x - y) * (x - y);
-                }
-                if d2 > limit {
-                    break;
-                }
-            }
+            let d2 = partial_distance2(p, q, limit);
             if visit(d2, out, k, bound) {
                 offer(out, k, *id as usize, d2);
             }
@@ -719,6 +751,32 @@ mod tests {
     /// bound that known neighbours set.
     fn bound_of(from: &[Neighbour], points: &[Vec<f64>], q: &[f64]) -> f64 {
         from.iter().map(|n| distance2(&points[n.id], q)).fold(0.0, f64::max)
+    }
+
+    /// The box and point distances give up only where the whole distance
+    /// would also be past the limit, and are otherwise exactly the sums
+    /// taken axis after axis.
+    #[test]
+    fn partial_distances_decide_as_whole_ones() {
+        let mut rng = crate::Rng::seed_from_u64(5);
+        for dims in [1, 3, 4, 5, 15, 30] {
+            for _ in 0..200 {
+                let q: Vec<f64> = (0..dims).map(|_| rng.random_range(-1.0..1.0)).collect();
+                let p: Vec<f64> = (0..dims).map(|_| rng.random_range(-1.0..1.0)).collect();
+                let lo: Vec<f64> = (0..dims).map(|_| rng.random_range(-1.0..0.5)).collect();
+                let hi: Vec<f64> = lo.iter().map(|l| l + rng.random_range(0.0..0.5)).collect();
+                let bounds = [lo, hi].concat();
+                let whole_box = (0..dims).map(|d| (bounds[d] - q[d]).max(q[d] - bounds[dims + d]).max(0.0).powi(2)).fold(0.0, |s, e| s + e);
+                assert_eq!(box_distance2(&bounds, &q, |_| false).to_bits(), whole_box.to_bits());
+                assert_eq!(partial_distance2(&p, &q, f64::INFINITY).to_bits(), distance2(&p, &q).to_bits());
+                let limit = rng.random_range(0.0..dims as f64 * 0.5);
+                let part = box_distance2(&bounds, &q, |d| d > limit);
+                assert_eq!(part > limit, whole_box > limit, "box, {dims} dims");
+                assert!(part <= whole_box);
+                let part = partial_distance2(&p, &q, limit);
+                assert_eq!(part > limit, distance2(&p, &q) > limit, "point, {dims} dims");
+            }
+        }
     }
 
     /// 20 000 points of random walks that restart from the origin every 300
