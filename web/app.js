@@ -2,7 +2,9 @@
 // and its controls over the JSON API (/api/openapi.json). Everything drawn
 // here comes from the engine's events; nothing is computed but views of them
 // (histogram counts, rolling means for the curves).
-"use strict";
+
+import { LineChart } from "./chart.js";
+import { rollingMean, spans, ticks } from "./series.js";
 
 const token = new URLSearchParams(location.search).get("token");
 const $ = (id) => document.getElementById(id);
@@ -107,6 +109,8 @@ $("experiment").addEventListener("change", (ev) => select(ev.target.value));
 // ---- the stream ------------------------------------------------------------
 
 let socket = null;
+// For the browser test: drop the stream, as a network failure would.
+window.babbleDropStream = () => socket?.close();
 
 function select(id) {
   if (view.id === id && socket) return;
@@ -436,15 +440,20 @@ function setupProjection() {
 $("projection").addEventListener("change", (ev) => { dims = ev.target.value.split(",").map(Number); schedule(); });
 for (const id of ["window", "show-hist", "show-regions", "show-goals"]) $(id).addEventListener("change", schedule);
 
+// The space's drawing area inside the canvas: room on the left and below for
+// the axes' ticks and names.
+const MARGIN = { left: 46, right: 14, top: 10, bottom: 38 };
+
 // The mapping between goal coordinates and canvas pixels: equal scales on both
 // axes for a 2-D goal space (the arm's x, y); for more dimensions the axes may
 // be of different kinds (u, v in dm, θ in rad), so each fills the canvas.
 function frame(w, h) {
   const sp = space();
   const [x0, x1] = sp[dims[0]], [y0, y1] = sp[dims[1]];
-  let sx = Math.min((w - 20) / (x1 - x0), (h - 20) / (y1 - y0)), sy = sx;
-  if (sp.length > 2) { sx = (w - 20) / (x1 - x0); sy = (h - 20) / (y1 - y0); }
-  const ox = (w - sx * (x1 - x0)) / 2, oy = (h - sy * (y1 - y0)) / 2;
+  const pw = w - MARGIN.left - MARGIN.right, ph = h - MARGIN.top - MARGIN.bottom;
+  let sx = Math.min(pw / (x1 - x0), ph / (y1 - y0)), sy = sx;
+  if (sp.length > 2) { sx = pw / (x1 - x0); sy = ph / (y1 - y0); }
+  const ox = MARGIN.left + (pw - sx * (x1 - x0)) / 2, oy = MARGIN.bottom + (ph - sy * (y1 - y0)) / 2;
   return {
     x0, x1, y0, y1, sx, sy,
     px: (x) => ox + (x - x0) * sx,
@@ -454,35 +463,119 @@ function frame(w, h) {
   };
 }
 
-const competenceColour = (c, a = 1) => `hsla(${Math.round(120 * Math.max(0, Math.min(1, 1 + c)))}, 75%, 40%, ${a})`;
+// The goal-space canvas takes the shape of what it shows: a 2-D space at
+// equal scales (the arm's 150 × 300 is twice as tall as wide) as large as
+// the panel's width and 80 % of the window's height allow; a projection of
+// more dimensions, a square.
+function sizeSpace(canvas) {
+  const room = canvas.parentElement.clientWidth;
+  const sp = space();
+  const [x0, x1] = sp[dims[0]], [y0, y1] = sp[dims[1]];
+  const aspect = sp.length > 2 ? 1 : (x1 - x0) / (y1 - y0);
+  const mw = MARGIN.left + MARGIN.right, mh = MARGIN.top + MARGIN.bottom;
+  const tallest = Math.max(240, Math.round(innerHeight * 0.8));
+  let h = Math.min(tallest, Math.round((room - mw) / aspect + mh));
+  const w = Math.min(room, Math.round((h - mh) * aspect + mw));
+  h = Math.round((w - mw) / aspect + mh);
+  canvas.style.width = `${w}px`;
+  canvas.style.height = `${h}px`;
+  return [w, h];
+}
+
+// A 2-D context over the canvas's CSS size (w × h), sharp on any display.
+function fitTo(canvas, w, h) {
+  const dpr = window.devicePixelRatio || 1;
+  if (canvas._w !== w || canvas._h !== h) { canvas._w = w; canvas._h = h; canvas.width = w * dpr; canvas.height = h * dpr; }
+  const g = canvas.getContext("2d");
+  g.setTransform(dpr, 0, 0, dpr, 0, 0);
+  g.clearRect(0, 0, w, h);
+  return g;
+}
+
+// For the browser test: where the point (x, y) of the space shown is drawn, in CSS pixels.
+window.babbleSpacePixel = (x, y) => { const c = $("goal-space"); const f = frame(c._w, c._h); return [f.px(x), f.py(y)]; };
+
+// Ticks and names of the two axes shown, outside the space's box.
+function drawAxes(g, f) {
+  const names = axes();
+  const [a, b] = dims;
+  g.save();
+  g.strokeStyle = "#99a1a8";
+  g.fillStyle = "#4f5860";
+  g.font = "11px system-ui";
+  const bottom = f.py(f.y0), left = f.px(f.x0);
+  g.textAlign = "center";
+  g.textBaseline = "top";
+  for (const t of ticks(f.x0, f.x1, Math.max(2, Math.round((f.x1 - f.x0) * f.sx / 70)))) {
+    const x = f.px(t);
+    g.beginPath(); g.moveTo(x, bottom); g.lineTo(x, bottom + 4); g.stroke();
+    g.fillText(fmtTick(t), x, bottom + 6);
+  }
+  g.textAlign = "right";
+  g.textBaseline = "middle";
+  for (const t of ticks(f.y0, f.y1, Math.max(2, Math.round((f.y1 - f.y0) * f.sy / 50)))) {
+    const y = f.py(t);
+    g.beginPath(); g.moveTo(left, y); g.lineTo(left - 4, y); g.stroke();
+    g.fillText(fmtTick(t), left - 6, y);
+  }
+  g.font = "12px system-ui";
+  g.textAlign = "center";
+  g.textBaseline = "bottom";
+  g.fillText(names[a] ?? `dim ${a}`, f.px((f.x0 + f.x1) / 2), bottom + 34);
+  g.translate(12, f.py((f.y0 + f.y1) / 2));
+  g.rotate(-Math.PI / 2);
+  g.textBaseline = "middle";
+  g.fillText(names[b] ?? `dim ${b}`, 0, 0);
+  g.restore();
+}
+
+const fmtTick = (v) => (Number.isInteger(v) ? String(v) : v.toFixed(Math.abs(v) < 1 ? 2 : 1)).replace("-", "−");
+
+// Competence from min_C (the config's floor of γ: red) to 0 (green).
+const competenceColour = (c, a = 1) => {
+  const floor = Math.min(-1e-9, view.info?.competence_min ?? -1);
+  return `hsla(${Math.round(120 * Math.max(0, Math.min(1, 1 - c / floor)))}, 75%, 40%, ${a})`;
+};
 
 function drawSpace() {
   const canvas = $("goal-space");
-  const [g, w, h] = fit(canvas);
   if (!view.info) return;
+  const [w, h] = sizeSpace(canvas);
+  const g = fitTo(canvas, w, h);
   const f = frame(w, h);
   const [a, b] = dims;
   g.strokeStyle = "#999";
   g.strokeRect(f.px(f.x0), f.py(f.y1), (f.x1 - f.x0) * f.sx, (f.y1 - f.y0) * f.sy);
+  drawAxes(g, f);
+  $("competence-floor").textContent = fmtTick(view.info.competence_min ?? -1);
   const n = Number($("window").value);
   // Points: the goals chosen in S′ with their competence, or IAC's actions
   // in SM(t) with their prediction error as a competence (−error, at most 1).
   const all = sensorimotor() ? view.actions.map((x) => ({ goal: x.command, competence: -Math.min(1, x.error) })) : view.goals;
   const goals = n > 0 ? all.slice(-n) : all;
+  // The histogram: 20 cells across the shorter side, square on the screen;
+  // a cell's shade grows with the square root of its count against the
+  // fullest cell's, so that one goal alone leaves hardly a mark.
+  $("hist-key").textContent = "";
   if ($("show-hist").checked && goals.length) {
-    const bins = 40, cx = (f.x1 - f.x0) / bins, cy = (f.y1 - f.y0) / bins;
-    const count = new Uint32Array(bins * bins);
+    const cell = Math.min((f.x1 - f.x0) * f.sx, (f.y1 - f.y0) * f.sy) / 20;
+    const cx = cell / f.sx, cy = cell / f.sy;
+    const nx = Math.ceil((f.x1 - f.x0) / cx - 1e-9), ny = Math.ceil((f.y1 - f.y0) / cy - 1e-9);
+    const count = new Uint32Array(nx * ny);
     let max = 1;
     for (const q of goals) {
-      const i = Math.min(bins - 1, Math.floor((q.goal[a] - f.x0) / cx)), j = Math.min(bins - 1, Math.floor((q.goal[b] - f.y0) / cy));
-      if (i >= 0 && j >= 0) max = Math.max(max, ++count[j * bins + i]);
+      const i = Math.min(nx - 1, Math.floor((q.goal[a] - f.x0) / cx)), j = Math.min(ny - 1, Math.floor((q.goal[b] - f.y0) / cy));
+      if (i >= 0 && j >= 0) max = Math.max(max, ++count[j * nx + i]);
     }
-    for (let j = 0; j < bins; j++) for (let i = 0; i < bins; i++) {
-      const c = count[j * bins + i];
+    for (let j = 0; j < ny; j++) for (let i = 0; i < nx; i++) {
+      const c = count[j * nx + i];
       if (!c) continue;
-      g.fillStyle = `rgba(35, 100, 170, ${0.12 + 0.6 * Math.log1p(c) / Math.log1p(max)})`;
-      g.fillRect(f.px(f.x0 + i * cx), f.py(f.y0 + (j + 1) * cy), cx * f.sx + 0.5, cy * f.sy + 0.5);
+      g.fillStyle = `rgba(35, 100, 170, ${0.65 * Math.sqrt(c / max)})`;
+      const top = Math.min(f.y1, f.y0 + (j + 1) * cy), right = Math.min(f.x1, f.x0 + (i + 1) * cx);
+      g.fillRect(f.px(f.x0 + i * cx), f.py(top), (right - f.x0 - i * cx) * f.sx, (top - f.y0 - j * cy) * f.sy);
     }
+    const unit = (v) => (Math.abs(v) >= 10 ? v.toFixed(0) : v.toFixed(2));
+    $("hist-key").textContent = ` Histogram: cells of ${unit(cx)} × ${unit(cy)}, the darkest holds ${max} goal${max === 1 ? "" : "s"}.`;
   }
   if (view.info.reach && space().length === 2) {
     const r = view.info.reach;
@@ -736,15 +829,6 @@ function drawMat() {
 const PRIMITIVES = ["bash", "bite", "turn-head", "vocalize"];
 const LOOKING = ["nothing", "ear", "toy", "adult"];
 
-function legend(el, names) {
-  el.replaceChildren(...names.map((n, i) => {
-    const s = document.createElement("span");
-    s.style.color = palette[i];
-    s.textContent = `■ ${n} `;
-    return s;
-  }));
-}
-
 function drawBehaviour() {
   const panel = $("behaviour-panel");
   panel.hidden = view.info?.body !== "playground";
@@ -753,16 +837,13 @@ function drawBehaviour() {
   if (panel.hidden) return;
   const end = view.info.step;
   const stages = view.devStages.slice().sort((a, b) => a.from - b.from);
-  const shade = stages.map((s, i) => [s.from, i + 1 < stages.length ? stages[i + 1].from : end]);
-  const series = (key, i) => ({ points: view.behaviour.map((b) => [b.step, b[key][i]]), colour: palette[i] });
-  chart($("primitives-curve"), PRIMITIVES.map((_, i) => series("primitives", i)), { ymin: 0, ymax: 1, shade });
-  chart($("looking-curve"), LOOKING.map((_, i) => series("looking", i)), { ymin: 0, ymax: 1, shade });
-  legend($("primitives-legend"), PRIMITIVES);
-  legend($("looking-legend"), LOOKING);
+  const shade = spans(stages.map((s) => s.from), end);
+  const series = (names, key) => names.map((name, i) => ({ label: name, points: view.behaviour.map((b) => [b.step, b[key][i]]), colour: palette[i] }));
+  curve("primitives-curve", { x: "action", y: "share using it", ymin: 0, ymax: 1, height: 180 }).set(series(PRIMITIVES, "primitives"), { shade });
+  curve("looking-curve", { x: "action", y: "share looking at it", ymin: 0, ymax: 1, height: 180 }).set(series(LOOKING, "looking"), { shade });
   $("stages-text").textContent = stages.length
     ? `Stages (Table 1): ${stages.map((s) => `${s.stage} (${s.pattern}) from action ${s.from}`).join(" · ")}`
     : "No stage yet: no pattern of Table 1 is more frequent than under random choice.";
-  $("primitives-curve").dataset.points = view.behaviour.length;
 }
 
 // ---- gait (bodies that have one: the quadruped) -----------------------------
@@ -836,76 +917,46 @@ function drawGait() {
   if (!gait.timer) gait.timer = requestAnimationFrame(() => { gait.timer = null; drawGait(); });
 }
 
-// A plain line chart: series of [x, y] points, optional shaded x-intervals.
-function chart(canvas, series, { ymin, ymax, shade = [] } = {}) {
-  const [g, w, h] = fit(canvas);
-  const all = series.flatMap((s) => s.points);
-  if (!all.length) {
-    g.fillStyle = "#999";
-    g.fillText("no data yet", 12, 20);
-    return;
-  }
-  const L = 44, R = 8, T = 8, B = 22;
-  const xs = all.map((p) => p[0]), ys = all.map((p) => p[1]);
-  const x0 = Math.min(...xs), x1 = Math.max(...xs, x0 + 1);
-  const y0 = ymin ?? Math.min(...ys), y1 = ymax ?? Math.max(...ys, y0 + 1e-9);
-  const px = (x) => L + (x - x0) / (x1 - x0) * (w - L - R), py = (y) => h - B - (y - y0) / (y1 - y0 || 1) * (h - T - B);
-  g.fillStyle = "rgba(35, 100, 170, .1)";
-  for (const [a, b] of shade) g.fillRect(px(a), T, px(b) - px(a), h - T - B);
-  g.strokeStyle = "#ccc";
-  g.strokeRect(L, T, w - L - R, h - T - B);
-  g.fillStyle = "#66707a";
-  g.font = "11px system-ui";
-  g.fillText(fmtShort(y1), 2, T + 9);
-  g.fillText(fmtShort(y0), 2, h - B);
-  g.fillText(fmtShort(x0), L, h - 6);
-  const last = fmtShort(x1);
-  g.fillText(last, w - R - g.measureText(last).width, h - 6);
-  for (const s of series) {
-    g.strokeStyle = s.colour;
-    g.lineWidth = s.width || 1.5;
-    g.beginPath();
-    s.points.forEach(([x, y], i) => (i ? g.lineTo(px(x), py(y)) : g.moveTo(px(x), py(y))));
-    g.stroke();
-  }
-  g.lineWidth = 1;
-}
-
 const palette = ["#2364aa", "#c62828", "#2e7d32", "#ef6c00", "#6a1b9a", "#00838f", "#5d4037"];
 
+// The curves, made when first drawn (uPlot measures its host then).
+const charts = {};
+window.babbleCharts = charts; // for the browser test: each curve's uPlot is `.plot`
+function curve(id, options) {
+  return (charts[id] ??= new LineChart($(id), options));
+}
+
+// The error is a distance in the goal space's units (the arm's: those of its
+// length, 50); the quadruped's mixes lengths and an angle, so it is scaled.
+const errorUnit = () => (view.info?.body === "quadruped" ? "mean scaled distance" : "mean distance");
+
 function drawErrorCurve() {
-  const series = [{ points: view.evals.map((e) => [e.step, e.mean]), colour: palette[0], width: 2 }];
+  const series = [{ label: view.id ?? "this run", points: view.evals.map((e) => [e.step, e.mean]), colour: palette[0], width: 2 }];
   let i = 1;
-  for (const [id, evals] of overlays) series.push({ points: evals, colour: palette[i++ % palette.length], label: id });
-  chart($("error-curve"), series, { ymin: 0 });
+  for (const [id, evals] of overlays) series.push({ label: id, points: evals, colour: palette[i++ % palette.length] });
+  curve("error-curve", { y: errorUnit(), ymin: 0, empty: "no evaluation yet: the first one runs at step 0" }).set(series);
 }
 
 function drawCompetence() {
-  const pts = [];
-  let sum = 0;
-  const k = 20;
-  view.goals.forEach((q, i) => {
-    sum += q.competence;
-    if (i >= k) sum -= view.goals[i - k].competence;
-    pts.push([q.step, sum / Math.min(i + 1, k)]);
-  });
-  chart($("competence-curve"), [{ points: pts, colour: palette[2] }], { ymax: 0 });
+  const points = rollingMean(view.goals.map((q) => [q.step, q.competence]), 20);
+  curve("competence-curve", { y: "competence γ", ymax: 0, empty: "no goal reached for yet" }).set([{ label: "mean of the last 20 goals", points, colour: palette[2] }]);
 }
 
 function drawInterest() {
   const current = view.leaves.slice().sort((a, b) => b.interest - a.interest).slice(0, 5);
-  chart($("interest-curve"), current.map((l, i) => ({ points: view.interest.get(l.id) || [], colour: palette[i] })), { ymin: 0 });
+  curve("interest-curve", { y: "interest", ymin: 0, empty: "no region has an interest yet" })
+    .set(current.map((l, i) => ({ label: `region ${l.id}`, points: view.interest.get(l.id) || [], colour: palette[i] })));
 }
 
-// ψ(t) with its evolution stages shaded: each stage lasts until the next begins.
+// ψ(t) with its evolution stages shaded (each lasts until the next stage
+// begins) and ψ_max, where the clock stops, as a dashed line.
 function drawPsi() {
   $("psi-panel").hidden = !view.psi.length;
   if (!view.psi.length) return;
   const end = view.info ? view.info.step : view.psi[view.psi.length - 1][0];
-  const shade = view.stages
-    .map((st, i) => (st.kind === "evolution" ? [st.from, i + 1 < view.stages.length ? view.stages[i + 1].from : end] : null))
-    .filter(Boolean);
-  chart($("psi-curve"), [{ points: view.psi, colour: palette[4] }], { ymin: 0, shade });
+  const shade = spans(view.stages.map((st) => st.from), end).filter((_, i) => view.stages[i].kind === "evolution");
+  const lines = view.info?.psi_max != null ? [{ y: view.info.psi_max, colour: "#6a1b9a", label: "ψ_max" }] : [];
+  curve("psi-curve", { y: "ψ", ymin: 0 }).set([{ label: "ψ(t)", points: view.psi, colour: palette[4] }], { shade, lines });
 }
 
 // ---- comparing experiments: other runs' error curves over this one --------

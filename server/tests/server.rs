@@ -582,8 +582,23 @@ fn the_openapi_document_lists_every_route_and_the_dashboard_is_served() {
     assert!(schemas.contains_key("CreateRequest") && schemas.contains_key("ErrorBody"));
     let page = ureq::get(&format!("{}/", s.url)).call().unwrap().into_string().unwrap();
     assert!(page.contains("<canvas id=\"goal-space\""));
-    let js = ureq::get(&format!("{}/app.js", s.url)).call().unwrap();
-    assert_eq!(js.content_type(), "text/javascript");
+    // Every file the page loads, each as what it is (a module served as
+    // anything but JavaScript is refused by the browser).
+    let app = ureq::get(&format!("{}/app.js", s.url)).call().unwrap().into_string().unwrap();
+    let loaded = |path: &str| page.contains(&format!("\"{path}\"")) || app.contains(&format!("\".{path}\""));
+    for (path, kind) in [
+        ("/app.js", "text/javascript"),
+        ("/chart.js", "text/javascript"),
+        ("/series.js", "text/javascript"),
+        ("/vendor/uplot/uPlot.iife.min.js", "text/javascript"),
+        ("/style.css", "text/css"),
+        ("/vendor/uplot/uPlot.min.css", "text/css"),
+        ("/favicon.ico", "image/svg+xml"),
+    ] {
+        let r = ureq::get(&format!("{}{path}", s.url)).call().unwrap();
+        assert_eq!(r.content_type(), kind, "{path}");
+        assert!(path == "/favicon.ico" || loaded(path), "{path} is loaded by the page");
+    }
     let (status, v) = s.call("GET", "/api/nope", None, None);
     assert_eq!(status, 404, "{v}");
     assert!(v["error"].is_string());

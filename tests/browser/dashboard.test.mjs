@@ -67,12 +67,15 @@ async function until(what, probe, ms = 20000) {
 }
 
 const getJson = async (path) => (await fetch(new URL(path, url))).json();
+// Where the page draws the point (x, y) of the space shown, in the canvas's CSS pixels.
+let at;
 
 try {
-  const page = await browser.newPage({ viewport: { width: 1500, height: 1000 } });
+  const page = await browser.newPage({ viewport: { width: 1600, height: 1000 } });
   const errors = [];
   page.on("pageerror", (e) => errors.push(e.message));
   await page.goto(url);
+  at = async (x, y) => { const [px, py] = await page.evaluate(([x, y]) => window.babbleSpacePixel(x, y), [x, y]); return { x: px, y: py }; };
   const [exp] = await getJson("/api/experiments");
   assert.ok(exp, "the default experiment is listed");
 
@@ -83,6 +86,45 @@ try {
     const n = Number(await canvas.getAttribute("data-goals"));
     await until("more goals", async () => Number(await canvas.getAttribute("data-goals")) > n);
     await until("the picture to change", async () => (await canvas.evaluate((c) => c.toDataURL())) !== a);
+  });
+
+  await check("the curves have titled axes with ticks, a readout under the cursor, drag to zoom, Shift-drag to pan, a double-click to reset", async () => {
+    const id = "competence-curve";
+    await until("competence points", async () => Number(await page.locator(`#${id}`).getAttribute("data-points")) > 30);
+    const axes = await page.evaluate((id) => window.babbleCharts[id].plot.axes.map((a) => ({ label: a.label, ticks: (a._values || []).filter((v) => v != null && v !== "").length })), id);
+    assert.equal(axes[0].label, "step");
+    assert.equal(axes[1].label, "competence γ");
+    assert.ok(axes.every((a) => a.ticks >= 2), JSON.stringify(axes));
+    const range = () => page.evaluate((id) => { const u = window.babbleCharts[id].plot; return [u.scales.x.min, u.scales.x.max]; }, id);
+    const over = page.locator(`#${id} .u-over`);
+    const box = await over.boundingBox();
+    const y = box.y + box.height / 2;
+    await page.mouse.move(box.x + box.width / 2, y);
+    const readout = page.locator(`#${id} .u-legend .u-series`).nth(1).locator(".u-value");
+    await until("a value under the cursor", async () => /^-?\d/.test(await readout.textContent()));
+    const whole = await range();
+    await page.mouse.move(box.x + box.width * 0.2, y);
+    await page.mouse.down();
+    await page.mouse.move(box.x + box.width * 0.5, y, { steps: 5 });
+    await page.mouse.up();
+    const zoomed = await range();
+    assert.ok(zoomed[1] - zoomed[0] < 0.5 * (whole[1] - whole[0]), `zoomed ${zoomed} within ${whole}`);
+    // New points arrive; the window stays where it was put.
+    const n = Number(await page.locator(`#${id}`).getAttribute("data-points"));
+    await until("more points", async () => Number(await page.locator(`#${id}`).getAttribute("data-points")) > n);
+    assert.deepEqual(await range(), zoomed);
+    await page.keyboard.down("Shift");
+    await page.mouse.move(box.x + box.width * 0.6, y);
+    await page.mouse.down();
+    await page.mouse.move(box.x + box.width * 0.4, y, { steps: 5 });
+    await page.mouse.up();
+    await page.keyboard.up("Shift");
+    const panned = await range();
+    assert.ok(panned[0] > zoomed[0] && Math.abs((panned[1] - panned[0]) - (zoomed[1] - zoomed[0])) < 1e-6 * zoomed[1], `panned ${panned} from ${zoomed}`);
+    await over.dblclick();
+    const reset = await range();
+    assert.ok(reset[1] - reset[0] > whole[1] - whole[0] - 1, `reset ${reset}, whole ${whole}`);
+    await page.mouse.move(0, 0);
   });
 
   await check("moving the p1 slider changes the server's p1/p2/p3", async () => {
@@ -105,11 +147,8 @@ try {
 
   await check("a click in the goal space gives a goal that shows in the event log", async () => {
     const canvas = page.locator("#goal-space");
-    const box = await canvas.boundingBox();
-    // S' = [0,150]×[−150,150] is drawn with equal scales s and a 10 px margin
-    // (web/app.js, frame()): aim at the goal (25, 0), inside the reachable half disc.
-    const s = (box.width - 20) / 300;
-    await canvas.click({ position: { x: (box.width - 150 * s) / 2 + 25 * s, y: box.height / 2 } });
+    // Aim at the goal (25, 0), inside the reachable half disc, where the page draws it.
+    await canvas.click({ position: await at(25, 0) });
     const log = await until("a goals entry in the server's log", async () => {
       const l = await getJson(`/api/experiments/${exp.id}/events`);
       return l.find((x) => x.action === "goals") ? l : null;
@@ -122,11 +161,9 @@ try {
 
   await check("demonstrate mode: a click gives the teacher's posture as a demonstration, drawn beside the arm", async () => {
     const canvas = page.locator("#goal-space");
-    const box = await canvas.boundingBox();
-    const s = (box.width - 20) / 300;
     assert.ok(await page.locator("#demonstrate-label").isVisible(), "the arm can be taught");
     await page.locator("#demonstrate").check();
-    await canvas.click({ position: { x: (box.width - 150 * s) / 2 + 30 * s, y: box.height / 2 - 10 * s } });
+    await canvas.click({ position: await at(30, 10) });
     const log = await until("a demonstrations entry in the server's log", async () => {
       const l = await getJson(`/api/experiments/${exp.id}/events`);
       return l.find((x) => x.action === "demonstrations") ? l : null;
@@ -142,11 +179,9 @@ try {
 
   await check("island mode: a click opens an island, drawn and listed, and its remove button closes it", async () => {
     const canvas = page.locator("#goal-space");
-    const box = await canvas.boundingBox();
-    const s = (box.width - 20) / 300;
     assert.ok(await page.locator("#island-label").isVisible(), "SAGG-RIAC opens islands");
     await page.locator("#island").check();
-    await canvas.click({ position: { x: (box.width - 150 * s) / 2 + 40 * s, y: box.height / 2 + 30 * s } });
+    await canvas.click({ position: await at(40, -30) });
     await until("a goals entry opening an island in the server's log", async () => {
       const l = await getJson(`/api/experiments/${exp.id}/events`);
       return l.some((x) => x.action === "goals" && x.island);
@@ -192,6 +227,8 @@ try {
     // Another arm run can be overlaid on its error curve (the quadruped's, below, cannot).
     await until("the first arm run among the overlays", async () => (await page.locator("#overlay").textContent()).includes(exp.id));
     await until("ψ to move", async () => page.evaluate(() => window.babble.psi.some(([, psi]) => psi > 0)));
+    const psiMax = await page.evaluate(() => window.babbleCharts["psi-curve"].lines);
+    assert.deepEqual(psiMax.map((l) => [l.label, l.y]), [["ψ_max", (await getJson(`/api/experiments/${id}`)).config.maturation.clock.psi_max]]);
     await page.screenshot({ path: join(artifacts, "dashboard-mcsagg.png"), fullPage: true });
   });
 
@@ -250,7 +287,7 @@ try {
     await until("behaviour points", async () => (await points()) > 2);
     const before = await points();
     await until("the curves to grow", async () => (await points()) > before);
-    const legend = await page.locator("#looking-legend").textContent();
+    const legend = await page.locator("#looking-curve .u-legend").textContent();
     for (const name of ["nothing", "ear", "toy", "adult"]) assert.ok(legend.includes(name), legend);
     await until("stage 1, shaded", async () => (await page.locator("#stages-text").textContent()).includes("1 (individuation)"), 30000);
     // IAC's ε from the page reaches the server and the log.
@@ -303,12 +340,22 @@ try {
     await until("the page's log at the server's count", async () => (await page.locator("#log li").count()) === server.length);
     // The stream drops and comes back (the page reconnects after a second):
     // its snapshot brings every intervention again, to be merged, not added.
-    await page.evaluate(() => socket.close());
+    await page.evaluate(() => window.babbleDropStream());
     await new Promise((r) => setTimeout(r, 2500));
     assert.equal(await page.locator("#log li").count(), (await getJson(`/api/experiments/${exp.id}/events`)).length);
   });
 
   await check("no script errors", async () => assert.deepEqual(errors, []));
+  // Each panel of the arm's page, at 1600 × 1000, for whoever reads the artifacts.
+  await page.locator("#experiment").selectOption(exp.id);
+  await new Promise((r) => setTimeout(r, 1000));
+  mkdirSync(join(artifacts, "panels"), { recursive: true });
+  const panels = page.locator(".space, .panel:visible");
+  for (let i = 0; i < (await panels.count()); i++) {
+    const p = panels.nth(i);
+    const title = ((await p.locator("h2").first().textContent().catch(() => "")) || `panel ${i}`).split("(")[0].trim().toLowerCase().replace(/[^a-z0-9ψ]+/g, "-");
+    await p.screenshot({ path: join(artifacts, "panels", `${String(i).padStart(2, "0")}-${title || "goal-space"}.png`) });
+  }
   await page.screenshot({ path: join(artifacts, "dashboard.png"), fullPage: true });
   console.log(`screenshot: ${join(artifacts, "dashboard.png")}`);
 } finally {

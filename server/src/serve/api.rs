@@ -96,6 +96,12 @@ pub struct ExperimentInfo {
     pub goal_axes: Vec<String>,
     /// Radius of the arm's reachable half disc x ≥ 0, where known.
     pub reach: Option<f64>,
+    /// min_C, the floor of a goal's competence (`competence.min`): the
+    /// competence colour key runs from it to 0.
+    pub competence_min: f64,
+    /// ψ_max of the maturational clock, for strategies that have one (McSAGG-RIAC).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub psi_max: Option<f64>,
     /// IAC's sensorimotor space SM(t), which its regions cut; absent for other strategies.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub sensorimotor: Option<SensorimotorSpace>,
@@ -136,6 +142,8 @@ pub fn info_with(e: &Experiment, progress: Progress) -> ExperimentInfo {
         goal_space: e.goal_space.intervals().to_vec(),
         goal_axes: c.goal_axes().iter().map(|s| s.to_string()).collect(),
         reach: e.reach,
+        competence_min: c.competence.min,
+        psi_max: (c.strategy == StrategyKind::McsaggRiac).then_some(c.maturation.clock.psi_max),
         sensorimotor: c.command_space().filter(|_| c.strategy == StrategyKind::Iac).map(|c| SensorimotorSpace {
             space: c.bounds.intervals().to_vec(),
             axes: c.axes,

@@ -1,5 +1,6 @@
 //! The dashboard's files (`web/`), built into the binary so that `babble
-//! serve` needs nothing beside it.
+//! serve` needs nothing beside it: the page, its ES modules, and the one
+//! browser library it uses (uPlot, for the curves; `web/vendor/`).
 
 use axum::Router;
 use axum::http::header;
@@ -8,13 +9,25 @@ use axum::routing::get;
 
 use super::state::AppState;
 
-const INDEX: &str = include_str!("../../../web/index.html");
-const APP: &str = include_str!("../../../web/app.js");
-const STYLE: &str = include_str!("../../../web/style.css");
+const HTML: &str = "text/html; charset=utf-8";
+const JS: &str = "text/javascript; charset=utf-8";
+const CSS: &str = "text/css; charset=utf-8";
+
+/// Path, content type and content of every file the page loads.
+const FILES: [(&str, &str, &str); 8] = [
+    ("/", HTML, include_str!("../../../web/index.html")),
+    ("/app.js", JS, include_str!("../../../web/app.js")),
+    ("/series.js", JS, include_str!("../../../web/series.js")),
+    ("/chart.js", JS, include_str!("../../../web/chart.js")),
+    ("/style.css", CSS, include_str!("../../../web/style.css")),
+    ("/vendor/uplot/uPlot.iife.min.js", JS, include_str!("../../../web/vendor/uplot/uPlot.iife.min.js")),
+    ("/vendor/uplot/uPlot.min.css", CSS, include_str!("../../../web/vendor/uplot/uPlot.min.css")),
+    // Browsers ask for it whatever the page's own icon says.
+    ("/favicon.ico", "image/svg+xml", include_str!("../../../web/favicon.svg")),
+];
 
 pub fn routes() -> Router<AppState> {
-    Router::new()
-        .route("/", get(|| async { ([(header::CONTENT_TYPE, "text/html; charset=utf-8")], INDEX).into_response() }))
-        .route("/app.js", get(|| async { ([(header::CONTENT_TYPE, "text/javascript; charset=utf-8")], APP).into_response() }))
-        .route("/style.css", get(|| async { ([(header::CONTENT_TYPE, "text/css; charset=utf-8")], STYLE).into_response() }))
+    FILES.iter().fold(Router::new(), |router, &(path, kind, body)| {
+        router.route(path, get(move || async move { ([(header::CONTENT_TYPE, kind)], body).into_response() }))
+    })
 }
