@@ -851,3 +851,61 @@ fn iac_needs_a_body_commanded_one_action_at_a_time_and_valid_parameters() {
         assert!(err.contains(field), "--set {set}: {err}");
     }
 }
+
+// ---------------------------------------------------------------------------
+// reproduce
+// ---------------------------------------------------------------------------
+
+/// The shipped claims file parses, every claim names a comparison of the file,
+/// two of its strategies and one of its sizes (`Claims::load` checks that),
+/// and every comparison's presets exist.
+#[test]
+fn the_claims_file_names_comparisons_and_presets_that_exist() {
+    let claims = babble::cli::Claims::load(&assets().join("reproduce/claims.toml")).expect("claims.toml");
+    let presets = babble::assets::preset_names(&assets()).unwrap();
+    assert!(claims.claims.len() >= 10, "{} claims", claims.claims.len());
+    for c in &claims.comparisons {
+        for s in &c.strategies {
+            for d in &c.dofs {
+                let name = c.template.replace("{strategy}", s).replace("{dofs}", &d.to_string());
+                assert!(presets.contains(&name), "comparison {}: no preset {name}", c.id);
+            }
+        }
+        assert!(claims.claims.iter().any(|x| x.comparison == c.id), "comparison {} backs no claim", c.id);
+    }
+    // A claim naming what does not exist is refused with what it named.
+    let tmp = TempDir::new("claims-bad");
+    let text = std::fs::read_to_string(assets().join("reproduce/claims.toml")).unwrap().replacen("comparison = \"arm-7dof\"", "comparison = \"arm-8dof\"", 1);
+    let bad = tmp.join("claims.toml");
+    std::fs::write(&bad, text).unwrap();
+    let err = babble::cli::Claims::load(&bad).unwrap_err();
+    assert!(format!("{err:#}").contains("names comparison `arm-8dof`"), "{err:#}");
+}
+
+/// A smoke reproduction runs every comparison, and its report gives every
+/// claim a verdict; run again, it runs nothing and writes the same report.
+#[test]
+fn a_smoke_reproduction_reports_every_claim_and_resumes_without_running_anything() {
+    let tmp = TempDir::new("reproduce");
+    let out = tmp.join("repro");
+    let o = out.to_str().unwrap();
+    let args = ["reproduce", "--scale", "smoke", "--out", o];
+    let first = babble_in(&tmp.0, &args);
+    assert!(first.status.success(), "{}", describe(&args, &first));
+    let claims = babble::cli::Claims::load(&assets().join("reproduce/claims.toml")).unwrap();
+    let runs: u64 = claims.comparisons.iter().map(|c| c.strategies.len() as u64 * c.dofs.len() as u64 * c.smoke.seeds).sum();
+    let said = String::from_utf8_lossy(&first.stderr);
+    assert!(said.contains(&format!("{runs} runs ({runs} run now, 0 found finished)")), "{said}");
+    let report = std::fs::read_to_string(out.join("report.md")).unwrap();
+    for claim in &claims.claims {
+        let row = report.lines().find(|l| l.starts_with(&format!("| {} |", claim.claim))).unwrap_or_else(|| panic!("no row for {}:\n{report}", claim.id));
+        assert!(["reproduced (smoke) |", "inconclusive (smoke) |"].iter().any(|v| row.ends_with(v)), "a smoke verdict for {}: {row}", claim.id);
+    }
+    let html = std::fs::read_to_string(out.join("report.html")).unwrap();
+    assert!(html.contains("data:image/png;base64,") && html.contains(&claims.claims[0].claim), "a self-contained page");
+    let again = babble_in(&tmp.0, &args);
+    assert!(again.status.success(), "{}", describe(&args, &again));
+    let said = String::from_utf8_lossy(&again.stderr);
+    assert!(said.contains(&format!("{runs} runs (0 run now, {runs} found finished)")), "{said}");
+    assert_eq!(std::fs::read_to_string(out.join("report.md")).unwrap(), report, "the same report from the same runs");
+}

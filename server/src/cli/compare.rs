@@ -87,6 +87,29 @@ struct Outcome {
 }
 
 pub fn main(args: CompareArgs) -> Result<()> {
+    compare(&args).map(drop)
+}
+
+/// One finished run of a comparison.
+pub struct Finished {
+    /// The strategy as the comparison names it (the template's {strategy}).
+    pub strategy: String,
+    pub dofs: usize,
+    pub seed: u64,
+    pub summary: Summary,
+    pub curve: Vec<EvaluationPoint>,
+}
+
+/// What a comparison did: its runs, and how many of them it found finished
+/// in the output folder (`--resume`) instead of running them.
+pub struct Comparison {
+    pub runs: Vec<Finished>,
+    pub reused: usize,
+}
+
+/// Runs the comparison `args` describes and writes its table, files and
+/// figures into `args.out`.
+pub fn compare(args: &CompareArgs) -> Result<Comparison> {
     let assets = assets::locate(args.common.assets.as_deref())?;
     let presets = assets::preset_names(&assets)?;
     for s in &args.strategies {
@@ -177,7 +200,12 @@ pub fn main(args: CompareArgs) -> Result<()> {
         print!("{}", report.markdown);
     }
     eprintln!("{} runs ({reused} reused), {} steps run in {:.1} s; report in {}", cells.len(), total, secs, args.out.display());
-    Ok(())
+    let runs = cells
+        .into_iter()
+        .zip(outcomes)
+        .map(|(c, o)| Finished { strategy: c.strategy, dofs: c.dofs, seed: c.seed, summary: o.summary, curve: o.curve })
+        .collect();
+    Ok(Comparison { runs, reused })
 }
 
 /// For playground runs, the stages of Table 1 per strategy: how many runs

@@ -2,6 +2,7 @@
 
 mod compare;
 mod replay;
+mod reproduce;
 mod run;
 mod window_seed;
 
@@ -11,6 +12,7 @@ use anyhow::{Context, Result};
 use clap::{Args, Parser, Subcommand};
 
 pub use compare::CompareArgs;
+pub use reproduce::{Claims, ReproduceArgs};
 pub use run::{RunArgs, execute};
 
 /// Curiosity-driven learning of sensorimotor skills (SAGG-RIAC and its
@@ -38,6 +40,10 @@ pub enum Command {
     /// Run a grid of strategies × DOFs × seeds in parallel and compare them
     /// (table with significance tests, error curves, goal histograms).
     Compare(CompareArgs),
+    /// Run every comparison behind the chapter's figures and write one report
+    /// (report.md, report.html): each claim of the chapter, what was measured,
+    /// the test and a verdict. Resumable: finished runs are kept.
+    Reproduce(ReproduceArgs),
     /// Compute the seed μ of McSAGG-RIAC In&Out's control-space window from
     /// the synergies an Out run tried (§3.1.5), as a `[maturation.window]` snippet.
     WindowSeed(window_seed::WindowSeedArgs),
@@ -96,6 +102,7 @@ pub fn main(cli: Cli) -> Result<()> {
         Command::Replay(args) => replay::main(args),
         Command::Run(args) => run::main(args),
         Command::Compare(args) => compare::main(args),
+        Command::Reproduce(args) => reproduce::main(args),
         Command::WindowSeed(args) => window_seed::window_seed(args),
         Command::Presets(common) => {
             let assets = crate::assets::locate(common.assets.as_deref())?;

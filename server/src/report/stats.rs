@@ -7,7 +7,7 @@
 //! strategies (it does not assume equal variances, which rarely hold between
 //! strategies) and a one-way ANOVA for all strategies at once.
 
-use statrs::distribution::{ContinuousCDF, FisherSnedecor, StudentsT};
+use statrs::distribution::{ContinuousCDF, Discrete, FisherSnedecor, Hypergeometric, StudentsT};
 
 /// Mean and sample standard deviation (divisor n − 1).
 ///
@@ -109,6 +109,25 @@ pub fn one_way_anova(groups: &[&[f64]]) -> Option<Anova> {
     let f = (ss_between / df_between) / (ss_within / df_within);
     let dist = FisherSnedecor::new(df_between, df_within).ok()?;
     Some(Anova { f, df_between, df_within, p: dist.sf(f) })
+}
+
+/// Fisher's exact test of two proportions, `a` of `n` against `b` of `m`
+/// (say, runs that show a stage under two strategies), two-sided: the sum
+/// of the probabilities of every table with the same margins that is no
+/// more likely than the one seen. 1 when there is nothing to compare.
+pub fn fisher_exact(a: u64, n: u64, b: u64, m: u64) -> f64 {
+    let (total, successes) = (n + m, a + b);
+    if n == 0 || m == 0 || successes == 0 || successes == total {
+        return 1.0;
+    }
+    let Ok(h) = Hypergeometric::new(total, successes, n) else { return 1.0 };
+    let seen = h.pmf(a);
+    let lo = successes.saturating_sub(m);
+    let hi = successes.min(n);
+    // A relative tolerance, as R's fisher.test, so that ties in exact
+    // arithmetic are not lost to rounding.
+    let p: f64 = (lo..=hi).map(|k| h.pmf(k)).filter(|&q| q <= seen * (1.0 + 1e-7)).sum();
+    p.min(1.0)
 }
 
 fn mean(xs: &[f64]) -> f64 {
@@ -230,5 +249,19 @@ mod tests {
         assert_eq!(one_way_anova(&with_empty), None);
         let constant: [&[f64]; 2] = [&[1.0, 1.0], &[2.0, 2.0]];
         assert_eq!(one_way_anova(&constant), None);
+    }
+
+    /// Hand-worked tables: 3 of 3 against 0 of 3 has probability 1/20 and
+    /// its mirror image another 1/20 (p = 0.1); Fisher's tea taster, 3 of 4
+    /// against 1 of 4, sums the tables with 3 or 1 successes on the first
+    /// side, (16 + 16 + 1 + 1)/70 = 34/70; 5 of 5 against 0 of 5: 2/252.
+    #[test]
+    fn fisher_exact_matches_hand_worked_tables() {
+        assert!((fisher_exact(3, 3, 0, 3) - 0.1).abs() < 1e-12);
+        assert!((fisher_exact(3, 4, 1, 4) - 34.0 / 70.0).abs() < 1e-12);
+        assert!((fisher_exact(5, 5, 0, 5) - 2.0 / 252.0).abs() < 1e-12);
+        assert!((fisher_exact(2, 4, 2, 4) - 1.0).abs() < 1e-12);
+        assert_eq!(fisher_exact(0, 2, 0, 2), 1.0, "nothing to compare");
+        assert_eq!(fisher_exact(1, 0, 0, 3), 1.0);
     }
 }
