@@ -374,8 +374,8 @@ impl Config {
             return Err(err("reaching.ridge", format!("{} must be a finite number ≥ 0 (0: plain least squares)", r.ridge)));
         }
         at_least("reaching.rest_every", r.rest_every.into(), 1)?;
-        if r.neighbours == 0 || r.neighbours > 1000 {
-            return Err(err("reaching.neighbours", format!("{} must be between 1 and 1000", r.neighbours)));
+        if r.neighbours > 1000 {
+            return Err(err("reaching.neighbours", format!("{} must be between 1 and 1000 (0: chosen from the number of joints)", r.neighbours)));
         }
         positive("reaching.max_joint_step", r.max_joint_step)?;
         at_least("reaching.babble_rest_every", r.babble_rest_every, 1)?;

@@ -40,7 +40,9 @@ pub struct ReachingParams {
     pub tolerance: f64,
     /// r: the arm goes back to rest every r goals (§2.4.1: 2).
     pub rest_every: u32,
-    /// Samples the Jacobian is estimated from (nearest in θ).
+    /// Samples the Jacobian is estimated from (nearest in θ); 0, the
+    /// default, chooses them from the number of joints
+    /// ([`Self::neighbours_for`]).
     pub neighbours: usize,
     /// λ of the Jacobian's ridge fit, relative to the mean diagonal of its
     /// normal equations ([`LocalJacobian::estimate`]). Default 1e-3: of
@@ -92,7 +94,7 @@ impl Default for ReachingParams {
             timeout: 100,
             tolerance: 0.1,
             rest_every: 2,
-            neighbours: 20,
+            neighbours: 0,
             ridge: 1e-3,
             approximation: 0.0,
             max_leaves: 64,
@@ -104,7 +106,34 @@ impl Default for ReachingParams {
     }
 }
 
+/// The neighbour count an arm of `joints` joints fits its Jacobian on
+/// when `reaching.neighbours` is 0: 20, or 2n where 20 is too close to n.
+///
+/// The fit estimates n coefficients per hand coordinate from k samples. How
+/// far apart the k Δθ spread the joint space is the smallest singular value
+/// of that k × n matrix, which for random directions is about √k − √n
+/// (Marchenko–Pastur): near 0 where k ≈ n, and the fit then amplifies the
+/// spread of the neighbours' own Jacobians. With k = 20 the final test
+/// error peaked at 18–22 joints; k = 2n removed the peak there, and cost at
+/// 15 joints and from 30 up, where more neighbours reach farther from θ in
+/// a sparse space (docs/results/arm.md, "The neighbour count"). So 20 where
+/// |√20 − √n| ≥ 0.55, and 2n where it is less: 16 to 25 joints.
+pub fn neighbours_for(joints: usize) -> usize {
+    const K: usize = 20;
+    let gap = ((joints as f64).sqrt() - (K as f64).sqrt()).abs();
+    if gap < 0.55 { 2 * joints } else { K }
+}
+
 impl ReachingParams {
+    /// These parameters with the neighbour count resolved for an arm of
+    /// `joints` joints (see [`neighbours_for`]).
+    pub fn for_joints(mut self, joints: usize) -> Self {
+        if self.neighbours == 0 {
+            self.neighbours = neighbours_for(joints);
+        }
+        self
+    }
+
     /// The Jacobian fit these parameters ask for.
     pub fn fit(&self) -> Fit {
         Fit { neighbours: self.neighbours, search: self.search(), bounded: self.bound_by_previous, ridge: self.ridge }
@@ -218,7 +247,7 @@ impl ArmLearner {
             moved: vec![0.0; n],
             key: vec![0.0; n],
             body,
-            params,
+            params: params.for_joints(n),
             competence,
         };
         if learner.schedule.take(0) {
@@ -242,7 +271,7 @@ impl ArmLearner {
 
     /// Changes the lower level's parameters while running (ε_max, tolerance, …).
     pub fn set_params(&mut self, params: ReachingParams) {
-        self.params = params;
+        self.params = params.for_joints(self.body.dofs());
     }
 
     pub fn memory(&self) -> &Memory {
@@ -723,6 +752,17 @@ impl Learner for ArmLearner {
 mod tests {
     use super::*;
     use rand::SeedableRng;
+
+    #[test]
+    fn the_neighbour_count_keeps_away_from_the_number_of_joints() {
+        // |√n − √20| < 0.55 exactly for n = 16 … 25 (√20 ≈ 4.472, √15 ≈ 3.873, √16 = 4, √25 = 5, √26 ≈ 5.099).
+        let counts: Vec<(usize, usize)> = [1, 3, 7, 15, 16, 18, 20, 22, 24, 25, 26, 30, 64].into_iter().map(|n| (n, neighbours_for(n))).collect();
+        assert_eq!(counts, [(1, 20), (3, 20), (7, 20), (15, 20), (16, 32), (18, 36), (20, 40), (22, 44), (24, 48), (25, 50), (26, 20), (30, 20), (64, 20)]);
+        let auto = ReachingParams::default();
+        assert_eq!(auto.clone().for_joints(20).neighbours, 40);
+        assert_eq!(ReachingParams { neighbours: 25, ..auto }.for_joints(20).neighbours, 25, "a count set by hand is kept");
+        assert_eq!(learner(20, 100).params().fit().neighbours, 40, "the learner fits on the resolved count");
+    }
 
     #[test]
     fn subgoals_lie_on_the_straight_path_from_the_start() {
