@@ -53,7 +53,10 @@ export class LineChart {
       let lo = this.ymin ?? min, hi = this.ymax ?? max;
       for (const l of this.lines) { lo = Math.min(lo, l.y); hi = Math.max(hi, l.y); }
       if (!(hi > lo)) [lo, hi] = this.ymax != null ? [hi - 1, hi] : [lo, lo + 1];
-      return [lo, hi];
+      // Room above and below the data, where no end is fixed, so that a
+      // line at its extreme is not drawn on the frame.
+      const pad = 0.05 * (hi - lo);
+      return [this.ymin ?? lo - pad, this.ymax ?? hi + pad];
     };
     return {
       width: Math.max(200, this.host.clientWidth),
