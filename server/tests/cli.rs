@@ -909,3 +909,36 @@ fn a_smoke_reproduction_reports_every_claim_and_resumes_without_running_anything
     assert!(said.contains(&format!("{runs} runs (0 run now, {runs} found finished)")), "{said}");
     assert_eq!(std::fs::read_to_string(out.join("report.md")).unwrap(), report, "the same report from the same runs");
 }
+
+/// `--slurm-dry-run` writes a job array of one `babble run` per run and runs
+/// nothing; a task's command line, run by hand as Slurm would run it, writes
+/// the very run the comparison expects (it is then found finished).
+#[test]
+fn compare_for_slurm_writes_a_task_per_run_whose_run_the_comparison_takes_as_its_own() {
+    let tmp = TempDir::new("slurm-dry-run");
+    let out = tmp.join("cmp");
+    let o = out.to_str().unwrap();
+    let grid =
+        ["compare", "--strategies", "sagg-riac,actuator-random", "--dofs", "7", "--seeds", "2", "--steps", "2000", "--set", EVERY, "--out", o, "--quiet"];
+    let mut dry = grid.to_vec();
+    dry.extend(["--slurm-dry-run", "--partition", "short", "--time", "00:10:00", "--no-recording"]);
+    ok(&tmp.0, &dry);
+    let script = std::fs::read_to_string(out.join("slurm/array.sh")).unwrap();
+    for line in
+        ["#SBATCH --array=0-3", "#SBATCH --partition=short", "#SBATCH --time=00:10:00", "#SBATCH --mem=2G", "#SBATCH --cpus-per-task=1", "SLURM_ARRAY_TASK_ID"]
+    {
+        assert!(script.contains(line), "{line} in\n{script}");
+    }
+    let tasks = std::fs::read_to_string(out.join("slurm/tasks.txt")).unwrap();
+    assert_eq!(tasks.lines().count(), 4, "{tasks}");
+    assert!(tasks.lines().all(|l| l.contains(" run --preset arm7-") && l.contains("--no-recording")), "{tasks}");
+    assert!(!out.join("runs/arm7-sagg-riac-s1/summary.json").exists(), "a dry run runs nothing");
+    let first = tasks.lines().next().unwrap();
+    let ran = std::process::Command::new("bash").arg("-c").arg(first).env("BABBLE_ASSETS", assets()).output().unwrap();
+    assert!(ran.status.success(), "{first}: {}", String::from_utf8_lossy(&ran.stderr));
+    let mut resume = grid.to_vec();
+    resume.extend(["--resume", "--no-recording"]);
+    let said = babble_in(&tmp.0, &resume);
+    assert!(said.status.success(), "{}", describe(&resume, &said));
+    assert!(String::from_utf8_lossy(&said.stderr).contains("4 runs (1 reused)"), "{}", describe(&resume, &said));
+}

@@ -15,6 +15,7 @@ use rayon::prelude::*;
 
 use super::CommonArgs;
 use super::run::{execute, progress_bar};
+use super::slurm::{self, SlurmArgs, Submitted, Task};
 use crate::assets;
 use crate::report::plots::{self, CurvePanel, HistogramWindow, Series};
 use crate::report::stats::{mean_sd, one_way_anova, welch_t_test};
@@ -70,6 +71,8 @@ pub struct CompareArgs {
     #[arg(long, short)]
     pub quiet: bool,
     #[command(flatten)]
+    pub slurm: SlurmArgs,
+    #[command(flatten)]
     pub common: CommonArgs,
 }
 
@@ -79,6 +82,9 @@ struct Cell {
     seed: u64,
     body: BodyKind,
     dir: PathBuf,
+    /// The preset and the overrides its run takes (seed, steps, size, --set).
+    preset: String,
+    overrides: Vec<String>,
 }
 
 struct Outcome {
@@ -101,10 +107,12 @@ pub struct Finished {
 }
 
 /// What a comparison did: its runs, and how many of them it found finished
-/// in the output folder (`--resume`) instead of running them.
+/// in the output folder (`--resume`) instead of running them. With
+/// `--slurm-dry-run`, no runs: `script` is the job array to submit.
 pub struct Comparison {
     pub runs: Vec<Finished>,
     pub reused: usize,
+    pub script: Option<PathBuf>,
 }
 
 /// Runs the comparison `args` describes and writes its table, files and
@@ -159,13 +167,39 @@ pub fn compare(args: &CompareArgs) -> Result<Comparison> {
                 if finished.is_none() {
                     RunFolder::new(&dir).prepare(args.force || args.resume)?;
                 }
-                cells.push(Cell { strategy: strategy.clone(), dofs, seed, body: config.body, dir });
+                cells.push(Cell { strategy: strategy.clone(), dofs, seed, body: config.body, dir, preset: preset.clone(), overrides: o });
                 configs.push((config, goals, finished));
             }
         }
     }
-    let total: u64 = configs.iter().filter(|c| c.2.is_none()).map(|(c, _, _)| c.steps).sum();
     let reused = configs.iter().filter(|c| c.2.is_some()).count();
+    let total: u64 = configs.iter().filter(|c| c.2.is_none()).map(|(c, _, _)| c.steps).sum();
+    let on_slurm = args.slurm.enabled() && total > 0;
+    if on_slurm {
+        let todo: Vec<usize> = (0..cells.len()).filter(|&i| configs[i].2.is_none()).collect();
+        if !todo.is_empty() {
+            let tasks: Vec<Task> = todo.iter().map(|&i| task(&cells[i], args, &assets)).collect::<Result<_>>()?;
+            let name = args.out.file_name().map_or("compare".into(), |n| n.to_string_lossy().into_owned());
+            if let Submitted::DryRun(script) = slurm::run_array(&name, &args.out, &tasks, &args.slurm)? {
+                return Ok(Comparison { runs: Vec::new(), reused, script: Some(script) });
+            }
+            let mut failed = Vec::new();
+            for (k, &i) in todo.iter().enumerate() {
+                configs[i].2 = finished_run(&cells[i].dir, &configs[i].0);
+                if configs[i].2.is_none() {
+                    failed.push(format!("{} (log: {})", cells[i].dir.display(), slurm::log_of(&args.out, k).display()));
+                }
+            }
+            if !failed.is_empty() {
+                bail!(
+                    "{} of {} Slurm tasks left no finished run:\n  {}\nRun the same command again to submit those alone (finished runs are kept).",
+                    failed.len(),
+                    todo.len(),
+                    failed.join("\n  ")
+                );
+            }
+        }
+    }
     let bar = if args.quiet { indicatif::ProgressBar::hidden() } else { progress_bar(total) };
     let done = AtomicU64::new(0);
     let pool = rayon::ThreadPoolBuilder::new().num_threads(args.jobs.unwrap_or(0)).build()?;
@@ -199,13 +233,32 @@ pub fn compare(args: &CompareArgs) -> Result<Comparison> {
     if !args.quiet {
         print!("{}", report.markdown);
     }
-    eprintln!("{} runs ({reused} reused), {} steps run in {:.1} s; report in {}", cells.len(), total, secs, args.out.display());
+    let place = if on_slurm { "as Slurm tasks, waited for" } else { "run" };
+    eprintln!("{} runs ({reused} reused), {} steps {place} in {:.1} s; report in {}", cells.len(), total, secs, args.out.display());
     let runs = cells
         .into_iter()
         .zip(outcomes)
         .map(|(c, o)| Finished { strategy: c.strategy, dofs: c.dofs, seed: c.seed, summary: o.summary, curve: o.curve })
         .collect();
-    Ok(Comparison { runs, reused })
+    Ok(Comparison { runs, reused, script: None })
+}
+
+/// The Slurm task that runs `cell`: `babble run` of its preset and
+/// overrides into its folder, as the comparison would run it here.
+fn task(cell: &Cell, args: &CompareArgs, assets: &Path) -> Result<Task> {
+    let dir = std::path::absolute(&cell.dir)?;
+    let mut a: Vec<String> = ["run", "--preset", &cell.preset, "--force", "--quiet", "--out"].map(String::from).into();
+    a.push(dir.to_string_lossy().into_owned());
+    a.push("--assets".into());
+    a.push(std::path::absolute(assets)?.to_string_lossy().into_owned());
+    if args.no_recording {
+        a.push("--no-recording".into());
+    }
+    for o in &cell.overrides {
+        a.push("--set".into());
+        a.push(o.clone());
+    }
+    Ok(Task { args: a })
 }
 
 /// For playground runs, the stages of Table 1 per strategy: how many runs

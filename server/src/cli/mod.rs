@@ -4,6 +4,7 @@ mod compare;
 mod replay;
 mod reproduce;
 mod run;
+mod slurm;
 mod window_seed;
 
 use std::path::PathBuf;

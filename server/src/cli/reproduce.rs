@@ -21,6 +21,7 @@ use serde::Deserialize;
 
 use super::CommonArgs;
 use super::compare::{self, CompareArgs, Finished};
+use super::slurm::SlurmArgs;
 use crate::assets;
 use crate::report::stats::{fisher_exact, mean_sd, welch_t_test};
 
@@ -55,6 +56,8 @@ pub struct ReproduceArgs {
     /// List the comparisons and claims, and run nothing.
     #[arg(long)]
     pub list: bool,
+    #[command(flatten)]
+    pub slurm: SlurmArgs,
     #[command(flatten)]
     pub common: CommonArgs,
 }
@@ -335,6 +338,7 @@ pub fn main(args: ReproduceArgs) -> Result<()> {
     let started = Instant::now();
     let (mut done, mut ran) = (0u64, 0u64);
     let mut outcomes: BTreeMap<&str, std::result::Result<Vec<Finished>, String>> = BTreeMap::new();
+    let mut scripts = Vec::new();
     for (i, c) in chosen.iter().enumerate() {
         let b = c.budget(args.scale);
         let seeds = args.seeds.unwrap_or(b.seeds);
@@ -356,9 +360,11 @@ pub fn main(args: ReproduceArgs) -> Result<()> {
             resume: true,
             no_recording: true,
             quiet: true,
+            slurm: args.slurm.clone(),
             common: args.common.clone(),
         };
         match compare::compare(&compare_args) {
+            Ok(result) if result.script.is_some() => scripts.extend(result.script),
             Ok(result) => {
                 ran += (result.runs.len() - result.reused) as u64;
                 outcomes.insert(&c.id, Ok(result.runs));
@@ -369,6 +375,13 @@ pub fn main(args: ReproduceArgs) -> Result<()> {
             }
         }
         done += runs;
+    }
+    if args.slurm.slurm_dry_run {
+        eprintln!(
+            "{} job arrays written, nothing submitted. Submit each with sbatch, then run this command again with --slurm instead of --slurm-dry-run: it submits only what is not finished, then writes the report.",
+            scripts.len()
+        );
+        return Ok(());
     }
     let report = Report::new(&claims, &chosen, &outcomes, &args);
     std::fs::write(args.out.join("report.md"), &report.markdown)?;
