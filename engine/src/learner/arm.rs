@@ -42,7 +42,7 @@ pub struct ReachingParams {
     pub rest_every: u32,
     /// Samples the Jacobian is estimated from (nearest in θ); 0, the
     /// default, chooses them from the number of joints
-    /// ([`Self::neighbours_for`]).
+    /// ([`neighbours_for`]).
     pub neighbours: usize,
     /// λ of the Jacobian's ridge fit, relative to the mean diagonal of its
     /// normal equations ([`LocalJacobian::estimate`]). Default 1e-3: of
