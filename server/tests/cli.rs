@@ -899,7 +899,11 @@ fn a_smoke_reproduction_reports_every_claim_and_resumes_without_running_anything
     let report = std::fs::read_to_string(out.join("report.md")).unwrap();
     for claim in &claims.claims {
         let row = report.lines().find(|l| l.starts_with(&format!("| {} |", claim.claim))).unwrap_or_else(|| panic!("no row for {}:\n{report}", claim.id));
-        assert!(["reproduced (smoke) |", "inconclusive (smoke) |"].iter().any(|v| row.ends_with(v)), "a smoke verdict for {}: {row}", claim.id);
+        assert!(
+            ["| reproduced (smoke) |", "| not reproduced (smoke) |", "| inconclusive (smoke) |"].iter().any(|v| row.ends_with(v)),
+            "a smoke verdict for {}: {row}",
+            claim.id
+        );
     }
     let html = std::fs::read_to_string(out.join("report.html")).unwrap();
     assert!(html.contains("data:image/png;base64,") && html.contains(&claims.claims[0].claim), "a self-contained page");

@@ -7,11 +7,11 @@
 //
 // Needs Debian's chromium (/usr/bin/chromium, or $CHROMIUM) and playwright-core.
 
-import { spawn } from "node:child_process";
+import { execFileSync, spawn } from "node:child_process";
 import { mkdtempSync, mkdirSync, readFileSync, rmSync } from "node:fs";
 import { tmpdir } from "node:os";
 import { dirname, join, resolve } from "node:path";
-import { fileURLToPath } from "node:url";
+import { fileURLToPath, pathToFileURL } from "node:url";
 import assert from "node:assert/strict";
 import { chromium } from "playwright-core";
 
@@ -346,6 +346,24 @@ try {
   });
 
   await check("no script errors", async () => assert.deepEqual(errors, []));
+
+  await check("a reproduction's report.html opens offline, every claim with a verdict and the figures inlined", async () => {
+    const out = join(work, "reproduction");
+    execFileSync(bin, ["reproduce", "--scale", "smoke", "--only", "playground,arm-7dof", "--out", out, "--assets", join(root, "assets")], { stdio: "ignore" });
+    const report = await browser.newPage({ viewport: { width: 1600, height: 1000 } });
+    // Offline: nothing but the file itself may load.
+    await report.route("**/*", (r) => (r.request().url().startsWith("file:") || r.request().url().startsWith("data:") ? r.continue() : r.abort()));
+    await report.goto(pathToFileURL(join(out, "report.html")).href);
+    const rows = await report.locator("table tr").count();
+    const claims = readFileSync(join(root, "assets/reproduce/claims.toml"), "utf8").split("[[claim]]").slice(1).filter((c) => /comparison = "(playground|arm-7dof)"/.test(c)).length;
+    assert.equal(rows - 1, claims, "a row per claim of the comparisons run");
+    const verdicts = await report.locator("table tr td:last-child").allTextContents();
+    assert.ok(verdicts.every((v) => /^(reproduced|not reproduced|inconclusive) \(smoke\)$/.test(v)), verdicts.join(", "));
+    const images = await report.locator("img").evaluateAll((imgs) => imgs.map((i) => i.complete && i.naturalWidth > 0));
+    assert.ok(images.length >= 1 && images.every(Boolean), `figures drawn: ${images}`);
+    await report.screenshot({ path: join(artifacts, "report.png"), fullPage: true });
+    await report.close();
+  });
   // Each panel of the arm's page, at 1600 × 1000, for whoever reads the artifacts.
   await page.locator("#experiment").selectOption(exp.id);
   await new Promise((r) => setTimeout(r, 1000));

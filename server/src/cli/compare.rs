@@ -70,6 +70,10 @@ pub struct CompareArgs {
     /// No progress bar, and the table goes only to compare.md.
     #[arg(long, short)]
     pub quiet: bool,
+    /// The progress bar, but the table only to compare.md (for a driver of
+    /// several comparisons, as `babble reproduce`).
+    #[arg(skip)]
+    pub bar_only: bool,
     #[command(flatten)]
     pub slurm: SlurmArgs,
     #[command(flatten)]
@@ -230,7 +234,7 @@ pub fn compare(args: &CompareArgs) -> Result<Comparison> {
     report.write(&args.out)?;
     plot_curves(&args.out, &report, cells.first().map_or(BodyKind::Arm, |c| c.body))?;
     plot_histograms(&args.out, &cells, args.first_seed)?;
-    if !args.quiet {
+    if !args.quiet && !args.bar_only {
         print!("{}", report.markdown);
     }
     let place = if on_slurm { "as Slurm tasks, waited for" } else { "run" };

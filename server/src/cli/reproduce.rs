@@ -62,8 +62,7 @@ pub struct ReproduceArgs {
     pub common: CommonArgs,
 }
 
-#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum, Deserialize, PartialOrd, Ord)]
-#[serde(rename_all = "lowercase")]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
 pub enum Scale {
     Smoke,
     Quick,
@@ -359,7 +358,8 @@ pub fn main(args: ReproduceArgs) -> Result<()> {
             force: false,
             resume: true,
             no_recording: true,
-            quiet: true,
+            quiet: false,
+            bar_only: true,
             slurm: args.slurm.clone(),
             common: args.common.clone(),
         };
