@@ -396,14 +396,10 @@ function draw() {
   drawBehaviour();
 }
 
+// A canvas's context at its CSS width, keeping the shape its attributes give.
 function fit(canvas) {
-  const dpr = window.devicePixelRatio || 1;
   const w = canvas.clientWidth || canvas.width, h = Math.round(w * canvas.height / canvas.width) || canvas.height;
-  if (canvas._w !== w) { canvas._w = w; canvas._h = h; canvas.width = w * dpr; canvas.height = h * dpr; }
-  const g = canvas.getContext("2d");
-  g.setTransform(dpr, 0, 0, dpr, 0, 0);
-  g.clearRect(0, 0, w, h);
-  return [g, canvas._w, canvas._h];
+  return [fitTo(canvas, w, h), w, h];
 }
 
 // The space the big canvas draws: S′, where goal-babbling strategies choose
