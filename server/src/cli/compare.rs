@@ -135,6 +135,9 @@ pub fn compare(args: &CompareArgs) -> Result<Comparison> {
     if args.seeds == 0 {
         bail!("--seeds must be at least 1");
     }
+    if args.slurm.enabled() {
+        args.slurm.settings()?; // a bad Slurm config fails before anything runs
+    }
     let Some(last_seed) = args.first_seed.checked_add(args.seeds - 1) else {
         bail!("--first-seed {} with --seeds {} passes the largest seed", args.first_seed, args.seeds);
     };
@@ -184,14 +187,17 @@ pub fn compare(args: &CompareArgs) -> Result<Comparison> {
         if !todo.is_empty() {
             let tasks: Vec<Task> = todo.iter().map(|&i| task(&cells[i], args, &assets)).collect::<Result<_>>()?;
             let name = args.out.file_name().map_or("compare".into(), |n| n.to_string_lossy().into_owned());
-            if let Submitted::DryRun(script) = slurm::run_array(&name, &args.out, &tasks, &args.slurm)? {
-                return Ok(Comparison { runs: Vec::new(), reused, script: Some(script) });
-            }
+            let job = match slurm::run_array(&name, &args.out, &tasks, &args.slurm)? {
+                Submitted::DryRun(script) => return Ok(Comparison { runs: Vec::new(), reused, script: Some(script) }),
+                Submitted::Ended { job } => job,
+            };
             let mut failed = Vec::new();
+            let mut failures = None;
             for (k, &i) in todo.iter().enumerate() {
                 configs[i].2 = finished_run(&cells[i].dir, &configs[i].0);
                 if configs[i].2.is_none() {
-                    failed.push(format!("{} (log: {})", cells[i].dir.display(), slurm::log_of(&args.out, k).display()));
+                    let why = failures.get_or_insert_with(|| slurm::Failures::of(&job, &args.out)).why(k);
+                    failed.push(format!("task {k}, {}: {why}", cells[i].dir.display()));
                 }
             }
             if !failed.is_empty() {

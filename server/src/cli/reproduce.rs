@@ -128,6 +128,27 @@ impl ComparisonSpec {
             Scale::Paper => &self.paper,
         }
     }
+
+    /// What this comparison runs under `args`: the scale's budget, with
+    /// `--seeds` and `--steps` over it.
+    fn plan(&self, args: &ReproduceArgs) -> Plan {
+        let b = self.budget(args.scale);
+        Plan {
+            seeds: args.seeds.unwrap_or(b.seeds),
+            steps: args.steps.or(b.steps),
+            set: self.set.iter().chain(&b.set).cloned().collect(),
+            runs: self.strategies.len() as u64 * self.dofs.len() as u64 * args.seeds.unwrap_or(b.seeds),
+        }
+    }
+}
+
+/// A comparison's seeds, steps and overrides at the chosen scale.
+struct Plan {
+    seeds: u64,
+    /// Steps of each run (`None`: the presets').
+    steps: Option<u64>,
+    set: Vec<String>,
+    runs: u64,
 }
 
 /// One claim of the chapter: under `comparison`, the runs of `first` have a
@@ -316,15 +337,15 @@ pub fn main(args: ReproduceArgs) -> Result<()> {
     let chosen: Vec<&ComparisonSpec> = claims.comparisons.iter().filter(|c| args.only.is_empty() || args.only.contains(&c.id)).collect();
     if args.list {
         for c in &chosen {
-            let b = c.budget(args.scale);
+            let plan = c.plan(&args);
             println!(
                 "{} ({}): {} × {} DOF × {} seeds, {} steps",
                 c.id,
                 c.figure,
                 c.strategies.join(", "),
                 list(&c.dofs),
-                args.seeds.unwrap_or(b.seeds),
-                args.steps.or(b.steps).map_or("the presets'".into(), |s| s.to_string())
+                plan.seeds,
+                plan.steps.map_or("the presets'".into(), |s| s.to_string())
             );
             for claim in claims.claims.iter().filter(|x| x.comparison == c.id) {
                 println!("  {}: {}", claim.id, claim.claim);
@@ -332,16 +353,17 @@ pub fn main(args: ReproduceArgs) -> Result<()> {
         }
         return Ok(());
     }
+    if args.slurm.enabled() {
+        args.slurm.settings()?; // a bad Slurm config fails before anything runs
+    }
     std::fs::create_dir_all(&args.out).with_context(|| format!("creating {}", args.out.display()))?;
-    let total: u64 = chosen.iter().map(|c| c.strategies.len() as u64 * c.dofs.len() as u64 * args.seeds.unwrap_or(c.budget(args.scale).seeds)).sum();
+    let total: u64 = chosen.iter().map(|c| c.plan(&args).runs).sum();
     let started = Instant::now();
     let (mut done, mut ran) = (0u64, 0u64);
     let mut outcomes: BTreeMap<&str, std::result::Result<Vec<Finished>, String>> = BTreeMap::new();
     let mut scripts = Vec::new();
     for (i, c) in chosen.iter().enumerate() {
-        let b = c.budget(args.scale);
-        let seeds = args.seeds.unwrap_or(b.seeds);
-        let runs = c.strategies.len() as u64 * c.dofs.len() as u64 * seeds;
+        let Plan { seeds, steps, set, runs } = c.plan(&args);
         let eta =
             if ran > 0 { format!(", about {} left", duration(started.elapsed().as_secs_f64() / ran as f64 * (total - done) as f64)) } else { String::new() };
         eprintln!("[{}/{}] {} ({}): {runs} runs; {done} of {total} runs done{eta}", i + 1, chosen.len(), c.id, c.figure);
@@ -350,10 +372,10 @@ pub fn main(args: ReproduceArgs) -> Result<()> {
             dofs: c.dofs.clone(),
             seeds,
             first_seed: args.first_seed,
-            steps: args.steps.or(b.steps),
+            steps,
             template: c.template.clone(),
             out: args.out.join(&c.id),
-            overrides: c.set.iter().chain(&b.set).cloned().collect(),
+            overrides: set,
             jobs: args.jobs,
             force: false,
             resume: true,
@@ -481,7 +503,7 @@ impl Report {
         md.push_str("\n## Comparisons\n");
         let mut sections = Vec::new();
         for c in chosen {
-            let b = c.budget(args.scale);
+            let plan = c.plan(args);
             let figures: Vec<PathBuf> = ["fig7-error-curves.png"].iter().map(|f| PathBuf::from(&c.id).join(f)).filter(|f| args.out.join(f).exists()).collect();
             let _ = writeln!(
                 md,
@@ -491,10 +513,10 @@ impl Report {
                 c.template,
                 c.strategies.join(","),
                 list(&c.dofs),
-                args.seeds.unwrap_or(b.seeds),
+                plan.seeds,
                 args.first_seed,
-                args.steps.or(b.steps).map_or(String::new(), |s| format!(" --steps {s}")),
-                c.set.iter().chain(&b.set).map(|s| format!(" --set {s}")).collect::<String>(),
+                plan.steps.map_or(String::new(), |s| format!(" --steps {s}")),
+                plan.set.iter().map(|s| format!(" --set {s}")).collect::<String>(),
                 c.id,
                 c.id
             );
