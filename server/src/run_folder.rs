@@ -220,7 +220,9 @@ pub struct Summary {
     pub seed: u64,
     pub steps: u64,
     pub final_evaluation: Option<EvaluationPoint>,
-    /// Goals the strategy chose itself (sub-goals and social goals not counted).
+    /// Goals the strategy chose itself (sub-goals and social goals not
+    /// counted), the one still being reached when the run ended included:
+    /// `goals.csv` holds one row fewer where the run ended mid-goal.
     pub goals: u64,
     /// Of those, the share inside the arm's reachable half disc.
     pub goals_reachable_fraction: Option<f64>,

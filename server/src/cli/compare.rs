@@ -615,7 +615,9 @@ pub fn goal_histogram(run: &Path, stem: &Path, title: &str) -> Result<()> {
     let regions: RegionsFile = serde_json::from_reader(std::fs::File::open(run.join("regions.json"))?).context("reading regions.json")?;
     let config: babble_engine::Config = toml::from_str(&std::fs::read_to_string(run.join("config.toml"))?)?;
     let mut reader = csv::Reader::from_path(run.join("goals.csv"))?;
-    // Self-generated goals only (no sub-goals), with their step.
+    // Self-generated goals only (no sub-goals), with their step. goals.csv
+    // has a row per finished goal: the one unfinished at the end is not drawn
+    // (summary.json's `goals` counts it).
     let mut goals: Vec<(u64, [f64; 2])> = Vec::new();
     for row in reader.records() {
         let row = row?;
@@ -630,8 +632,9 @@ pub fn goal_histogram(run: &Path, stem: &Path, title: &str) -> Result<()> {
     let n = goals.len();
     // The chapter's windows are indexed by goal count; here: the first 20 goals,
     // the first half, the second half, and all.
-    let windows = [(0, 20.min(n)), (0, n / 2), (n / 2, n), (0, n)];
-    let titles = ["first 20 goals".to_owned(), format!("goals 1–{}", n / 2), format!("goals {}–{n}", n / 2 + 1), format!("all {n} goals")];
+    let first = 20.min(n);
+    let windows = [(0, first), (0, n / 2), (n / 2, n), (0, n)];
+    let titles = [format!("first {first} goals"), format!("goals 1–{}", n / 2), format!("goals {}–{n}", n / 2 + 1), format!("all {n} finished goals")];
     let hist: Vec<HistogramWindow> = windows
         .iter()
         .zip(titles)
