@@ -69,7 +69,9 @@ async function refreshList() {
   }));
   if (keep) sel.value = keep;
   if (!view.id && experiments.length) {
-    const first = experiments.find((x) => x.status === "running") || experiments[0];
+    // The address names the experiment shown, so a reload or a shared link keeps it.
+    const named = decodeURIComponent(location.hash.slice(1));
+    const first = experiments.find((x) => x.id === named) || experiments.find((x) => x.status === "running") || experiments[0];
     select(first.id);
   }
   renderOverlayChoices();
@@ -116,6 +118,7 @@ function select(id) {
   if (view.id === id && socket) return;
   view.id = id;
   $("experiment").value = id;
+  history.replaceState(null, "", `${location.pathname}${location.search}#${encodeURIComponent(id)}`);
   if (socket) { socket.onclose = null; socket.close(); }
   reset();
   say("");
@@ -239,6 +242,12 @@ $("pause").onclick = () => act("/pause");
 $("resume").onclick = () => act("/resume");
 $("step").onclick = () => act("/step", { rounds: 1 });
 $("stop").onclick = () => act("/stop");
+$("continue").onclick = (ev) => {
+  ev.preventDefault();
+  const steps = Number($("more-steps").value);
+  if (!Number.isInteger(steps) || steps < 1) return say("more steps must be a whole number ≥ 1");
+  act("/continue", { steps });
+};
 $("speed").addEventListener("change", (ev) => {
   const v = Number(ev.target.value);
   if (!Number.isFinite(v) || v < 0) {
@@ -337,6 +346,9 @@ function renderProgress() {
   $("resume").disabled = !(x.status === "paused" || x.status === "interrupted");
   $("step").disabled = !live;
   $("stop").disabled = !live;
+  // A finished run is continued; one a person stopped is not.
+  $("continue").disabled = !(live || x.status === "finished");
+  $("continue").textContent = x.status === "finished" ? "Continue" : "Add";
 }
 
 function renderLog() {
@@ -350,7 +362,8 @@ function renderLog() {
       : action === "iac" ? iacText(rest.params)
       : action === "demonstrations" ? rest.commands.map((c) => c.length > 6 ? `(a posture of ${c.length} joints)` : `(${c.map((v) => v.toFixed(2)).join(", ")})`).join(" ")
       : action === "speed" ? (rest.steps_per_s ? `${rest.steps_per_s} steps/s` : "no cap")
-      : action === "step" ? `${rest.rounds} round(s)` : "";
+      : action === "step" ? `${rest.rounds} round(s)`
+      : action === "extend" ? `+${rest.steps.toLocaleString()} steps` : "";
     li.textContent = `round ${round} · step ${step.toLocaleString()} · ${action} ${detail}`;
     return li;
   }));

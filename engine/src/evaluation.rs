@@ -87,6 +87,12 @@ impl Schedule {
         Self { every, budget, last: None }
     }
 
+    /// Moves the budget's last step, and the evaluation due at it, `steps`
+    /// later.
+    pub fn extend(&mut self, steps: u64) {
+        self.budget += steps;
+    }
+
     /// Whether an evaluation is due at `step` and not yet done; marks it done.
     pub fn take(&mut self, step: u64) -> bool {
         let due = step == 0 || (self.every > 0 && step.is_multiple_of(self.every)) || step == self.budget;

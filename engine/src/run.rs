@@ -167,6 +167,26 @@ impl Run {
         self.finished
     }
 
+    /// Whether [`Self::extend`] would take `steps`.
+    pub fn check_extend(&self, steps: u64) -> Result<(), ExtendError> {
+        check_extend(self.config.steps, steps)
+    }
+
+    /// Raises the budget by `steps`: a run goes on past the end it had, a
+    /// finished one included (it learns again from its next round). The
+    /// evaluation due at the old end, if it fell due, stays; the last one
+    /// moves to the new end. The round cut short by the old end stays cut:
+    /// a continued run is not the run that had the larger budget from the
+    /// start, and its config says so (`steps` is the new budget, the
+    /// intervention log says when it grew).
+    pub fn extend(&mut self, steps: u64) -> Result<(), ExtendError> {
+        self.check_extend(steps)?;
+        self.config.steps += steps;
+        self.learner.get_mut().extend(steps);
+        self.finished = false;
+        Ok(())
+    }
+
     /// Queues a social-guidance goal: it is attempted next, ahead of the
     /// strategy's own goals (§4, §7 of SPEC).
     pub fn inject_goal(&mut self, goal: Vec<f64>) -> Result<(), GoalError> {
@@ -554,6 +574,27 @@ pub enum IslandError {
     Goal(GoalError),
 }
 
+/// Whether a budget of `budget` steps can grow by `steps`: by one at least,
+/// and to the configs' limit at most.
+pub fn check_extend(budget: u64, steps: u64) -> Result<(), ExtendError> {
+    if steps == 0 {
+        return Err(ExtendError::Zero);
+    }
+    match budget.checked_add(steps) {
+        Some(total) if total <= crate::config::limits::STEPS => Ok(()),
+        _ => Err(ExtendError::TooMany { steps, budget }),
+    }
+}
+
+/// Why a run's budget cannot grow by so many steps.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum ExtendError {
+    #[error("steps must be at least 1")]
+    Zero,
+    #[error("{steps} more steps would take the budget of {budget} past {} steps", crate::config::limits::STEPS)]
+    TooMany { steps: u64, budget: u64 },
+}
+
 /// Why bytes are not a run [`Run::restore`] can give back.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
 pub enum SnapshotError {
@@ -675,6 +716,38 @@ mod tests {
         assert!(goals_chosen > 3);
         assert_eq!(all, by_round);
         assert!(!run.round(&mut by_round), "a finished run stays finished");
+    }
+
+    /// A finished run, extended, learns on to its new end on every body,
+    /// evaluates there (and keeps the evaluation its old end made), and a
+    /// snapshot carries the new budget.
+    #[test]
+    fn an_extended_run_goes_on_to_its_new_end() {
+        let bodies = [
+            config("sagg-riac", 2500, 1),
+            toml::from_str("strategy = \"sagg-riac\"\nsteps = 250\nseed = 3\nbody = \"episodic-arm\"\n[arm]\ndofs = 7\n[episodic]\nbootstrap = 100\n[evaluation]\nevery = 100\n").unwrap(),
+            toml::from_str("strategy = \"iac\"\nsteps = 250\nseed = 3\nbody = \"playground\"\n[iac]\nc1 = 20\n[evaluation]\nevery = 100\n").unwrap(),
+        ];
+        for c in bodies {
+            let (old, every) = (c.steps, c.evaluation.every);
+            let test_goals = if c.body == BodyKind::Playground { vec![vec![0.0, 1.0, 0.0, 0.5], vec![0.0, 1.0 / 3.0, 1.0, 0.05]] } else { goals() };
+            let mut run = Run::new(c, test_goals.clone()).unwrap();
+            let mut events = Vec::new();
+            while run.round(&mut events) {}
+            assert!(run.is_finished() && run.steps() == old);
+            assert_eq!(run.check_extend(0), Err(ExtendError::Zero));
+            assert!(matches!(run.check_extend(u64::MAX), Err(ExtendError::TooMany { .. })));
+            run.extend(1000).unwrap();
+            assert!(!run.is_finished());
+            assert_eq!(run.config().steps, old + 1000);
+            let restored = Run::restore(&run.snapshot(), test_goals).unwrap();
+            assert_eq!(restored.config().steps, old + 1000);
+            while run.round(&mut events) {}
+            assert_eq!(run.steps(), old + 1000, "{:?}", run.config().body);
+            let evaluated: Vec<u64> = events.iter().filter_map(|e| if let Event::Evaluation(p) = e { Some(p.step) } else { None }).collect();
+            let expected: Vec<u64> = (0..=old + 1000).filter(|s| s % every == 0 || *s == old || *s == old + 1000).collect();
+            assert_eq!(evaluated, expected, "{:?}", run.config().body);
+        }
     }
 
     /// `round` goes on while the run does, through rounds that report

@@ -44,6 +44,11 @@ pub enum Action {
     },
     /// End the run here; its folder is finished as if the budget were spent.
     Stop,
+    /// Raise the step budget by `steps`: a running run goes on longer, a
+    /// finished one is continued from where it ended.
+    Extend {
+        steps: u64,
+    },
     /// Cap the pace (micro-actions or experimentations per second); `None` = as fast as possible.
     Speed {
         steps_per_s: Option<f64>,
@@ -85,6 +90,7 @@ impl Action {
         matches!(
             self,
             Action::Stop
+                | Action::Extend { .. }
                 | Action::Modes { .. }
                 | Action::Regions { .. }
                 | Action::Iac { .. }
@@ -100,6 +106,7 @@ impl Action {
             Action::Resume => "resume",
             Action::Step { .. } => "step",
             Action::Stop => "stop",
+            Action::Extend { .. } => "extend",
             Action::Speed { .. } => "speed",
             Action::Modes { .. } => "modes",
             Action::Regions { .. } => "regions",
@@ -134,6 +141,7 @@ pub fn check(run: &Run, action: &Action) -> Result<(), String> {
             goals.iter().enumerate().try_for_each(|(i, g)| run.check_island(g).map_err(|e| format!("goals[{i}]: {e}")))
         }
         Action::RemoveIsland { island } => run.check_remove_island(*island).map_err(|e| e.to_string()),
+        Action::Extend { steps } => run.check_extend(*steps).map_err(|e| e.to_string()),
         Action::Demonstrations { commands } => commands.iter().enumerate().try_for_each(|(i, c)| {
             babble_engine::run::check_goal(&run.learner().demonstration_space(), c)
                 .map_err(|e| format!("commands[{i}]: {}", babble_engine::run::DemonstrationError::Command(e)))
@@ -160,6 +168,7 @@ pub fn apply(run: &mut Run, action: &Action) -> Result<()> {
             }
         }
         Action::RemoveIsland { island } => run.remove_island(*island)?,
+        Action::Extend { steps } => run.extend(*steps)?,
         Action::Demonstrations { commands } => {
             for c in commands {
                 run.demonstrate(c.clone())?;
@@ -168,6 +177,15 @@ pub fn apply(run: &mut Run, action: &Action) -> Result<()> {
         Action::Pause | Action::Resume | Action::Step { .. } | Action::Stop | Action::Speed { .. } => {}
     }
     Ok(())
+}
+
+/// The step budget of a run whose config gives `steps` and whose log is
+/// `log`: the config's, raised by every extension landed.
+pub fn budget(steps: u64, log: &[Intervention]) -> u64 {
+    log.iter().fold(steps, |b, x| match x.action {
+        Action::Extend { steps } => b.saturating_add(steps),
+        _ => b,
+    })
 }
 
 /// Reads a log; a missing file is an empty log. A torn last line (the writer

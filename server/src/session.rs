@@ -87,6 +87,8 @@ pub struct Session {
     checkpoint: Option<Checkpoint>,
     /// Round and log length of the last snapshot written or resumed from.
     snapshotted: Option<(u64, u64)>,
+    /// Whether [`Self::finish`] leaves the last snapshot in the folder.
+    keep_snapshot: bool,
 }
 
 /// A session resumed from its folder, and what its checkpoint said.
@@ -119,6 +121,38 @@ impl Session {
     /// had got, rewriting the data files as they were, then hands it over.
     /// The log itself is read, never rewritten. `viewers` see the replay too.
     pub fn resume(folder: RunFolder, goals: Vec<Vec<f64>>, options: &Options, viewers: Vec<Box<dyn Sink>>) -> Result<Resumed> {
+        Self::resume_until(folder, goals, options, viewers, false)
+    }
+
+    /// Continues the finished run of `folder` with `steps` more steps: makes
+    /// the folder unfinished (its `summary.json` goes), replays the run to
+    /// its end (from the snapshot a served run keeps, else from the start),
+    /// then lands an [`Action::Extend`], on disk before this returns. Cut
+    /// short before that, the folder is an unfinished run that a resume
+    /// finishes again; after, one that a resume continues.
+    pub fn continue_finished(folder: RunFolder, goals: Vec<Vec<f64>>, options: &Options, viewers: Vec<Box<dyn Sink>>, steps: u64) -> Result<Resumed> {
+        let log = intervention::read(&folder.path(file::INTERVENTIONS))?;
+        if log.last().is_some_and(|x| x.action == Action::Stop) {
+            bail!("the run was stopped by a person, not finished by its budget: it cannot be continued");
+        }
+        let budget = intervention::budget(folder.read_config()?.steps, &log);
+        babble_engine::run::check_extend(budget, steps)?;
+        match std::fs::remove_file(folder.path(file::SUMMARY)) {
+            Err(e) if e.kind() != std::io::ErrorKind::NotFound => return Err(e).context("removing summary.json"),
+            _ => {}
+        }
+        let mut resumed = Self::resume_until(folder, goals, options, viewers, true)?;
+        if resumed.end != Some(End::Finished) {
+            bail!("the run did not reach its end when replayed: {:?}", resumed.end);
+        }
+        resumed.session.land(Action::Extend { steps }).map_err(|e| anyhow::anyhow!("{e}"))?;
+        resumed.end = None;
+        Ok(resumed)
+    }
+
+    /// [`Self::resume`], to the checkpoint, or with `to_end` to where the
+    /// run ends.
+    fn resume_until(folder: RunFolder, goals: Vec<Vec<f64>>, options: &Options, viewers: Vec<Box<dyn Sink>>, to_end: bool) -> Result<Resumed> {
         let config = folder.read_config()?;
         let log = intervention::read(&folder.path(file::INTERVENTIONS))?;
         let checkpoint = read_checkpoint(&folder.path(file::CHECKPOINT))?;
@@ -165,7 +199,7 @@ impl Session {
         if from > 0 || session.run.rounds() > 0 {
             session.snapshotted = Some((session.run.rounds(), from as u64));
         }
-        let end = session.replay(&log[from..], Some(target), false, |_| {})?;
+        let end = session.replay(&log[from..], (!to_end).then_some(target), false, |_| {})?;
         Ok(Resumed {
             session,
             paused: checkpoint.is_some_and(|c| c.paused),
@@ -175,7 +209,19 @@ impl Session {
     }
 
     fn assemble(run: Run, folder: RunFolder, log: LogWriter, landed: Vec<Intervention>, writer: RunWriter, recorder: Option<Recorder>) -> Self {
-        Self { run, folder, log, landed, writer: Some(writer), recorder, viewers: Vec::new(), events: Vec::new(), checkpoint: None, snapshotted: None }
+        Self {
+            run,
+            folder,
+            log,
+            landed,
+            writer: Some(writer),
+            recorder,
+            viewers: Vec::new(),
+            events: Vec::new(),
+            checkpoint: None,
+            snapshotted: None,
+            keep_snapshot: false,
+        }
     }
 
     pub fn run(&self) -> &Run {
@@ -347,6 +393,14 @@ impl Session {
         Ok(bytes.len())
     }
 
+    /// Lets [`Self::finish`] leave the last snapshot in the folder, so that
+    /// [`Self::continue_finished`] starts from it rather than replaying the
+    /// whole run (the server's runs; a finished run of the command line
+    /// keeps no snapshot).
+    pub fn keep_snapshot_when_finished(&mut self) {
+        self.keep_snapshot = true;
+    }
+
     /// Whether the run moved (or was steered) since the last snapshot.
     pub fn changed_since_snapshot(&self) -> bool {
         self.snapshotted != Some((self.run.rounds(), self.landed.len() as u64))
@@ -371,7 +425,8 @@ impl Session {
         {
             eprintln!("warning: the behaviour figure of {} not drawn: {e:#}", self.folder.dir().display());
         }
-        for f in [file::CHECKPOINT, file::SNAPSHOT] {
+        let ends = if self.keep_snapshot { &[file::CHECKPOINT][..] } else { &[file::CHECKPOINT, file::SNAPSHOT][..] };
+        for &f in ends {
             match std::fs::remove_file(self.folder.path(f)) {
                 Err(e) if e.kind() != std::io::ErrorKind::NotFound => {
                     return Err(e).with_context(|| format!("removing {f}"));

@@ -1309,3 +1309,51 @@ fn a_playground_experiment_is_steered_and_retuned_live() {
     ok(&tmp.0, &["replay", dir.to_str().unwrap(), "--out", tmp.join("replay").to_str().unwrap()]);
     assert_same_run_files(&dir, &tmp.join("replay"), "the replay of a retuned playground run differs");
 }
+
+#[test]
+fn a_finished_run_is_continued_with_more_steps_and_replays_to_the_same_folder() {
+    let tmp = TempDir::new("server-continue");
+    let runs = tmp.join("runs");
+    let s = Server::start(&runs, &["--no-default"]);
+    let id = s.create("arm7-sagg-riac", 3, json!({"steps": 2500, "evaluation.every": 1000}), None, false);
+    s.wait_for(&id, "the run to finish", |e| e["status"] == "finished");
+    assert!(runs.join(&id).join("snapshot.bin").exists(), "a served run keeps its last snapshot to be continued from");
+    let path = format!("/api/experiments/{id}/continue");
+    s.refused("POST", &path, r#"{"steps": 0}"#, 422, Some("steps"));
+    s.refused("POST", &path, r#"{"steps": 2000000000}"#, 422, Some("steps"));
+    s.refused("POST", &path, r#"{"steps": -5}"#, 422, None);
+    s.refused("POST", "/api/experiments/nope/continue", r#"{"steps": 5}"#, 404, None);
+    let landed = s.send("POST", &path, json!({"steps": 2000}));
+    assert_eq!(landed["step"], 2500);
+    let e = s.wait_for(&id, "the continued run to finish", |e| e["status"] == "finished" && e["step"] == 4500);
+    assert_eq!(e["budget"], 4500);
+    let (_, rows) = read_csv(&runs.join(&id).join("evaluation.csv"));
+    let steps: Vec<&str> = rows.iter().map(|r| r[0].as_str()).collect();
+    assert_eq!(steps, ["0", "1000", "2000", "2500", "3000", "4000", "4500"], "the old end's evaluation stays, the last moves to the new end");
+    assert_eq!(read_json(&runs.join(&id).join("summary.json"))["steps"], 4500);
+    let log = s.get(&format!("/api/experiments/{id}/events"));
+    assert_eq!(log[0]["action"], "extend");
+    assert_eq!((log[0]["steps"].as_u64(), log[0]["step"].as_u64()), (Some(2000), Some(2500)));
+
+    // A live run's budget grows in place; a stopped one is not continued.
+    let live = s.create("arm7-sagg-riac", 4, json!({"steps": 40_000, "evaluation.every": 10_000}), None, true);
+    s.send("POST", &format!("/api/experiments/{live}/continue"), json!({"steps": 1000}));
+    assert_eq!(s.experiment(&live)["budget"], 41_000);
+    s.send("POST", &format!("/api/experiments/{live}/stop"), json!(null));
+    s.wait_for(&live, "the stop", |e| e["status"] == "stopped");
+    s.refused("POST", &format!("/api/experiments/{live}/continue"), r#"{"steps": 1000}"#, 409, None);
+    s.terminate();
+
+    // A restart lists the continued run as finished at its new budget.
+    let s = Server::start(&runs, &["--no-default"]);
+    let e = s.experiment(&id);
+    assert_eq!((e["status"].as_str(), e["budget"].as_u64()), (Some("finished"), Some(4500)));
+    s.terminate();
+
+    // config + seed + log (with its extension) → the same folder, byte for byte.
+    let replay = tmp.join("replay");
+    ok(&tmp.0, &["replay", runs.join(&id).to_str().unwrap(), "--out", replay.to_str().unwrap()]);
+    for f in RUN_FILES.iter().chain(&["interventions.jsonl"]) {
+        assert!(read(&runs.join(&id).join(f)) == read(&replay.join(f)), "{f} differs between the continued run and its replay");
+    }
+}

@@ -333,6 +333,35 @@ try {
     await until("a word about the speed", async () => (await page.locator("#message").textContent()).includes("speed must be a number ≥ 0"));
   });
 
+  await check("a finished run is continued with more steps, and a reload keeps its whole history", async () => {
+    await page.locator("#preset").selectOption("arm7-sagg-riac");
+    await page.locator("#seed").fill("12");
+    await page.locator("#new-steps").fill("3000");
+    await page.locator("#new-speed").fill("0");
+    await page.locator("#new-paused").uncheck();
+    await page.locator("#create button[type=submit]").click();
+    const id = await until("the new experiment selected", async () => { const v = await page.locator("#experiment").inputValue(); return v.startsWith("arm7-sagg-riac-s12") && v; });
+    await until("the run to finish", async () => (await page.locator("#status").textContent()) === "finished", 60000);
+    assert.equal(await page.locator("#continue").textContent(), "Continue");
+    await page.locator("#more-steps").fill("2000");
+    await page.locator("#continue").click();
+    await until("the continued run to finish at 5,000 steps", async () =>
+      (await page.locator("#status").textContent()) === "finished" && (await page.locator("#progress").textContent()).startsWith("step 5,000 / 5,000"), 60000);
+    await until("the extension in the log", async () => (await page.locator("#log").textContent()).includes("extend +2,000 steps"));
+    const file = async (name) => (await (await fetch(new URL(`/api/experiments/${id}/files/${name}`, url))).text()).trim().split("\n").slice(1);
+    const evaluated = (await file("evaluation.csv")).map((r) => Number(r.split(",")[0]));
+    assert.equal(evaluated.at(-1), 5000);
+    const drawn = (chart) => page.evaluate((chart) => Array.from(window.babbleCharts[chart].plot.data[0]), chart);
+    await until("the error curve through the new end", async () => JSON.stringify(await drawn("error-curve")) === JSON.stringify(evaluated));
+    const competence = await drawn("competence-curve");
+    assert.ok(competence.length > 20, `${competence.length} competence points`);
+    await page.reload();
+    assert.equal(await until("the same experiment after the reload", async () => (await page.locator("#experiment").inputValue()) || null), id);
+    await until("the whole error curve, from the run's files", async () => JSON.stringify(await drawn("error-curve")) === JSON.stringify(evaluated));
+    await until("the competence curve it had, from the run's files", async () => JSON.stringify(await drawn("competence-curve")) === JSON.stringify(competence));
+    await page.screenshot({ path: join(artifacts, "dashboard-continued.png"), fullPage: true });
+  });
+
   await check("switching experiments keeps the intervention log at the server's count", async () => {
     await page.locator("#experiment").selectOption(exp.id);
     const server = await getJson(`/api/experiments/${exp.id}/events`);

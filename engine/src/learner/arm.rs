@@ -593,6 +593,11 @@ impl Learner for ArmLearner {
         self.budget
     }
 
+    fn extend(&mut self, steps: u64) {
+        self.budget += steps;
+        self.schedule.extend(steps);
+    }
+
     fn reach(&mut self, goal: &[f64], rng: &mut Rng, attempts: &mut Vec<Attempt>) {
         if self.goals_since_rest >= self.params.rest_every {
             self.rest();

@@ -266,6 +266,11 @@ impl Learner for EpisodicArmLearner {
         self.budget
     }
 
+    fn extend(&mut self, steps: u64) {
+        self.budget += steps;
+        self.schedule.extend(steps);
+    }
+
     fn reach(&mut self, goal: &[f64], rng: &mut Rng, attempts: &mut Vec<Attempt>) {
         let mut theta = Vec::with_capacity(self.body.dofs());
         let from = if self.steps < self.params.bootstrap { None } else { self.inverse_posture(goal, &mut theta) };

@@ -108,6 +108,9 @@ pub trait Learner: Send {
     fn steps(&self) -> u64;
     /// The step budget of the run.
     fn budget(&self) -> u64;
+    /// Raises the budget by `steps` (a run continued past its end); the
+    /// last evaluation moves to the new end.
+    fn extend(&mut self, steps: u64);
     fn exhausted(&self) -> bool {
         self.steps() >= self.budget()
     }

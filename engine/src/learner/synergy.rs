@@ -378,6 +378,11 @@ impl<B: EpisodicBody> Learner for SynergyLearner<B> {
         self.budget
     }
 
+    fn extend(&mut self, steps: u64) {
+        self.budget += steps;
+        self.schedule.extend(steps);
+    }
+
     fn reach(&mut self, goal: &[f64], rng: &mut Rng, attempts: &mut Vec<Attempt>) {
         let mut command = Vec::new();
         let known = self.closest(goal);

@@ -74,7 +74,7 @@ pub async fn presets(AxState(state): AxState<AppState>) -> Result<Json<Vec<Prese
     Ok(Json(out))
 }
 
-fn enum_str(v: &impl Serialize) -> String {
+pub(crate) fn enum_str(v: &impl Serialize) -> String {
     serde_json::to_value(v).ok().and_then(|v| v.as_str().map(str::to_owned)).unwrap_or_default()
 }
 
@@ -88,8 +88,6 @@ pub struct ExperimentInfo {
     pub body: String,
     pub dofs: usize,
     pub seed: u64,
-    /// Step budget.
-    pub budget: u64,
     /// The goal space S', one [lo, hi] per dimension.
     pub goal_space: Vec<[f64; 2]>,
     /// The goal space's axis names: `x`, `y` for the arm; `u`, `v`, `θ` for the quadruped.
@@ -138,7 +136,6 @@ pub fn info_with(e: &Experiment, progress: Progress) -> ExperimentInfo {
         body: enum_str(&c.body),
         dofs: c.dofs(),
         seed: c.seed,
-        budget: c.steps,
         goal_space: e.goal_space.intervals().to_vec(),
         goal_axes: c.goal_axes().iter().map(|s| s.to_string()).collect(),
         reach: e.reach,
@@ -231,6 +228,38 @@ pub async fn resume(AxState(state): AxState<AppState>, Path(id): Path<String>) -
         return Ok(Json(Landed { round: p.rounds, step: p.step, status: p.status }));
     }
     e.act(Action::Resume).await.map(Json)
+}
+
+#[derive(Debug, Deserialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct ContinueRequest {
+    /// Steps to add to the budget (micro-actions, or experimentations for
+    /// episodic bodies): at least 1.
+    pub steps: u64,
+    /// Continue a finished run paused, to steer it before it moves (default false).
+    #[serde(default)]
+    pub paused: bool,
+}
+
+/// Raises the step budget: a running or paused run goes on longer, and a
+/// run that finished its budget is continued from where it ended (replayed
+/// to its end from the snapshot it kept, then run on). The extension is in
+/// the intervention log, so a replay continues it too; the config keeps
+/// the budget the run started with. A run stopped by a person cannot be
+/// continued (409).
+#[utoipa::path(post, path = "/api/experiments/{id}/continue", params(("id" = String, Path)), request_body = ContinueRequest,
+    responses((status = 200, body = Landed), (status = 404, body = ErrorBody), (status = 409, body = ErrorBody), (status = 422, body = ErrorBody)))]
+pub async fn continue_run(AxState(state): AxState<AppState>, Path(id): Path<String>, Body(req): Body<ContinueRequest>) -> Result<Json<Landed>, ApiError> {
+    let e = state.get(&id)?;
+    match e.status() {
+        Status::Finished => state.continue_finished(&e, req.steps, req.paused).await.map(Json),
+        Status::Stopped => Err(ApiError::conflict(format!("experiment {id} was stopped by a person, not finished by its budget: it cannot be continued"))),
+        Status::Interrupted | Status::Failed => Err(ApiError::conflict(format!("experiment {id} is unfinished: resume it first"))),
+        _ => {
+            babble_engine::run::check_extend(e.progress().budget, req.steps).map_err(|x| ApiError::invalid("steps", x.to_string()))?;
+            e.act(Action::Extend { steps: req.steps }).await.map(Json)
+        }
+    }
 }
 
 /// Ends the run now; its folder is finished (regions.json, summary.json).

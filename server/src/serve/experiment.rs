@@ -92,6 +92,9 @@ pub enum Start {
     New { session: Box<Session>, paused: bool, speed: Option<f64> },
     /// An unfinished folder, continued by [`Session::resume`] on the thread.
     Resume { goals: Vec<Vec<f64>>, options: Options },
+    /// A finished folder, given `steps` more by [`Session::continue_finished`]
+    /// on the thread; `reply` hears where the extension landed.
+    Continue { goals: Vec<Vec<f64>>, options: Options, steps: u64, paused: bool, reply: oneshot::Sender<Result<Landed, String>> },
 }
 
 impl Experiment {
@@ -138,7 +141,7 @@ impl Experiment {
                     live.progress.iac = session.run().strategy().iac().map(|i| i.params());
                     live.progress.islands = island_views(session.run());
                 }
-                Start::Resume { .. } => live.progress.status = Status::Resuming,
+                Start::Resume { .. } | Start::Continue { .. } => live.progress.status = Status::Resuming,
             }
             live.version += 1;
         }
@@ -210,6 +213,11 @@ fn host(exp: Arc<Experiment>, start: Start, rx: Receiver<Request>) {
             Err(anyhow::anyhow!("the experiment's thread panicked: {why}"))
         }
     };
+    // Requests sent from now on fail at once rather than wait. Taken before
+    // the status says the run is over: a continuation or resume that sees
+    // that status gives the experiment a new thread and channel, which must
+    // stay.
+    lock(&exp.control).take();
     let mut live = lock(&exp.live);
     match outcome {
         Ok(status) => live.progress.status = status,
@@ -225,9 +233,6 @@ fn host(exp: Arc<Experiment>, start: Start, rx: Receiver<Request>) {
     live.version += 1;
     let json = status_json(&live.progress);
     live.push_json(json);
-    drop(live);
-    // Requests sent from now on fail at once rather than wait.
-    lock(&exp.control).take();
 }
 
 /// What viewers see of a session: its events in the journal, its
@@ -244,6 +249,7 @@ impl Sink for LiveView {
             live.push_event(e);
         }
         live.progress.step = run.steps();
+        live.progress.budget = run.config().steps;
         live.progress.rounds = run.rounds();
         live.version += 1;
     }
@@ -302,7 +308,27 @@ impl Worker {
                 let r = Session::resume(RunFolder::new(&exp.dir), goals, &options, vec![view()])?;
                 (r.session, r.paused, r.speed, r.end)
             }
+            Start::Continue { goals, options, steps, paused, reply } => {
+                match Session::continue_finished(RunFolder::new(&exp.dir), goals, &options, vec![view()], steps) {
+                    Ok(r) => {
+                        let run = r.session.run();
+                        let status = if paused { Status::Paused } else { Status::Running };
+                        let _ = reply.send(Ok(Landed { round: run.rounds(), step: run.steps(), status }));
+                        // The pace it had: a finished folder keeps no checkpoint.
+                        let speed =
+                            r.session.landed().iter().rev().find_map(|x| if let Action::Speed { steps_per_s } = x.action { Some(steps_per_s) } else { None });
+                        (r.session, paused, speed.flatten(), None)
+                    }
+                    Err(e) => {
+                        let _ = reply.send(Err(format!("{e:#}")));
+                        return Err(e);
+                    }
+                }
+            }
         };
+        let mut session = session;
+        // A served run that ends keeps its last snapshot, to be continued from.
+        session.keep_snapshot_when_finished();
         let now = Instant::now();
         let steps = session.run().steps();
         let mut w = Self {
@@ -337,6 +363,9 @@ impl Worker {
             self.refresh(&mut live, true);
         }
         if status.is_over() {
+            if status == Status::Finished {
+                self.snapshot()?; // what a continuation starts from
+            }
             let summary = self.session.finish()?;
             *lock(&self.exp.summary) = Some(summary);
         } else {
@@ -509,7 +538,8 @@ impl Worker {
                 self.speed = *steps_per_s;
                 self.pace = (now, steps);
             }
-            Action::Modes { .. }
+            Action::Extend { .. }
+            | Action::Modes { .. }
             | Action::Regions { .. }
             | Action::Iac { .. }
             | Action::Goals { .. }
@@ -595,6 +625,7 @@ impl Worker {
             self.rate = (now, steps);
         }
         live.progress.step = run.steps();
+        live.progress.budget = run.config().steps;
         live.progress.rounds = run.rounds();
         live.progress.evaluating = run.evaluating().map(|(done, total)| [done, total]);
         live.progress.modes = run.strategy().modes();

@@ -58,6 +58,9 @@ pub struct Progress {
     pub status: Status,
     /// Steps done (micro-actions, or experimentations for episodic bodies).
     pub step: u64,
+    /// The step budget now: the config's, raised by each extension
+    /// (`POST /experiments/{id}/continue`).
+    pub budget: u64,
     /// Rounds done: goals (with their sub-goals) or motor commands.
     pub rounds: u64,
     /// Steps per second over the last second or so.
@@ -85,11 +88,12 @@ pub struct Progress {
 }
 
 impl Progress {
-    /// An experiment at step 0 with nothing set yet.
-    pub fn new(status: Status) -> Self {
+    /// An experiment at step 0 of `budget` with nothing set yet.
+    pub fn new(status: Status, budget: u64) -> Self {
         Self {
             status,
             step: 0,
+            budget,
             rounds: 0,
             steps_per_s: 0.0,
             speed: None,
@@ -204,7 +208,7 @@ mod tests {
     use super::*;
 
     fn live() -> Live {
-        Live::new(Progress::new(Status::Running))
+        Live::new(Progress::new(Status::Running, 1000))
     }
 
     #[test]

@@ -140,6 +140,7 @@ pub fn router(state: AppState) -> Router {
         .route("/experiments/{id}/pause", post(api::pause))
         .route("/experiments/{id}/resume", post(api::resume))
         .route("/experiments/{id}/stop", post(api::stop))
+        .route("/experiments/{id}/continue", post(api::continue_run))
         .route("/experiments/{id}/step", post(api::step))
         .route("/experiments/{id}/speed", post(api::speed))
         .route("/experiments/{id}/params", axum::routing::patch(api::params))

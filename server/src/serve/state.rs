@@ -12,7 +12,7 @@ use serde::Deserialize;
 use utoipa::ToSchema;
 
 use super::error::ApiError;
-use super::experiment::{Experiment, Start, lock};
+use super::experiment::{Experiment, Landed, Start, lock};
 use super::live::{Progress, Status};
 use crate::assets;
 use crate::intervention::{self, Action};
@@ -142,7 +142,8 @@ impl State {
             let _ = std::fs::remove_dir_all(&dir);
             ApiError::internal(e)
         })?;
-        let exp = Arc::new(Experiment::new(id.clone(), dir, req.preset, config, Progress::new(Status::Paused)));
+        let progress = Progress::new(Status::Paused, config.steps);
+        let exp = Arc::new(Experiment::new(id.clone(), dir, req.preset, config, progress));
         exp.spawn(Start::New { session: Box::new(session), paused: req.paused, speed: req.speed })?;
         self.experiments.write().unwrap_or_else(|p| p.into_inner()).insert(id, Arc::clone(&exp));
         Ok(exp)
@@ -212,6 +213,41 @@ impl State {
         Ok(())
     }
 
+    /// Gives `steps` more steps to an experiment that finished its budget:
+    /// its thread replays it to its end (from the snapshot it kept) and
+    /// lands the extension, then runs on (or waits, `paused`). Answers once
+    /// the extension is on disk.
+    pub async fn continue_finished(&self, exp: &Arc<Experiment>, steps: u64, paused: bool) -> Result<Landed, ApiError> {
+        self.check_room()?;
+        babble_engine::run::check_extend(exp.progress().budget, steps).map_err(|e| ApiError::invalid("steps", e.to_string()))?;
+        if lock(&exp.log).last().is_some_and(|x| x.action == Action::Stop) {
+            return Err(ApiError::conflict(format!("experiment {} was stopped by a person, not finished by its budget: it cannot be continued", exp.id)));
+        }
+        let goals =
+            assets::test_goals(&self.settings.assets, &exp.config.evaluation.test_goals).map_err(|e| ApiError::conflict(format!("cannot continue: {e:#}")))?;
+        let options = Options { id: exp.id.clone(), recording: Some(self.settings.rerun.clone()) };
+        let (reply, answer) = tokio::sync::oneshot::channel();
+        {
+            // Checked and claimed at once: of two continuations sent together, one runs.
+            let mut live = lock(&exp.live);
+            if live.progress.status != Status::Finished {
+                return Err(ApiError::conflict(format!("experiment {} is {}, no longer finished", exp.id, super::api::enum_str(&live.progress.status))));
+            }
+            live.progress.status = Status::Resuming;
+        }
+        let summary = lock(&exp.summary).take();
+        if let Err(e) = exp.spawn(Start::Continue { goals, options, steps, paused, reply }) {
+            *lock(&exp.summary) = summary;
+            lock(&exp.live).progress.status = Status::Finished;
+            return Err(e.into());
+        }
+        match answer.await {
+            Ok(Ok(landed)) => Ok(landed),
+            Ok(Err(why)) => Err(ApiError::internal(anyhow::anyhow!("not continued: {why}"))),
+            Err(_) => Err(ApiError::internal(anyhow::anyhow!("experiment {} ended before it was continued", exp.id))),
+        }
+    }
+
     /// Forgets an experiment and deletes its run folder.
     pub fn delete(&self, id: &str) -> Result<(), ApiError> {
         let exp = self.experiments.write().unwrap_or_else(|p| p.into_inner()).remove(id).ok_or_else(|| ApiError::not_found(format!("no experiment `{id}`")))?;
@@ -234,7 +270,7 @@ fn load_folder(id: &str, dir: &Path) -> Result<Experiment> {
     let log = intervention::read(&folder.path(file::INTERVENTIONS))?;
     let summary = folder.read_summary()?;
     let checkpoint = session::read_checkpoint(&folder.path(file::CHECKPOINT))?;
-    let mut progress = Progress::new(Status::Interrupted);
+    let mut progress = Progress::new(Status::Interrupted, intervention::budget(config.steps, &log));
     if let Some(s) = &summary {
         progress.status = if log.last().is_some_and(|x| x.action == Action::Stop) { Status::Stopped } else { Status::Finished };
         progress.step = s.steps;
