@@ -1,43 +1,20 @@
 // babble's dashboard: one experiment's live view over its WebSocket stream,
 // and its controls over the JSON API (/api/openapi.json). Everything drawn
 // here comes from the engine's events; nothing is computed but views of them
-// (histogram counts, rolling means for the curves).
+// (histogram counts, rolling means for the curves). What the page knows of
+// the experiment is in state.js; this file draws it and wires the controls.
 
+import { api, streamUrl, token } from "./api.js";
 import { LineChart } from "./chart.js";
 import { rollingMean, spans, ticks } from "./series.js";
+import { apply, emptyView, reset } from "./state.js";
 
-const token = new URLSearchParams(location.search).get("token");
 const $ = (id) => document.getElementById(id);
 
-const view = {
-  id: null,
-  info: null,
-  goals: [],        // {step, goal, reached, competence, mode}
-  evals: [],        // {step, mean, median}
-  leaves: [],       // {id, bounds, interest, samples}
-  pose: [],
-  log: [],          // interventions as logged
-  social: [],       // {goal, reached|null}
-  interest: new Map(), // leaf id -> [[step, interest]]
-  psi: [],          // [step, psi] where the strategy has a clock (McSAGG-RIAC)
-  stages: [],       // {from, kind} as the clock's stage detection reports them
-  seeds: [],        // goal-space seeds {point, social}
-  radius: null,     // R_goal of the first seed's sphere now
-  draws: 0,
-};
+const view = emptyView();
 window.babble = view; // for the browser test and for poking from the console
 
 // ---- the API ---------------------------------------------------------------
-
-async function api(method, path, body) {
-  const headers = { "content-type": "application/json" };
-  if (token) headers.authorization = `Bearer ${token}`;
-  const res = await fetch(`/api${path}`, { method, headers, body: body === undefined ? undefined : JSON.stringify(body) });
-  const text = await res.text();
-  const data = text ? JSON.parse(text) : null;
-  if (!res.ok) throw new Error(data && data.error ? (data.field ? `${data.field}: ${data.error}` : data.error) : res.statusText);
-  return data;
-}
 
 function say(text, ok = false) {
   const m = $("message");
@@ -120,121 +97,32 @@ function select(id) {
   $("experiment").value = id;
   history.replaceState(null, "", `${location.pathname}${location.search}#${encodeURIComponent(id)}`);
   if (socket) { socket.onclose = null; socket.close(); }
-  reset();
+  reset(view);
   say("");
   connect();
   api("GET", `/experiments/${id}/events`).then((log) => { view.log = log; renderLog(); }, () => {});
   renderFiles();
 }
 
-function reset() {
-  Object.assign(view, { info: null, goals: [], evals: [], leaves: [], pose: [], log: [], social: [], psi: [], stages: [], seeds: [], radius: null, behaviour: [], devStages: [], action: null, actions: [], demos: [] });
-  view.interest = new Map();
-}
-
 function connect() {
   const id = view.id;
-  const proto = location.protocol === "https:" ? "wss" : "ws";
-  socket = new WebSocket(`${proto}://${location.host}/api/experiments/${encodeURIComponent(id)}/stream${token ? `?token=${encodeURIComponent(token)}` : ""}`);
-  socket.onmessage = (m) => apply(JSON.parse(m.data));
+  socket = new WebSocket(streamUrl(id));
+  socket.onmessage = (m) => onMessage(JSON.parse(m.data));
   socket.onclose = () => { if (view.id === id) setTimeout(() => view.id === id && connect(), 1000); };
 }
 
-function apply(msg) {
-  if (msg.type === "snapshot") {
-    const keepLog = view.log;
-    reset();
-    view.log = keepLog;
-    view.info = msg.experiment;
+function onMessage(msg) {
+  const changed = apply(view, msg);
+  if (changed.snapshot) {
     setupProjection();
     renderOverlayChoices();
-  } else if (view.info) {
-    Object.assign(view.info, msg.progress);
   }
+  if (changed.log) renderLog();
+  if (changed.status) renderFiles();
   renderIslands();
-  for (const e of msg.events) take(e);
-  if (msg.leaves) {
-    view.leaves = msg.leaves;
-    const step = view.info ? view.info.step : 0;
-    for (const l of msg.leaves) {
-      let s = view.interest.get(l.id);
-      if (!s) view.interest.set(l.id, (s = []));
-      if (!s.length || s[s.length - 1][0] !== step) s.push([step, l.interest]);
-      if (s.length > 1000) s.splice(0, s.length - 1000);
-    }
-  }
-  if (msg.pose) view.pose = msg.pose;
   renderProgress();
   schedule();
 }
-
-function take(e) {
-  switch (e.type) {
-    case "attempt-finished":
-      if (e.mode === "social") {
-        const pending = view.social.find((s) => s.reached === null && same(s.goal, e.goal));
-        if (pending) pending.reached = e.reached; else view.social.push({ goal: e.goal, reached: e.reached });
-      } else {
-        view.goals.push({ step: e.step, goal: e.goal, reached: e.reached, competence: e.competence, mode: e.mode });
-      }
-      break;
-    case "goal-chosen":
-      if (e.mode === "social" && !view.social.some((s) => s.reached === null && same(s.goal, e.goal))) {
-        view.social.push({ goal: e.goal, reached: null });
-      }
-      break;
-    case "evaluation":
-      view.evals.push(e);
-      break;
-    case "intervention":
-      if (!view.log.some((x) => x.round === e.round && x.action === e.action && canonical(x) === canonical(strip(e)))) {
-        view.log.push(strip(e));
-        renderLog();
-      }
-      if (e.action === "goals") for (const g of e.goals) view.social.push({ goal: g, reached: null });
-      break;
-    case "status":
-      if (view.info) Object.assign(view.info, strip(e));
-      renderIslands();
-      renderFiles();
-      break;
-    case "maturation":
-      // One per attempt; keep the curve at one point per step.
-      if (!view.psi.length || view.psi[view.psi.length - 1][0] !== e.step) view.psi.push([e.step, e.psi]);
-      if (typeof e.radius === "number") view.radius = e.radius;
-      break;
-    case "stage":
-      view.stages.push({ from: e.from, kind: e.kind });
-      break;
-    case "seed-added":
-      view.seeds.push({ point: e.point, social: e.social });
-      break;
-    case "action":
-      view.action = e;
-      view.actions.push({ command: e.command, error: e.error });
-      if (view.actions.length > 20000) view.actions.splice(0, 5000);
-      break;
-    case "behaviour":
-      view.behaviour.push(e);
-      break;
-    case "demonstration":
-      view.demos.push({ reached: e.reached, posture: e.posture, by: e.by, step: e.step });
-      break;
-    case "developmental-stage":
-      if (!view.devStages.some((s) => s.stage === e.stage)) view.devStages.push(e);
-      break;
-    default:
-      break; // events this page does not draw
-  }
-}
-
-const strip = (e) => { const c = { ...e }; delete c.type; return c; };
-// JSON with every object's keys sorted: the stream and `/events` may order
-// an entry's fields differently, and the log must not show it twice.
-const canonical = (v) => Array.isArray(v) ? `[${v.map(canonical).join(",")}]`
-  : v && typeof v === "object" ? `{${Object.keys(v).sort().map((k) => `${JSON.stringify(k)}:${canonical(v[k])}`).join(",")}}`
-  : JSON.stringify(v);
-const same = (a, b) => a.length === b.length && a.every((v, i) => Math.abs(v - b[i]) < 1e-9);
 
 // ---- controls --------------------------------------------------------------
 
