@@ -6,7 +6,8 @@
 
 import { api, streamUrl, token } from "./api.js";
 import { LineChart } from "./chart.js";
-import { rollingMean, spans, ticks } from "./series.js";
+import { canvasSize, competenceColour as colourOf, drawAxes, fitTo as fitCanvas, fmtTick, frame } from "./plane.js";
+import { rollingMean, spans } from "./series.js";
 import { apply, emptyView, reset } from "./state.js";
 
 const $ = (id) => document.getElementById(id);
@@ -337,113 +338,35 @@ function setupProjection() {
 $("projection").addEventListener("change", (ev) => { dims = ev.target.value.split(",").map(Number); schedule(); });
 for (const id of ["window", "show-hist", "show-regions", "show-goals"]) $(id).addEventListener("change", schedule);
 
-// The space's drawing area inside the canvas: room on the left and below for
-// the axes' ticks and names.
-const MARGIN = { left: 46, right: 14, top: 10, bottom: 38 };
+// The mapping between the space shown and the big canvas's pixels.
+const frameOf = (w, h) => frame(space(), dims, w, h);
 
-// The mapping between goal coordinates and canvas pixels: equal scales on both
-// axes for a 2-D goal space (the arm's x, y); for more dimensions the axes may
-// be of different kinds (u, v in dm, θ in rad), so each fills the canvas.
-function frame(w, h) {
-  const sp = space();
-  const [x0, x1] = sp[dims[0]], [y0, y1] = sp[dims[1]];
-  const pw = w - MARGIN.left - MARGIN.right, ph = h - MARGIN.top - MARGIN.bottom;
-  let sx = Math.min(pw / (x1 - x0), ph / (y1 - y0)), sy = sx;
-  if (sp.length > 2) { sx = pw / (x1 - x0); sy = ph / (y1 - y0); }
-  const ox = MARGIN.left + (pw - sx * (x1 - x0)) / 2, oy = MARGIN.bottom + (ph - sy * (y1 - y0)) / 2;
-  return {
-    x0, x1, y0, y1, sx, sy,
-    px: (x) => ox + (x - x0) * sx,
-    py: (y) => h - oy - (y - y0) * sy,
-    gx: (px) => x0 + (px - ox) / sx,
-    gy: (py) => y0 + (h - oy - py) / sy,
-  };
-}
-
-// The goal-space canvas takes the shape of what it shows: a 2-D space at
-// equal scales (the arm's 150 × 300 is twice as tall as wide) as large as
-// the panel's width and 80 % of the window's height allow; a projection of
-// more dimensions, a square.
+// The big canvas's size for the space shown, set as its CSS size.
 function sizeSpace(canvas) {
-  const room = canvas.parentElement.clientWidth;
-  const sp = space();
-  const [x0, x1] = sp[dims[0]], [y0, y1] = sp[dims[1]];
-  const aspect = sp.length > 2 ? 1 : (x1 - x0) / (y1 - y0);
-  const mw = MARGIN.left + MARGIN.right, mh = MARGIN.top + MARGIN.bottom;
-  const tallest = Math.max(240, Math.round(innerHeight * 0.8));
-  let h = Math.min(tallest, Math.round((room - mw) / aspect + mh));
-  const w = Math.min(room, Math.round((h - mh) * aspect + mw));
-  h = Math.round((w - mw) / aspect + mh);
+  const [w, h] = canvasSize(space(), dims, canvas.parentElement.clientWidth, innerHeight);
   canvas.style.width = `${w}px`;
   canvas.style.height = `${h}px`;
   return [w, h];
 }
 
-// A 2-D context over the canvas's CSS size (w × h), sharp on any display.
-function fitTo(canvas, w, h) {
-  const dpr = window.devicePixelRatio || 1;
-  if (canvas._w !== w || canvas._h !== h) { canvas._w = w; canvas._h = h; canvas.width = w * dpr; canvas.height = h * dpr; }
-  const g = canvas.getContext("2d");
-  g.setTransform(dpr, 0, 0, dpr, 0, 0);
-  g.clearRect(0, 0, w, h);
-  return g;
-}
+const fitTo = (canvas, w, h) => fitCanvas(canvas, w, h, window.devicePixelRatio || 1);
 
 // For the browser test: where the point (x, y) of the space shown is drawn, in CSS pixels.
-window.babbleSpacePixel = (x, y) => { const c = $("goal-space"); const f = frame(c._w, c._h); return [f.px(x), f.py(y)]; };
-
-// Ticks and names of the two axes shown, outside the space's box.
-function drawAxes(g, f) {
-  const names = axes();
-  const [a, b] = dims;
-  g.save();
-  g.strokeStyle = "#99a1a8";
-  g.fillStyle = "#4f5860";
-  g.font = "11px system-ui";
-  const bottom = f.py(f.y0), left = f.px(f.x0);
-  g.textAlign = "center";
-  g.textBaseline = "top";
-  for (const t of ticks(f.x0, f.x1, Math.max(2, Math.round((f.x1 - f.x0) * f.sx / 70)))) {
-    const x = f.px(t);
-    g.beginPath(); g.moveTo(x, bottom); g.lineTo(x, bottom + 4); g.stroke();
-    g.fillText(fmtTick(t), x, bottom + 6);
-  }
-  g.textAlign = "right";
-  g.textBaseline = "middle";
-  for (const t of ticks(f.y0, f.y1, Math.max(2, Math.round((f.y1 - f.y0) * f.sy / 50)))) {
-    const y = f.py(t);
-    g.beginPath(); g.moveTo(left, y); g.lineTo(left - 4, y); g.stroke();
-    g.fillText(fmtTick(t), left - 6, y);
-  }
-  g.font = "12px system-ui";
-  g.textAlign = "center";
-  g.textBaseline = "bottom";
-  g.fillText(names[a] ?? `dim ${a}`, f.px((f.x0 + f.x1) / 2), bottom + 34);
-  g.translate(12, f.py((f.y0 + f.y1) / 2));
-  g.rotate(-Math.PI / 2);
-  g.textBaseline = "middle";
-  g.fillText(names[b] ?? `dim ${b}`, 0, 0);
-  g.restore();
-}
-
-const fmtTick = (v) => (Number.isInteger(v) ? String(v) : v.toFixed(Math.abs(v) < 1 ? 2 : 1)).replace("-", "−");
+window.babbleSpacePixel = (x, y) => { const c = $("goal-space"); const f = frameOf(c._w, c._h); return [f.px(x), f.py(y)]; };
 
 // Competence from min_C (the config's floor of γ: red) to 0 (green).
-const competenceColour = (c, a = 1) => {
-  const floor = Math.min(-1e-9, view.info?.competence_min ?? -1);
-  return `hsla(${Math.round(120 * Math.max(0, Math.min(1, 1 - c / floor)))}, 75%, 40%, ${a})`;
-};
+const competenceColour = (c, a = 1) => colourOf(c, view.info?.competence_min, a);
 
 function drawSpace() {
   const canvas = $("goal-space");
   if (!view.info) return;
   const [w, h] = sizeSpace(canvas);
   const g = fitTo(canvas, w, h);
-  const f = frame(w, h);
+  const f = frameOf(w, h);
   const [a, b] = dims;
   g.strokeStyle = "#999";
   g.strokeRect(f.px(f.x0), f.py(f.y1), (f.x1 - f.x0) * f.sx, (f.y1 - f.y0) * f.sy);
-  drawAxes(g, f);
+  drawAxes(g, f, dims, axes());
   $("competence-floor").textContent = fmtTick(view.info.competence_min ?? -1);
   const n = Number($("window").value);
   // Points: the goals chosen in S′ with their competence, or IAC's actions
@@ -600,7 +523,7 @@ $("goal-space").addEventListener("click", async (ev) => {
   if (sensorimotor()) return say("IAC chooses whole actions, not goals: demonstrate one with POST /api/experiments/{id}/demonstrations");
   const canvas = ev.currentTarget;
   const r = canvas.getBoundingClientRect();
-  const f = frame(canvas._w, canvas._h);
+  const f = frameOf(canvas._w, canvas._h);
   const px = (ev.clientX - r.left) * canvas._w / r.width, py = (ev.clientY - r.top) * canvas._h / r.height;
   const goal = space().map(([lo, hi]) => (lo + hi) / 2);
   goal[dims[0]] = round2(f.gx(px));

@@ -14,11 +14,12 @@ const JS: &str = "text/javascript; charset=utf-8";
 const CSS: &str = "text/css; charset=utf-8";
 
 /// Path, content type and content of every file the page loads.
-const FILES: [(&str, &str, &str); 10] = [
+const FILES: [(&str, &str, &str); 11] = [
     ("/", HTML, include_str!("../../../web/index.html")),
     ("/app.js", JS, include_str!("../../../web/app.js")),
     ("/api.js", JS, include_str!("../../../web/api.js")),
     ("/state.js", JS, include_str!("../../../web/state.js")),
+    ("/plane.js", JS, include_str!("../../../web/plane.js")),
     ("/series.js", JS, include_str!("../../../web/series.js")),
     ("/chart.js", JS, include_str!("../../../web/chart.js")),
     ("/style.css", CSS, include_str!("../../../web/style.css")),
