@@ -750,6 +750,54 @@ fn a_headless_run_records_to_rerun_unless_told_not_to() {
     assert_same_run_files(&with, &without, "recording changed the run");
 }
 
+/// A recording's stores and its blueprint's entity paths, read back with
+/// Rerun's own decoder: (recordings, blueprints, activated, blueprint paths).
+fn recording_layout(path: &Path) -> (usize, usize, bool, BTreeSet<String>) {
+    use rerun::log::LogMsg;
+    let file = std::fs::File::open(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    let (mut recordings, mut blueprints, mut activated, mut paths) = (BTreeSet::new(), BTreeSet::new(), false, BTreeSet::new());
+    for msg in re_log_encoding::DecoderApp::decode_lazy(std::io::BufReader::new(file)) {
+        match msg.expect("a well-formed recording") {
+            LogMsg::SetStoreInfo(info) => {
+                let id = info.info.store_id;
+                if id.kind() == rerun::StoreKind::Blueprint {
+                    blueprints.insert(format!("{id:?}"))
+                } else {
+                    recordings.insert(format!("{id:?}"))
+                };
+            }
+            LogMsg::ArrowMsg(id, arrow) if id.kind() == rerun::StoreKind::Blueprint => {
+                paths.insert(rerun::log::Chunk::from_arrow_msg(&arrow).expect("a chunk").entity_path().to_string().trim_start_matches('/').to_owned());
+            }
+            LogMsg::BlueprintActivationCommand(cmd) => activated |= cmd.make_active && cmd.make_default,
+            _ => {}
+        }
+    }
+    (recordings.len(), blueprints.len(), activated, paths)
+}
+
+#[test]
+fn a_recording_opens_in_babble_s_layout_with_the_goal_space_s_whole_history() {
+    let tmp = TempDir::new("recording-layout");
+    // The arm: goal space, arm; test error, competence, interest; interventions.
+    let arm = tmp.join("arm");
+    small_run(&tmp, &arm, "1", &[]);
+    // McSAGG-RIAC adds ψ(t); the playground under IAC shows SM(t), the mat, its prediction error and behaviour.
+    let mcsagg = tmp.join("mcsagg");
+    ok(&tmp.0, &["run", "--preset", "arm3-mcsagg", "--steps", "2000", "--out", mcsagg.to_str().unwrap(), "--quiet"]);
+    let playground = tmp.join("playground");
+    playground_run(&tmp, "playground-iac", &playground, "400");
+    for (dir, views) in [(&arm, 6), (&mcsagg, 7), (&playground, 6)] {
+        let (recordings, blueprints, activated, paths) = recording_layout(&dir.join("recording.rrd"));
+        assert_eq!((recordings, blueprints, activated), (1, 1, true), "{}: one recording, one blueprint, made active", dir.display());
+        let view = |p: &&String| p.starts_with("view/") && p.matches('/').count() == 1;
+        assert_eq!(paths.iter().filter(view).count(), views, "{}: {paths:?}", dir.display());
+        let whole = paths.iter().filter(|p| p.ends_with("/VisibleTimeRanges")).count();
+        assert_eq!(whole, 1, "{}: the space explored shows its whole history: {paths:?}", dir.display());
+        assert!(paths.contains("viewport"), "{}", dir.display());
+    }
+}
+
 // ---------------------------------------------------------------------------
 // The Playground Experiment: IAC, its behaviour curves and stages
 // ---------------------------------------------------------------------------

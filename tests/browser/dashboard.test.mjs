@@ -405,6 +405,75 @@ try {
   }
   await page.screenshot({ path: join(artifacts, "dashboard.png"), fullPage: true });
   console.log(`screenshot: ${join(artifacts, "dashboard.png")}`);
+  await check("the chapter's reproduction checked into docs/ (quick scale) opens offline, every claim with a verdict", async () => {
+    const dir = join(root, "docs/results/reproduction/quick");
+    const report = await browser.newPage({ viewport: { width: 1600, height: 1000 } });
+    await report.route("**/*", (r) => (r.request().url().startsWith("file:") || r.request().url().startsWith("data:") ? r.continue() : r.abort()));
+    await report.goto(pathToFileURL(join(dir, "report.html")).href);
+    const claims = readFileSync(join(root, "assets/reproduce/claims.toml"), "utf8").split("[[claim]]").length - 1;
+    const verdicts = await report.locator("table tr td:last-child").allTextContents();
+    assert.equal(verdicts.length, claims, "a row per claim of assets/reproduce/claims.toml: run the quick reproduction again after adding one");
+    assert.ok(verdicts.every((v) => /^(reproduced|not reproduced|inconclusive)$/.test(v)), verdicts.join(", "));
+    const images = await report.locator("img").evaluateAll((imgs) => imgs.map((i) => i.complete && i.naturalWidth > 0));
+    assert.ok(images.length >= 7 && images.every(Boolean), `figures drawn: ${images}`);
+    await report.screenshot({ path: join(artifacts, "report-quick.png"), fullPage: true });
+    await report.close();
+  });
+
+  await check("Rerun's web viewer opens an experiment's recording in babble's layout", async () => {
+    // A server of its own, with Rerun's gRPC proxy and web viewer on free ports.
+    const base = 20000 + Math.floor(Math.random() * 20000);
+    const rr = spawn(bin, ["serve", "--port", "0", "--no-default", "--runs", join(work, "rerun-runs"), "--assets", join(root, "assets"),
+      "--rerun-web", "--rerun-port", String(base), "--rerun-web-port", String(base + 1)], { stdio: ["ignore", "pipe", "pipe"] });
+    try {
+      const [dashboard, viewer] = await new Promise((ok, fail) => {
+        let out = "";
+        const timer = setTimeout(() => fail(new Error(`babble serve --rerun-web said: ${out}`)), 30000);
+        // The dashboard's address is on standard output, the viewer's on standard error.
+        const read = (d) => {
+          out += d;
+          const a = out.match(/dashboard at (http:\/\/\S+)/), b = out.match(/Rerun web viewer at (http:\/\/\S+)/);
+          if (a && b) { clearTimeout(timer); ok([a[1], b[1]]); }
+        };
+        rr.stdout.on("data", read);
+        rr.stderr.on("data", read);
+      });
+      const made = await (await fetch(new URL("/api/experiments", dashboard), { method: "POST", headers: { "content-type": "application/json" },
+        body: JSON.stringify({ preset: "arm7-sagg-riac", seed: 3, overrides: { steps: 20000, "evaluation.every": 2000 } }) })).json();
+      await until("the run to finish", async () => (await (await fetch(new URL(`/api/experiments/${made.id}`, dashboard))).json()).status === "finished", 60000);
+      // The viewer draws with WebGL: Chromium's software rasteriser, not --disable-gpu.
+      const gl = await chromium.launch({ executablePath: process.env.CHROMIUM || "/usr/bin/chromium",
+        args: ["--headless", "--no-sandbox", "--use-angle=swiftshader", "--enable-unsafe-swiftshader", "--ignore-gpu-blocklist", "--no-first-run",
+          "--host-resolver-rules=MAP * ~NOTFOUND , EXCLUDE 127.0.0.1"] });
+      try {
+        const page = await gl.newPage({ viewport: { width: 1600, height: 1000 } });
+        const panics = [];
+        page.on("pageerror", (e) => panics.push(e.message));
+        await page.goto(viewer);
+        await page.waitForSelector("canvas", { timeout: 30000 });
+        // It has drawn the recording when its picture stops changing.
+        let last = null, shot = null;
+        await until("the viewer's picture to settle", async () => {
+          await new Promise((r) => setTimeout(r, 3000));
+          shot = await page.screenshot();
+          const settled = last && Math.abs(shot.length - last.length) < 0.01 * shot.length;
+          last = shot;
+          return settled;
+        }, 90000);
+        await page.screenshot({ path: join(artifacts, "rerun-viewer.png") });
+        assert.deepEqual(panics, []);
+        // Panels with curves, regions and goals compress worse than the viewer with
+        // nothing to show (measured: ~80 kB empty, ~190 kB with this run).
+        assert.ok(shot.length > 130000, `the viewer's picture is ${shot.length} bytes: nothing drawn?`);
+      } finally {
+        await gl.close();
+      }
+    } finally {
+      rr.kill("SIGTERM");
+      await new Promise((r) => rr.on("exit", r));
+    }
+  });
+
 } finally {
   await browser.close();
   server.kill("SIGTERM");

@@ -6,6 +6,8 @@
 //! resumed from a snapshot cuts the file back to what the snapshot saw and
 //! goes on appending to it: the recording has no gap and no duplicate.
 //!
+//! Each recording carries the layout a viewer opens it in (`layout.rs`).
+//!
 //! Entities, on the timelines `step` (the learner's steps) and `attempt`
 //! (rounds: goals, or motor commands):
 //! - `goal_space/regions`: `Boxes2D` of the region tree's leaves, labelled by
@@ -58,6 +60,8 @@ use babble_engine::{Event, Run};
 use rerun::sink::{BinaryStreamSink, BinaryStreamStorage, LogSink};
 use rerun::{RecordingStream, RecordingStreamBuilder};
 use serde::{Deserialize, Serialize};
+
+mod layout;
 
 use crate::intervention::Intervention;
 use crate::run_folder::{RunFolder, file};
@@ -126,6 +130,7 @@ impl Recorder {
         let recording_id = format!("{id}-{nanos:x}");
         let mut me = Self::open(file, id, recording_id, true, run, sinks)?;
         me.split_seen = true;
+        layout::send(&me.rec, run)?;
         me.header(id, run)?;
         me.time(run);
         me.leaves(run)?;

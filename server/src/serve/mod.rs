@@ -374,7 +374,7 @@ fn lock_runs(runs: &std::path::Path) -> Result<std::fs::File> {
 struct Rerun {
     proxy: Option<String>,
     viewer_url: Option<String>,
-    _hub: Option<rerun::RecordingStream>,
+    _hub: Option<rerun::grpc_server::GrpcServerSink>,
     _viewer: Option<Box<dyn std::any::Any>>,
 }
 
@@ -385,9 +385,8 @@ impl Rerun {
         }
         // Loopback only: the gRPC proxy and the viewer have no access token.
         let options = rerun::ServerOptions { memory_limit: rerun::MemoryLimit::from_bytes(512 << 20), ..Default::default() };
-        let hub = rerun::RecordingStreamBuilder::new("babble")
-            .recording_name("babble serve")
-            .serve_grpc_opts("127.0.0.1", args.rerun_port, options)
+        // The proxy alone, with no recording of its own: a viewer lists only the experiments'.
+        let hub = rerun::grpc_server::GrpcServerSink::new("127.0.0.1", args.rerun_port, options)
             .with_context(|| format!("serving Rerun gRPC on 127.0.0.1:{}", args.rerun_port))?;
         let proxy = format!("rerun+http://127.0.0.1:{}/proxy", args.rerun_port);
         let (viewer_url, viewer) = if args.rerun_web {
