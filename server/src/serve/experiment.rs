@@ -326,9 +326,6 @@ impl Worker {
                 }
             }
         };
-        let mut session = session;
-        // A served run that ends keeps its last snapshot, to be continued from.
-        session.keep_snapshot_when_finished();
         let now = Instant::now();
         let steps = session.run().steps();
         let mut w = Self {
@@ -364,7 +361,9 @@ impl Worker {
         }
         if status.is_over() {
             if status == Status::Finished {
-                self.snapshot()?; // what a continuation starts from
+                // A served run that spent its budget keeps its last state, to be continued from.
+                self.snapshot()?;
+                self.session.keep_snapshot_when_finished();
             }
             let summary = self.session.finish()?;
             *lock(&self.exp.summary) = Some(summary);

@@ -220,9 +220,6 @@ impl State {
     pub async fn continue_finished(&self, exp: &Arc<Experiment>, steps: u64, paused: bool) -> Result<Landed, ApiError> {
         self.check_room()?;
         babble_engine::run::check_extend(exp.progress().budget, steps).map_err(|e| ApiError::invalid("steps", e.to_string()))?;
-        if lock(&exp.log).last().is_some_and(|x| x.action == Action::Stop) {
-            return Err(ApiError::conflict(format!("experiment {} was stopped by a person, not finished by its budget: it cannot be continued", exp.id)));
-        }
         let goals =
             assets::test_goals(&self.settings.assets, &exp.config.evaluation.test_goals).map_err(|e| ApiError::conflict(format!("cannot continue: {e:#}")))?;
         let options = Options { id: exp.id.clone(), recording: Some(self.settings.rerun.clone()) };
