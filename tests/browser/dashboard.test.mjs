@@ -351,10 +351,11 @@ try {
     const file = async (name) => (await (await fetch(new URL(`/api/experiments/${id}/files/${name}`, url))).text()).trim().split("\n").slice(1);
     const evaluated = (await file("evaluation.csv")).map((r) => Number(r.split(",")[0]));
     assert.equal(evaluated.at(-1), 5000);
-    const drawn = (chart) => page.evaluate((chart) => Array.from(window.babbleCharts[chart].plot.data[0]), chart);
+    // A chart is made when first drawn: none yet (just after a reload) is null, not an error.
+    const drawn = (chart) => page.evaluate((chart) => { const c = window.babbleCharts[chart]; return c?.plot ? Array.from(c.plot.data[0]) : null; }, chart);
     await until("the error curve through the new end", async () => JSON.stringify(await drawn("error-curve")) === JSON.stringify(evaluated));
     const competence = await drawn("competence-curve");
-    assert.ok(competence.length > 20, `${competence.length} competence points`);
+    assert.ok(competence?.length > 20, `${competence?.length} competence points`);
     await page.reload();
     assert.equal(await until("the same experiment after the reload", async () => (await page.locator("#experiment").inputValue()) || null), id);
     await until("the whole error curve, from the run's files", async () => JSON.stringify(await drawn("error-curve")) === JSON.stringify(evaluated));
