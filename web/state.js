@@ -10,7 +10,7 @@ function fresh() {
     goals: [], // {step, goal, reached, competence, mode}
     evals: [], // {step, mean, median}
     leaves: [], // {id, bounds, interest, samples}
-    interest: new Map(), // leaf id -> [[step, interest]], the last INTEREST_POINTS of each
+    interest: new Map(), // region id -> [[step, interest]] after each attempt filed there, the last INTEREST_POINTS
     pose: [],
     log: [], // interventions as logged
     social: [], // {goal, reached|null}
@@ -60,16 +60,7 @@ export function apply(view, msg) {
     const what = take(view, e);
     if (what) changed[what] = true;
   }
-  if (msg.leaves) {
-    view.leaves = msg.leaves;
-    const step = view.info ? view.info.step : 0;
-    for (const l of msg.leaves) {
-      let s = view.interest.get(l.id);
-      if (!s) view.interest.set(l.id, (s = []));
-      if (!s.length || s[s.length - 1][0] !== step) s.push([step, l.interest]);
-      if (s.length > INTEREST_POINTS) s.splice(0, s.length - INTEREST_POINTS);
-    }
-  }
+  if (msg.leaves) view.leaves = msg.leaves;
   if (msg.pose) view.pose = msg.pose;
   return changed;
 }
@@ -78,6 +69,13 @@ export function apply(view, msg) {
 export function take(view, e) {
   switch (e.type) {
     case "attempt-finished":
+      if (e.region != null && e.interest != null) {
+        // From the events, not the leaves' refreshes: a run's files give the same curve.
+        let s = view.interest.get(e.region);
+        if (!s) view.interest.set(e.region, (s = []));
+        s.push([e.step, e.interest]);
+        if (s.length > INTEREST_POINTS) s.splice(0, s.length - INTEREST_POINTS);
+      }
       if (e.mode === "social") {
         const pending = view.social.find((s) => s.reached === null && same(s.goal, e.goal));
         if (pending) pending.reached = e.reached;

@@ -28,7 +28,9 @@ pub enum TreeSpace {
 pub enum Event {
     /// A goal was chosen (self-generated, or given by a person).
     GoalChosen { step: u64, goal: Vec<f64>, mode: Mode, region: Option<RegionId> },
-    /// A reaching attempt ended; `region` is the leaf it was recorded in.
+    /// A reaching attempt ended; `region` is the leaf it was recorded in and
+    /// `interest` that region's interest (eq. 2) once the attempt's
+    /// competence was added, so that its curve can be drawn from the events.
     AttemptFinished {
         step: u64,
         goal: Vec<f64>,
@@ -39,6 +41,7 @@ pub enum Event {
         subgoal: Option<u32>,
         mode: Mode,
         region: Option<RegionId>,
+        interest: Option<f64>,
     },
     /// An action chosen by IAC: the motor command, the sensory outcome, the
     /// error of the prediction made before it, and the leaf it was filed in.
@@ -92,8 +95,20 @@ pub enum Event {
 }
 
 impl Event {
-    pub fn attempt(a: Attempt, mode: Mode, region: Option<RegionId>) -> Self {
-        Event::AttemptFinished { step: a.step, goal: a.goal, start: a.start, reached: a.reached, competence: a.competence, subgoal: a.subgoal, mode, region }
+    /// The event of attempt `a`, filed in `region` (with its interest then) if any.
+    pub fn attempt(a: Attempt, mode: Mode, region: Option<(RegionId, f64)>) -> Self {
+        let (region, interest) = region.unzip();
+        Event::AttemptFinished {
+            step: a.step,
+            goal: a.goal,
+            start: a.start,
+            reached: a.reached,
+            competence: a.competence,
+            subgoal: a.subgoal,
+            mode,
+            region,
+            interest,
+        }
     }
 
     pub fn split(space: TreeSpace, parent: RegionId, s: Split) -> Self {

@@ -859,6 +859,42 @@ mod tests {
         assert!(toml::from_str::<Config>("[reaching]\nbound_by_previous = 3\n").is_err());
     }
 
+    /// Every attempt carries eq. 2 over the competences its region held just
+    /// after it: those of every attempt so far whose goal lies in the region.
+    #[test]
+    fn an_attempt_carries_its_region_s_interest_after_it() {
+        let mut c = config("sagg-riac", 12000, 3);
+        c.regions.g_max = 20;
+        let mut run = Run::new(c, goals()).unwrap();
+        let events: Vec<Event> = run.by_ref().collect();
+        let tree = run.strategy().regions().expect("SAGG-RIAC has a region tree");
+        let zeta = tree.params().zeta;
+        // Whether `goal` descends through region `r` of the final tree.
+        let within = |r: usize, goal: &[f64]| {
+            let mut id = 0;
+            loop {
+                if id == r {
+                    return true;
+                }
+                match &tree.region(id).split {
+                    Some(s) => id = s.children[usize::from(goal[s.dim] >= s.cut)],
+                    None => return false,
+                }
+            }
+        };
+        let mut seen: Vec<(&[f64], f64)> = Vec::new();
+        for e in &events {
+            if let Event::AttemptFinished { goal, competence, region, interest, .. } = e {
+                seen.push((goal, *competence));
+                let (Some(r), Some(interest)) = (*region, *interest) else { panic!("SAGG-RIAC files every attempt: {e:?}") };
+                let values: Vec<f64> = seen.iter().filter(|(g, _)| within(r, g)).map(|&(_, c)| c).collect();
+                assert_eq!(interest, crate::region_tree::interest(&values, zeta), "{e:?}");
+            }
+        }
+        assert!(seen.len() > 100 && tree.leaves().len() > 3, "{} attempts, {} leaves", seen.len(), tree.leaves().len());
+        assert!(seen.iter().any(|&(_, c)| c != seen[0].1), "a test of one competence");
+    }
+
     /// With every constraint off, McSAGG-RIAC is SAGG-RIAC plus a clock: the
     /// same goals, attempts and splits, and one clock event per attempt.
     #[test]

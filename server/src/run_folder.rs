@@ -426,7 +426,7 @@ impl RunWriter {
         for what in ["goal", "start", "reached"] {
             header.extend((0..dims).map(|d| format!("{what}_{d}")));
         }
-        header.push("competence".to_owned());
+        header.extend(["competence".to_owned(), "interest".to_owned()]);
         w.goals.write_record(&header)?;
         w.evaluation.write_record(["step", "mean_error", "median_error"])?;
         let mut header = vec!["step".to_owned(), "goal".to_owned()];
@@ -577,7 +577,7 @@ impl RunWriter {
                     }
                 }
             },
-            Event::AttemptFinished { step, goal, start, reached, competence, subgoal, mode, region } => {
+            Event::AttemptFinished { step, goal, start, reached, competence, subgoal, mode, region, interest } => {
                 s.attempts += 1;
                 self.row.clear();
                 self.row.push(step.to_string());
@@ -589,6 +589,7 @@ impl RunWriter {
                     self.row.extend(v.iter().map(f64::to_string));
                 }
                 self.row.push(competence.to_string());
+                self.row.push(interest.map(|i| i.to_string()).unwrap_or_default());
                 self.goals.write_record(&self.row)?;
                 self.unflushed += 1;
                 if self.unflushed >= ROWS_PER_WRITE {
@@ -899,6 +900,7 @@ mod tests {
             subgoal: None,
             mode: Mode::Interest,
             region: Some(3),
+            interest: Some(0.0125),
         }
     }
 

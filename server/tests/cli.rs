@@ -62,7 +62,7 @@ fn run_folder_holds_the_documented_files() {
 
     // goals.csv: one row per reaching attempt; 2-D goal space of the arm.
     let (header, rows) = read_csv(&dir.join("goals.csv"));
-    assert_eq!(header, ["step", "subgoal", "mode", "region", "goal_0", "goal_1", "start_0", "start_1", "reached_0", "reached_1", "competence"]);
+    assert_eq!(header, ["step", "subgoal", "mode", "region", "goal_0", "goal_1", "start_0", "start_1", "reached_0", "reached_1", "competence", "interest"]);
     assert!(!rows.is_empty(), "no reaching attempt in 3000 steps");
     let mut last_step = 0;
     for r in &rows {
@@ -71,6 +71,8 @@ fn run_folder_holds_the_documented_files() {
         last_step = step;
         let c: f64 = r[10].parse().expect("competence is a number");
         assert!((-1.0..=0.0).contains(&c), "competence {c} outside [min_C, 0] = [-1, 0]");
+        let interest: f64 = r[11].parse().expect("SAGG-RIAC gives every attempt its region's interest");
+        assert!((0.0..=1.0).contains(&interest), "interest {interest} outside [0, max − min competence]");
         for v in &r[4..10] {
             assert!(v.parse::<f64>().expect("coordinates are numbers").is_finite());
         }

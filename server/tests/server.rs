@@ -471,6 +471,9 @@ fn after_a_crash_the_server_lists_earlier_runs_resumes_one_and_replay_reproduces
     let events = snapshot["events"].as_array().unwrap();
     let count = |t: &str| events.iter().filter(|e| e["type"] == t).count();
     assert_eq!(count("attempt-finished"), goals_after(&runs.join(&done), 0).len());
+    let attempts = || events.iter().filter(|e| e["type"] == "attempt-finished");
+    assert!(attempts().all(|e| e["interest"].is_f64()), "each goal carries its region's interest, which the interest curves draw");
+    assert!(attempts().any(|e| e["interest"].as_f64() > Some(0.0)));
     assert_eq!(count("evaluation"), read_csv(&runs.join(&done).join("evaluation.csv")).1.len());
     let regions = read_json(&runs.join(&done).join("regions.json"));
     let splits = regions["regions"].as_array().unwrap().iter().filter(|r| !r["split_at"].is_null()).count();

@@ -356,10 +356,13 @@ try {
     await until("the error curve through the new end", async () => JSON.stringify(await drawn("error-curve")) === JSON.stringify(evaluated));
     const competence = await drawn("competence-curve");
     assert.ok(competence?.length > 20, `${competence?.length} competence points`);
+    const interest = await drawn("interest-curve");
+    assert.ok(interest?.length > 5, `${interest?.length} interest points`);
     await page.reload();
     assert.equal(await until("the same experiment after the reload", async () => (await page.locator("#experiment").inputValue()) || null), id);
     await until("the whole error curve, from the run's files", async () => JSON.stringify(await drawn("error-curve")) === JSON.stringify(evaluated));
     await until("the competence curve it had, from the run's files", async () => JSON.stringify(await drawn("competence-curve")) === JSON.stringify(competence));
+    await until("the interest curves it had", async () => JSON.stringify(await drawn("interest-curve")) === JSON.stringify(interest));
     await page.screenshot({ path: join(artifacts, "dashboard-continued.png"), fullPage: true });
   });
 

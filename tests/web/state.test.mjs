@@ -42,17 +42,21 @@ test("a social goal is drawn pending once, then reached, whether the log or the 
   assert.equal(view.goals.length, 1);
 });
 
-test("each leaf's interest gets one point per step, the last thousand kept", () => {
+test("each region's interest curve comes from the attempts filed in it, the last thousand kept", () => {
   const view = emptyView();
   apply(view, snapshot([]));
-  for (let step = 0; step < 1200; step++) {
-    apply(view, delta([], { step }, { leaves: [{ id: 0, interest: step / 1000 }] }));
-    apply(view, delta([], { step }, { leaves: [{ id: 0, interest: step / 1000 }] }));
-  }
+  const attempt = (step, region, interest) => ({ type: "attempt-finished", mode: "interest", step, goal: [1, 1], reached: [1, 1], competence: -0.1, region, interest });
+  for (let step = 0; step < 1200; step++) apply(view, delta([attempt(step, step % 2, step / 1000)], { step }, { leaves: [{ id: 0, interest: 9 }] }));
+  // SAGG-Random files no attempt in a region: no curve.
+  apply(view, delta([{ ...attempt(1200, null, null), region: null }]));
   const s = view.interest.get(0);
-  assert.equal(s.length, 1000);
-  assert.deepEqual(s[0], [200, 0.2]);
-  assert.deepEqual(s.at(-1), [1199, 1.199]);
+  assert.equal(s.length, 600, "the leaves' refreshes add no point");
+  assert.deepEqual(s[0], [0, 0]);
+  assert.deepEqual(s.at(-1), [1198, 1.198]);
+  for (let step = 1200; step < 2500; step++) apply(view, delta([attempt(step, 1, 0.5)]));
+  assert.equal(view.interest.get(1).length, 1000);
+  assert.deepEqual(view.interest.get(1).at(-1), [2499, 0.5]);
+  assert.equal(view.interest.size, 2);
 });
 
 test("the clock's ψ keeps one point per step, and the playground's stages each once", () => {

@@ -156,7 +156,8 @@ pub trait Strategy: Send {
 
 /// The flow every goal-space strategy shares: report the goal, let the learner
 /// reach it, report each attempt; `record` files an attempt (in a region tree,
-/// say) and returns the region it went to plus any split it caused.
+/// say), reports any split it caused and returns the region it went to with
+/// that region's interest after it.
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn attempt_goal(
     learner: &mut dyn Learner,
@@ -166,7 +167,7 @@ pub(crate) fn attempt_goal(
     rng: &mut Rng,
     events: &mut Vec<Event>,
     attempts: &mut Vec<Attempt>,
-    mut record: impl FnMut(&Attempt, &mut Vec<Event>) -> Option<usize>,
+    mut record: impl FnMut(&Attempt, &mut Vec<Event>) -> Option<(usize, f64)>,
 ) {
     events.push(Event::GoalChosen { step: learner.steps(), goal: goal.to_vec(), mode, region });
     attempts.clear();

@@ -62,7 +62,7 @@ impl SaggRiac {
                 events.push(Event::split(TreeSpace::Goal, leaf, split));
             }
             observe(a, events);
-            Some(leaf)
+            Some((leaf, tree.region(leaf).interest()))
         });
     }
 

@@ -1,6 +1,6 @@
 //! The journal of a run found on disk after a restart, rebuilt from its files,
-//! so that the dashboard draws an earlier run as it drew it live: goals from
-//! `goals.csv`, splits and leaves from `regions.json`, the curve from
+//! so that the dashboard draws an earlier run as it drew it live: goals (and
+//! their regions' interest) from `goals.csv`, splits and leaves from `regions.json`, the curve from
 //! `evaluation.csv`, demonstrations from `demonstrations.csv`, the
 //! playground's behaviour from `primitives.csv` (its stages from
 //! `summary.json` once it is finished), the interventions from the log.
@@ -36,6 +36,8 @@ pub fn load(dir: &Path, log: &[Intervention], config: Option<&Config>, live: &mu
         let (goal, start, reached) = (cols("goal"), cols("start"), cols("reached"));
         let need = |name: &str| col(name).with_context(|| format!("goals.csv has no `{name}` column"));
         let (step, subgoal, mode, region, competence) = (need("step")?, need("subgoal")?, need("mode")?, need("region")?, need("competence")?);
+        // Folders written before attempts carried their region's interest have no column.
+        let interest = col("interest");
         for row in reader.records() {
             let row = row?;
             if !row[subgoal].is_empty() {
@@ -51,6 +53,7 @@ pub fn load(dir: &Path, log: &[Intervention], config: Option<&Config>, live: &mu
                 subgoal: None,
                 mode: serde_json::from_value::<Mode>(serde_json::Value::String(row[mode].to_owned()))?,
                 region: row[region].parse().ok(),
+                interest: interest.and_then(|i| row[i].parse().ok()),
             };
             entries.push((e.step(), 0, serde_json::to_string(&e)?));
         }
