@@ -587,17 +587,13 @@ fn the_openapi_document_lists_every_route_and_the_dashboard_is_served() {
     assert!(page.contains("<canvas id=\"goal-space\""));
     // Every file the page loads, each as what it is (a module served as
     // anything but JavaScript is refused by the browser).
-    let app = ureq::get(&format!("{}/app.js", s.url)).call().unwrap().into_string().unwrap();
-    let loaded = |path: &str| page.contains(&format!("\"{path}\"")) || app.contains(&format!("\".{path}\""));
-    for (path, kind) in [
-        ("/app.js", "text/javascript"),
-        ("/chart.js", "text/javascript"),
-        ("/series.js", "text/javascript"),
-        ("/vendor/uplot/uPlot.iife.min.js", "text/javascript"),
-        ("/style.css", "text/css"),
-        ("/vendor/uplot/uPlot.min.css", "text/css"),
-        ("/favicon.ico", "image/svg+xml"),
-    ] {
+    const MODULES: [&str; 11] =
+        ["/app.js", "/page.js", "/controls.js", "/space.js", "/body.js", "/curves.js", "/api.js", "/state.js", "/plane.js", "/chart.js", "/series.js"];
+    let modules: Vec<String> = MODULES.iter().map(|m| ureq::get(&format!("{}{m}", s.url)).call().unwrap().into_string().unwrap()).collect();
+    // Loaded by the page itself, or imported by one of its modules.
+    let loaded = |path: &str| page.contains(&format!("\"{path}\"")) || modules.iter().any(|m| m.contains(&format!("\".{path}\"")));
+    let scripts = MODULES.iter().chain(&["/vendor/uplot/uPlot.iife.min.js"]).map(|&m| (m, "text/javascript"));
+    for (path, kind) in scripts.chain([("/style.css", "text/css"), ("/vendor/uplot/uPlot.min.css", "text/css"), ("/favicon.ico", "image/svg+xml")]) {
         let r = ureq::get(&format!("{}{path}", s.url)).call().unwrap();
         assert_eq!(r.content_type(), kind, "{path}");
         assert!(path == "/favicon.ico" || loaded(path), "{path} is loaded by the page");

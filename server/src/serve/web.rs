@@ -14,9 +14,14 @@ const JS: &str = "text/javascript; charset=utf-8";
 const CSS: &str = "text/css; charset=utf-8";
 
 /// Path, content type and content of every file the page loads.
-const FILES: [(&str, &str, &str); 11] = [
+const FILES: [(&str, &str, &str); 16] = [
     ("/", HTML, include_str!("../../../web/index.html")),
     ("/app.js", JS, include_str!("../../../web/app.js")),
+    ("/page.js", JS, include_str!("../../../web/page.js")),
+    ("/controls.js", JS, include_str!("../../../web/controls.js")),
+    ("/space.js", JS, include_str!("../../../web/space.js")),
+    ("/body.js", JS, include_str!("../../../web/body.js")),
+    ("/curves.js", JS, include_str!("../../../web/curves.js")),
     ("/api.js", JS, include_str!("../../../web/api.js")),
     ("/state.js", JS, include_str!("../../../web/state.js")),
     ("/plane.js", JS, include_str!("../../../web/plane.js")),
