@@ -57,6 +57,7 @@
 use std::cell::RefCell;
 use std::cmp::Reverse;
 use std::collections::BinaryHeap;
+use std::sync::OnceLock;
 use std::sync::atomic::{AtomicU64, Ordering};
 
 use rayon::prelude::*;
@@ -65,6 +66,9 @@ use serde::{Deserialize, Serialize};
 use super::blocks::Blocks;
 use super::index::{Approximation, Neighbour, NeighbourIndex, SearchOrder, SearchWork, offer};
 use super::raw;
+use packed::Packed;
+
+mod packed;
 
 /// Points per leaf before it is split (not tuned).
 const BUCKET: usize = 32;
@@ -118,6 +122,11 @@ pub struct KdTree {
     /// [`SearchWork`]'s searches, nodes and leaves read, added once per
     /// search (searches may run in parallel, as evaluations do).
     work: [AtomicU64; 3],
+    /// For a copy that is only read ([`Self::frozen`]): the same tree
+    /// packed into a few contiguous arrays on its first search, which every
+    /// search then reads instead.
+    #[serde(skip)]
+    packed: Option<Box<OnceLock<Packed>>>,
 }
 
 impl KdTree {
@@ -126,7 +135,30 @@ impl KdTree {
     /// writing to one: it costs a pointer per block, and a block for each
     /// one written to later.
     pub fn copy(&self) -> Self {
-        Self { dims: self.dims, len: self.len, nodes: self.nodes.clone(), leaves: self.leaves.clone(), boxes: self.boxes.clone(), work: Default::default() }
+        Self {
+            dims: self.dims,
+            len: self.len,
+            nodes: self.nodes.clone(),
+            leaves: self.leaves.clone(),
+            boxes: self.boxes.clone(),
+            work: Default::default(),
+            packed: None,
+        }
+    }
+
+    /// [`Self::copy`], for reading many times: its first search packs it
+    /// (packed: the nodes, boxes and points in a few contiguous arrays,
+    /// a second copy of the points), and its searches read the packed tree,
+    /// which returns the same neighbours bit for bit and misses the caches
+    /// less. A write to it drops the packed tree.
+    pub fn frozen(&self) -> Self {
+        self.copy().packing()
+    }
+
+    /// This tree, packed on its first search (see [`Self::frozen`]).
+    pub(super) fn packing(mut self) -> Self {
+        self.packed = Some(Box::default());
+        self
     }
 
     pub fn new(dims: usize) -> Self {
@@ -134,7 +166,7 @@ impl KdTree {
         let (mut nodes, mut leaves) = (Blocks::new(1, Node::Leaf(0)), Blocks::new(1, Leaf::default()));
         nodes.push(Node::Leaf(0));
         leaves.push(Leaf::default());
-        Self { dims, len: 0, nodes, leaves, boxes: Blocks::new(2 * dims, 0.0), work: Default::default() }
+        Self { dims, len: 0, nodes, leaves, boxes: Blocks::new(2 * dims, 0.0), work: Default::default(), packed: None }
     }
 
     fn leaf_of(&self, point: &[f64]) -> (usize, u32) {
@@ -151,6 +183,7 @@ impl KdTree {
 
     fn insert_with_id(&mut self, id: u32, point: &[f64]) {
         assert_eq!(point.len(), self.dims, "point of the index's dimension");
+        self.packed = None;
         assert!(point.iter().all(|x| x.is_finite()), "finite point");
         // Down to the point's leaf, growing the box of each split passed.
         let dims = self.dims;
@@ -234,7 +267,8 @@ impl KdTree {
     fn bytes(&self, unshared_only: bool) -> usize {
         let points = |l: &Leaf| 4 * l.ids.capacity() + 8 * (l.points.capacity() + l.bounds.capacity());
         let leaves: usize = if unshared_only { self.leaves.unshared().map(points).sum() } else { self.leaves.iter().map(points).sum() };
-        leaves + self.leaves.heap_bytes(unshared_only) + self.nodes.heap_bytes(unshared_only) + self.boxes.heap_bytes(unshared_only)
+        let packed = self.packed.as_ref().and_then(|p| p.get()).map_or(0, Packed::heap_bytes);
+        leaves + self.leaves.heap_bytes(unshared_only) + self.nodes.heap_bytes(unshared_only) + self.boxes.heap_bytes(unshared_only) + packed
     }
 
     /// [`NeighbourIndex::nearest_within`], returning the number of leaves it
@@ -259,19 +293,27 @@ impl KdTree {
         let e = approximation.epsilon;
         let b = Bounds { bound, shrink: (1.0 + e) * (1.0 + e), max_leaves: approximation.max_leaves, below };
         let mut tally = Tally::default();
-        if approximation.order == SearchOrder::BestFirst {
-            self.search_best_first(query, k, b, &mut tally, out);
-        } else if self.dims <= STACK_DIMS {
-            let mut off = [0.0; STACK_DIMS];
-            self.search(0, query, k, b, 0.0, &mut off[..self.dims], &mut tally, out);
-        } else {
-            self.search(0, query, k, b, 0.0, &mut vec![0.0; self.dims], &mut tally, out);
+        match &self.packed {
+            Some(packed) => packed.get_or_init(|| Packed::of(self)).search_from_root(query, k, b, approximation.order, &mut tally, out),
+            None => self.search_from_root(query, k, b, approximation.order, &mut tally, out),
         }
         for (counter, n) in self.work.iter().zip([1, tally.nodes, tally.read as u64]) {
             counter.fetch_add(n, Ordering::Relaxed);
         }
         tally.read
     }
+}
+
+/// What a search reads of a tree: its nodes, the boxes of its splits, and
+/// its leaves. The tree itself and its packed copy (`packed.rs`) give the
+/// same cells under the same numbers, so every search of either reads the
+/// same cells in the same order and returns the same neighbours, bit for bit.
+trait Cells {
+    fn node(&self, at: u32) -> Node;
+    /// The box of split node `at`, numbered `bbox` by the split.
+    fn split_box(&self, at: u32, bbox: u32) -> &[f64];
+    /// Leaf `leaf` of node `at`.
+    fn leaf(&self, at: u32, leaf: u32) -> LeafView<'_>;
 
     /// Best first: cells come out of a priority queue nearest first, each
     /// followed down to a leaf, the farther child of every split on the way
@@ -298,7 +340,7 @@ impl KdTree {
             let mut at = node;
             loop {
                 nodes += 1;
-                match self.nodes[at as usize] {
+                match self.node(at) {
                     Node::Split { axis, value, below, above, .. } => {
                         let diff = q[axis as usize] - value;
                         let (near, far) = if diff < 0.0 { (below, above) } else { (above, below) };
@@ -314,7 +356,7 @@ impl KdTree {
                         at = near;
                     }
                     Node::Leaf(leaf) => {
-                        let leaf = &self.leaves[leaf as usize];
+                        let leaf = self.leaf(at, leaf);
                         if !leaf.ids.is_empty() && visit_cell(leaf.box_distance2(q, |d| !visit_cell(d, out, k, b, read)), out, k, b, read) {
                             read += 1;
                             leaf.offer_points(q, k, b, out);
@@ -332,10 +374,10 @@ impl KdTree {
     /// empty leaf (which has no box).
     #[inline]
     fn box_distance2(&self, at: u32, q: &[f64], far_enough: impl Fn(f64) -> bool) -> Option<f64> {
-        match self.nodes[at as usize] {
-            Node::Split { bbox, .. } => Some(box_distance2(self.boxes.row(bbox as usize), q, far_enough)),
+        match self.node(at) {
+            Node::Split { bbox, .. } => Some(box_distance2(self.split_box(at, bbox), q, far_enough)),
             Node::Leaf(leaf) => {
-                let leaf = &self.leaves[leaf as usize];
+                let leaf = self.leaf(at, leaf);
                 (!leaf.ids.is_empty()).then(|| leaf.box_distance2(q, far_enough))
             }
         }
@@ -347,24 +389,24 @@ impl KdTree {
     /// (`shrink` = (1 + ε)², 1 when exact), or when k were found and the
     /// leaves read so far reached the cap.
     #[allow(clippy::too_many_arguments)]
-    fn search(&self, at: usize, q: &[f64], k: usize, b: Bounds, rd: f64, off: &mut [f64], tally: &mut Tally, out: &mut Vec<Neighbour>) {
+    fn search(&self, at: u32, q: &[f64], k: usize, b: Bounds, rd: f64, off: &mut [f64], tally: &mut Tally, out: &mut Vec<Neighbour>) {
         tally.nodes += 1;
-        match self.nodes[at] {
+        match self.node(at) {
             Node::Split { axis, value, below, above, .. } => {
                 let axis = axis as usize;
                 let diff = q[axis] - value;
                 let (near, far) = if diff < 0.0 { (below, above) } else { (above, below) };
-                self.search(near as usize, q, k, b, rd, off, tally, out);
+                self.search(near, q, k, b, rd, off, tally, out);
                 let old = off[axis];
                 let far_rd = rd - old * old + diff * diff;
                 if visit_cell(far_rd, out, k, b, tally.read) {
                     off[axis] = diff;
-                    self.search(far as usize, q, k, b, far_rd, off, tally, out);
+                    self.search(far, q, k, b, far_rd, off, tally, out);
                     off[axis] = old;
                 }
             }
             Node::Leaf(leaf) => {
-                let leaf = &self.leaves[leaf as usize];
+                let leaf = self.leaf(at, leaf);
                 if leaf.ids.is_empty() || !visit_cell(leaf.box_distance2(q, |d| !visit_cell(d, out, k, b, tally.read)), out, k, b, tally.read) {
                     return;
                 }
@@ -372,6 +414,36 @@ impl KdTree {
                 leaf.offer_points(q, k, b, out);
             }
         }
+    }
+
+    /// The search `b` and `order` ask for, from the root.
+    fn search_from_root(&self, q: &[f64], k: usize, b: Bounds, order: SearchOrder, tally: &mut Tally, out: &mut Vec<Neighbour>) {
+        let dims = q.len();
+        if order == SearchOrder::BestFirst {
+            self.search_best_first(q, k, b, tally, out);
+        } else if dims <= STACK_DIMS {
+            let mut off = [0.0; STACK_DIMS];
+            self.search(0, q, k, b, 0.0, &mut off[..dims], tally, out);
+        } else {
+            self.search(0, q, k, b, 0.0, &mut vec![0.0; dims], tally, out);
+        }
+    }
+}
+
+impl Cells for KdTree {
+    #[inline]
+    fn node(&self, at: u32) -> Node {
+        self.nodes[at as usize]
+    }
+
+    #[inline]
+    fn split_box(&self, _at: u32, bbox: u32) -> &[f64] {
+        self.boxes.row(bbox as usize)
+    }
+
+    #[inline]
+    fn leaf(&self, _at: u32, leaf: u32) -> LeafView<'_> {
+        self.leaves[leaf as usize].view()
     }
 }
 
@@ -483,6 +555,7 @@ impl KdTree {
             leaves: Blocks::from_vec(1, leaves, Leaf::default()),
             boxes: Blocks::from_vec(2 * dims, boxes, 0.0),
             work,
+            packed: None,
         }
     }
 }
@@ -636,12 +709,22 @@ fn grow(bounds: &mut [f64], p: &[f64]) {
     }
 }
 
-impl Leaf {
+/// A leaf as a search reads it, wherever it is stored.
+#[derive(Clone, Copy)]
+struct LeafView<'a> {
+    ids: &'a [u32],
+    /// `ids.len()` points of `dims` coordinates, in the order of `ids`.
+    points: &'a [f64],
+    /// The box of `points`, `dims` minima then `dims` maxima (none when empty).
+    bounds: &'a [f64],
+}
+
+impl LeafView<'_> {
     /// Squared distance from `q` to this leaf's box; the leaf holds points
     /// (an empty one has no box, and both searches skip it before asking).
     #[inline]
     fn box_distance2(&self, q: &[f64], far_enough: impl Fn(f64) -> bool) -> f64 {
-        box_distance2(&self.bounds, q, far_enough)
+        box_distance2(self.bounds, q, far_enough)
     }
 
     /// Offers this leaf's points (of ids below `b.below`) to `out`, the k best so far.
@@ -658,6 +741,13 @@ impl Leaf {
                 offer(out, k, *id as usize, d2);
             }
         }
+    }
+}
+
+impl Leaf {
+    #[inline]
+    fn view(&self) -> LeafView<'_> {
+        LeafView { ids: &self.ids, points: &self.points, bounds: &self.bounds }
     }
 
     fn recompute_bounds(&mut self, dims: usize) {
@@ -976,6 +1066,45 @@ mod tests {
             tree.replace(id, &points[id], &to);
         }
         assert_eq!(check(&tree, 0, &[]), points.len());
+    }
+
+    /// A frozen copy, packed on its first search, answers every search as
+    /// the tree does: the same neighbours at the same distances, bit for
+    /// bit, in either order, exact, approximate, capped, bounded or among
+    /// the first points only, and it counts the same work; a write to it
+    /// unpacks it.
+    #[test]
+    fn a_packed_copy_answers_as_the_tree() {
+        let mut rng = crate::Rng::seed_from_u64(15);
+        let (tree, _, points) = walks_from_rest(15, &mut rng);
+        let mut frozen = tree.frozen();
+        assert!(frozen.packed.as_ref().is_some_and(|p| p.get().is_none()), "packed only once searched");
+        let (mut want, mut got) = (Vec::new(), Vec::new());
+        let bits = |v: &[Neighbour]| v.iter().map(|n| (n.id, n.dist2.to_bits())).collect::<Vec<_>>();
+        for t in 0..300 {
+            let p = &points[rng.random_range(0..points.len())];
+            let q: Vec<f64> = p.iter().map(|x| x + rng.random_range(-0.02..0.02)).collect();
+            let order = ORDERS[t % 2];
+            let a = [
+                Approximation { order, ..Approximation::EXACT },
+                Approximation { epsilon: 1.0, max_leaves: usize::MAX, order },
+                Approximation { epsilon: 0.0, max_leaves: 8, order },
+            ][t % 3];
+            let (k, below) = ([1, 20, 60][t % 3], [usize::MAX, points.len() / 2][t / 3 % 2]);
+            tree.nearest_among(&q, k, below, f64::INFINITY, a, &mut want);
+            frozen.nearest_among(&q, k, below, f64::INFINITY, a, &mut got);
+            assert_eq!(bits(&got), bits(&want), "query {t}");
+            let bound = want.last().map_or(f64::INFINITY, |n| n.dist2 * 1.5);
+            tree.nearest_among(&q, k, below, bound, a, &mut want);
+            frozen.nearest_among(&q, k, below, bound, a, &mut got);
+            assert_eq!(bits(&got), bits(&want), "bounded query {t}");
+        }
+        assert!(frozen.packed.as_ref().is_some_and(|p| p.get().is_some()));
+        let (w, f) = (tree.work(), frozen.work());
+        assert_eq!((w.searches, w.nodes, w.leaves_read), (f.searches, f.nodes, f.leaves_read));
+        assert!(frozen.heap_bytes() > tree.heap_bytes(), "the packed points are a second copy");
+        frozen.insert(&points[0]);
+        assert!(frozen.packed.is_none(), "a write unpacks");
     }
 
     /// A copy answers as the tree did when it was taken, bit for bit, however

@@ -165,10 +165,12 @@ impl Memory {
     pub fn nearest_hinted_below(&self, key: &[f64], k: usize, below: usize, approximation: Approximation, hints: &[Neighbour], out: &mut Vec<Neighbour>) {
         let bound =
             if k > 0 && hints.len() >= k { hints[..k].iter().map(|h| crate::space::distance2(self.key(h.id), key)).fold(0.0, f64::max) } else { f64::INFINITY };
-        if below >= self.len() {
-            self.index.nearest_within(key, k, bound, approximation, out);
-        } else if let Some((_, tree)) = self.frozen.iter().find(|(n, _)| *n == below) {
+        // A frozen copy first, even when nothing was learnt since: it is the
+        // same tree, packed for reading ([`KdTree::frozen`]).
+        if let Some((_, tree)) = self.frozen.iter().find(|(n, _)| *n == below) {
             tree.nearest_within(key, k, bound, approximation, out);
+        } else if below >= self.len() {
+            self.index.nearest_within(key, k, bound, approximation, out);
         } else {
             self.index.nearest_below(key, k, below, bound, approximation, out);
         }
@@ -186,10 +188,12 @@ impl Memory {
     /// that later samples write to (the tree copies it first). For the arm
     /// at 2 000 000 samples that was 0.1 ms, and up to 31 MB of blocks by
     /// the end of the round it was taken in, where copying the whole tree
-    /// (400 MB) took 0.2–0.6 s.
+    /// (400 MB) took 0.2–0.6 s. Its first search packs it for reading
+    /// ([`KdTree::frozen`]): a second copy of the points, laid out for the
+    /// many searches of an evaluation.
     pub fn freeze(&mut self) {
         if let (true, AnyIndex::KdTree(tree)) = (self.keeps_all(), &self.index) {
-            self.frozen.push((self.len(), tree.copy()));
+            self.frozen.push((self.len(), tree.frozen()));
         }
     }
 
@@ -279,12 +283,14 @@ mod tests {
                 .collect::<Vec<_>>()
         };
         let own = |m: &Memory| m.frozen[0].1.unshared_heap_bytes();
+        // Before its first search packs it (a second copy of its points).
+        let (shared, whole) = (own(&memory), memory.frozen[0].1.heap_bytes());
+        assert!(shared < whole / 2, "{shared} of {whole}");
         let back: Memory = postcard::from_bytes(&postcard::to_allocvec(&memory).expect("writes")).expect("reads");
         assert_eq!(answers(&back), answers(&memory));
         // Read back, vectors hold no spare capacity: a copy that shares the
         // same blocks holds no more bytes of its own.
         assert!(own(&back) <= own(&memory), "{} against {}", own(&back), own(&memory));
-        assert!(own(&memory) < memory.frozen[0].1.heap_bytes() / 2, "{} of {}", own(&memory), memory.frozen[0].1.heap_bytes());
     }
 
     /// A memory bounded to 1 000 samples, fed 5 000 along random walks from

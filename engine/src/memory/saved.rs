@@ -91,7 +91,7 @@ impl TryFrom<Saved> for Memory {
             if let AnyIndex::KdTree(now) = &index {
                 tree.share_with(now);
             }
-            frozen.push((len, tree));
+            frozen.push((len, tree.packing()));
         }
         Ok(Memory {
             key_dims: m.key_dims,
