@@ -348,7 +348,7 @@ fn eval_section() {
     for _ in run.by_ref() {}
     let (base, learning_searches) = (start.elapsed().as_secs_f64(), run.learner().search_work().searches);
     for every in [0u64, 20_000] {
-        for candidates in [0, 3] {
+        for candidates in [0, 3, 6] {
             let mut c = preset("arm15-sagg-riac", 200_000);
             c.evaluation.every = every;
             c.evaluation.candidates = candidates;

@@ -63,13 +63,14 @@ pub struct EvaluationConfig {
     /// (see [`crate::jacobian::LocalJacobian::reusing`]); 0 or 1: a search
     /// every step. The memory does not change during an evaluation, and
     /// consecutive postures share most of their neighbours, so most steps
-    /// need no search.
+    /// need no search. 6 reads half the leaves 3 did for the same error
+    /// (docs/results/performance.md#evaluations).
     pub candidates: u32,
 }
 
 impl Default for EvaluationConfig {
     fn default() -> Self {
-        Self { every: 10_000, test_goals: "arm-half-disc-100.csv".into(), timeout: 100, candidates: 3 }
+        Self { every: 10_000, test_goals: "arm-half-disc-100.csv".into(), timeout: 100, candidates: 6 }
     }
 }
 
