@@ -147,8 +147,8 @@ impl KdTree {
     }
 
     /// [`Self::copy`], for reading many times: its first search packs it
-    /// (packed: the nodes, boxes and points in a few contiguous arrays,
-    /// a second copy of the points), and its searches read the packed tree,
+    /// (into a few contiguous arrays of nodes, boxes and points, a second
+    /// copy of the points), and its searches read the packed tree,
     /// which returns the same neighbours bit for bit and misses the caches
     /// less. A write to it drops the packed tree.
     pub fn frozen(&self) -> Self {
@@ -310,10 +310,10 @@ impl KdTree {
 /// same cells in the same order and returns the same neighbours, bit for bit.
 trait Cells {
     fn node(&self, at: u32) -> Node;
-    /// The box of split node `at`, numbered `bbox` by the split.
-    fn split_box(&self, at: u32, bbox: u32) -> &[f64];
-    /// Leaf `leaf` of node `at`.
-    fn leaf(&self, at: u32, leaf: u32) -> LeafView<'_>;
+    /// The box a split node numbers `bbox`.
+    fn split_box(&self, bbox: u32) -> &[f64];
+    /// The leaf a leaf node numbers `leaf`.
+    fn leaf(&self, leaf: u32) -> LeafView<'_>;
 
     /// Best first: cells come out of a priority queue nearest first, each
     /// followed down to a leaf, the farther child of every split on the way
@@ -356,7 +356,7 @@ trait Cells {
                         at = near;
                     }
                     Node::Leaf(leaf) => {
-                        let leaf = self.leaf(at, leaf);
+                        let leaf = self.leaf(leaf);
                         if !leaf.ids.is_empty() && visit_cell(leaf.box_distance2(q, |d| !visit_cell(d, out, k, b, read)), out, k, b, read) {
                             read += 1;
                             leaf.offer_points(q, k, b, out);
@@ -375,9 +375,9 @@ trait Cells {
     #[inline]
     fn box_distance2(&self, at: u32, q: &[f64], far_enough: impl Fn(f64) -> bool) -> Option<f64> {
         match self.node(at) {
-            Node::Split { bbox, .. } => Some(box_distance2(self.split_box(at, bbox), q, far_enough)),
+            Node::Split { bbox, .. } => Some(box_distance2(self.split_box(bbox), q, far_enough)),
             Node::Leaf(leaf) => {
-                let leaf = self.leaf(at, leaf);
+                let leaf = self.leaf(leaf);
                 (!leaf.ids.is_empty()).then(|| leaf.box_distance2(q, far_enough))
             }
         }
@@ -406,7 +406,7 @@ trait Cells {
                 }
             }
             Node::Leaf(leaf) => {
-                let leaf = self.leaf(at, leaf);
+                let leaf = self.leaf(leaf);
                 if leaf.ids.is_empty() || !visit_cell(leaf.box_distance2(q, |d| !visit_cell(d, out, k, b, tally.read)), out, k, b, tally.read) {
                     return;
                 }
@@ -437,12 +437,12 @@ impl Cells for KdTree {
     }
 
     #[inline]
-    fn split_box(&self, _at: u32, bbox: u32) -> &[f64] {
+    fn split_box(&self, bbox: u32) -> &[f64] {
         self.boxes.row(bbox as usize)
     }
 
     #[inline]
-    fn leaf(&self, _at: u32, leaf: u32) -> LeafView<'_> {
+    fn leaf(&self, leaf: u32) -> LeafView<'_> {
         self.leaves[leaf as usize].view()
     }
 }

@@ -25,7 +25,7 @@ use super::{Cells, KdTree, LeafView, Node};
 pub(in crate::memory) struct Packed {
     dims: usize,
     /// The tree's nodes under their numbers; a split's `bbox` and a leaf's
-    /// number are the node's own.
+    /// number are the node's own, which number its box and its span.
     nodes: Vec<Node>,
     /// `2 · dims` per node: its box (minima, then maxima); unused for an
     /// empty leaf.
@@ -96,13 +96,13 @@ impl Cells for Packed {
     }
 
     #[inline]
-    fn split_box(&self, at: u32, _bbox: u32) -> &[f64] {
+    fn split_box(&self, at: u32) -> &[f64] {
         let w = 2 * self.dims;
         &self.boxes[at as usize * w..(at as usize + 1) * w]
     }
 
     #[inline]
-    fn leaf(&self, at: u32, _leaf: u32) -> LeafView<'_> {
+    fn leaf(&self, at: u32) -> LeafView<'_> {
         let (start, len) = self.spans[at as usize];
         let (start, len, w) = (start as usize, len as usize, 2 * self.dims);
         let bounds = if len == 0 { &[][..] } else { &self.boxes[at as usize * w..(at as usize + 1) * w] };
