@@ -157,7 +157,7 @@ impl LocalJacobian {
         // are at least as many samples as joints, else J = Bᵀ(AAᵀ + λI)⁻¹A —
         // the same ridge solution either way (push-through identity).
         let jt = if rows >= n {
-            let mut g = self.a.tr_mul(&self.a);
+            let mut g = gram(&self.a);
             regularise(&mut g, fit.ridge);
             let Some(ch) = g.cholesky() else { return false };
             ch.solve(&self.a.tr_mul(&self.b))
@@ -182,8 +182,14 @@ impl LocalJacobian {
         }
         self.neighbours.clear();
         self.neighbours.extend(c.ids.iter().map(|&id| Neighbour { id, dist2: crate::space::distance2(memory.key(id), key) }));
-        self.neighbours.sort_by(|a, b| a.dist2.total_cmp(&b.dist2).then(a.id.cmp(&b.id)));
-        self.neighbours.truncate(k);
+        // The k nearest by (distance, id), a total order: the same k in the
+        // same order as a sort of all candidates, without sorting the rest.
+        let nearer = |a: &Neighbour, b: &Neighbour| a.dist2.total_cmp(&b.dist2).then(a.id.cmp(&b.id));
+        if k < self.neighbours.len() {
+            self.neighbours.select_nth_unstable_by(k, nearer);
+            self.neighbours.truncate(k);
+        }
+        self.neighbours.sort_unstable_by(nearer);
         let limit = c.reach - moved;
         self.neighbours.last().is_some_and(|n| n.dist2 <= limit * limit)
     }
@@ -278,6 +284,22 @@ impl<'de> Deserialize<'de> for LocalJacobian {
     }
 }
 
+/// AᵀA, each entry below the diagonal computed once and mirrored: the
+/// numbers of `a.tr_mul(a)`, which takes every entry as the dot product of
+/// two columns, for half its work.
+fn gram(a: &DMatrix<f64>) -> DMatrix<f64> {
+    let n = a.ncols();
+    let mut g = DMatrix::zeros(n, n);
+    for i in 0..n {
+        for j in 0..=i {
+            let v = a.column(i).dot(&a.column(j));
+            g[(i, j)] = v;
+            g[(j, i)] = v;
+        }
+    }
+    g
+}
+
 /// Adds λ = `ridge` × the mean diagonal of `g` (AᵀA or AAᵀ, whichever is
 /// solved) to its diagonal, and the smallest positive number, so that a
 /// zero `ridge` still leaves `g` positive definite wherever its samples
@@ -333,6 +355,16 @@ mod tests {
             assert_eq!(reusing.matrix(), plain.matrix());
         }
         assert!(reused > 200, "{reused} of 400 estimates without a search");
+    }
+
+    /// The Gram matrix is AᵀA as nalgebra computes it, bit for bit.
+    #[test]
+    fn the_gram_matrix_is_a_transpose_times_a() {
+        let mut rng = crate::Rng::seed_from_u64(3);
+        for (rows, cols) in [(20, 15), (7, 7), (40, 3), (1, 1)] {
+            let a = DMatrix::from_fn(rows, cols, |_, _| rng.random_range(-1.0..1.0));
+            assert_eq!(gram(&a), a.tr_mul(&a), "{rows} x {cols}");
+        }
     }
 
     /// One joint, one sample (Δθ = 2, Δx = 3): J minimises (2J − 3)² + λJ²

@@ -96,9 +96,41 @@ pub fn distance(a: &[f64], b: &[f64]) -> f64 {
 }
 
 /// Squared Euclidean distance (what nearest-neighbour searches compare).
+///
+/// Summed in four lanes, axis i in lane i mod 4, then the lanes pairwise and
+/// the axes past the last multiple of four one by one: the four sums do not
+/// wait on each other, so the processor runs them side by side (one sum
+/// would wait on every addition before it). Every index sums in this order,
+/// so that all of them find the same distances, ties included.
 #[inline]
 pub fn distance2(a: &[f64], b: &[f64]) -> f64 {
-    a.iter().zip(b).map(|(x, y)| (x - y) * (x - y)).sum()
+    debug_assert_eq!(a.len(), b.len());
+    let (ac, ar) = a.as_chunks::<4>();
+    let (bc, br) = b.as_chunks::<4>();
+    let mut lanes = [0.0; 4];
+    for (x, y) in ac.iter().zip(bc) {
+        add_squares(&mut lanes, x, y);
+    }
+    let mut d2 = lanes_sum(&lanes);
+    for (x, y) in ar.iter().zip(br) {
+        d2 += (x - y) * (x - y);
+    }
+    d2
+}
+
+/// Adds (x_i − y_i)² to lane i: a step of [`distance2`].
+#[inline]
+pub(crate) fn add_squares(lanes: &mut [f64; 4], x: &[f64; 4], y: &[f64; 4]) {
+    for i in 0..4 {
+        let d = x[i] - y[i];
+        lanes[i] += d * d;
+    }
+}
+
+/// The four lanes of [`distance2`], summed pairwise.
+#[inline]
+pub(crate) fn lanes_sum(lanes: &[f64; 4]) -> f64 {
+    (lanes[0] + lanes[1]) + (lanes[2] + lanes[3])
 }
 
 #[cfg(test)]

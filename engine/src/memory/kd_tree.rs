@@ -66,6 +66,7 @@ use serde::{Deserialize, Serialize};
 use super::blocks::Blocks;
 use super::index::{Approximation, Neighbour, NeighbourIndex, SearchOrder, SearchWork, offer};
 use super::raw;
+use crate::space::{add_squares, lanes_sum};
 use packed::Packed;
 
 mod packed;
@@ -626,9 +627,9 @@ fn visit(d2: f64, out: &[Neighbour], k: usize, bound: f64) -> bool {
 }
 
 /// Squared distance from `q` to the box `bounds` (minima, then maxima), or
-/// the sum over its first axes once `far_enough` says that sum is: it only
-/// grows, so whatever a search decides from such a part it would decide
-/// from the whole distance. Summed axis after axis in every case, so the
+/// a part of it once `far_enough` says that part is: a part only grows, so
+/// whatever a search decides from such a part it would decide from the
+/// whole distance. Summed in the lanes of `space::distance2`, so that the
 /// whole distance is always the same number.
 #[inline]
 fn box_distance2(bounds: &[f64], q: &[f64], far_enough: impl Fn(f64) -> bool) -> f64 {
@@ -641,38 +642,40 @@ fn box_distance2(bounds: &[f64], q: &[f64], far_enough: impl Fn(f64) -> bool) ->
         e * e
     };
     let ((qc, qr), (lc, lr), (hc, hr)) = (q.as_chunks::<4>(), lo.as_chunks::<4>(), hi.as_chunks::<4>());
-    let mut to_box = 0.0;
+    let mut lanes = [0.0; 4];
     for ((x, l), h) in qc.iter().zip(lc).zip(hc) {
         for i in 0..4 {
-            to_box += along(x[i], l[i], h[i]);
+            lanes[i] += along(x[i], l[i], h[i]);
         }
-        if far_enough(to_box) {
-            return to_box;
+        let part = lanes_sum(&lanes);
+        if far_enough(part) {
+            return part;
         }
     }
+    let mut to_box = lanes_sum(&lanes);
     for ((x, l), h) in qr.iter().zip(lr).zip(hr) {
         to_box += along(*x, *l, *h);
     }
     to_box
 }
 
-/// Squared distance from `p` to `q`, or the sum over its first axes once
-/// that passes `limit` (checked every 4 axes). Summed axis after axis, in
-/// the order of `space::distance2`, so that distances (and ties) are those
-/// of the other indexes.
+/// Squared distance from `p` to `q`, or a part of it once that passes
+/// `limit` (checked every 4 axes). Summed in the lanes of
+/// `space::distance2`, so that distances (and ties) are those of the other
+/// indexes.
 #[inline]
 fn partial_distance2(p: &[f64], q: &[f64], limit: f64) -> f64 {
     let (pc, pr) = p.as_chunks::<4>();
     let (qc, qr) = q.as_chunks::<4>();
-    let mut d2 = 0.0;
+    let mut lanes = [0.0; 4];
     for (p, q) in pc.iter().zip(qc) {
-        for i in 0..4 {
-            d2 += (p[i] - q[i]) * (p[i] - q[i]);
-        }
-        if d2 > limit {
-            return d2;
+        add_squares(&mut lanes, p, q);
+        let part = lanes_sum(&lanes);
+        if part > limit {
+            return part;
         }
     }
+    let mut d2 = lanes_sum(&lanes);
     for (x, y) in pr.iter().zip(qr) {
         d2 += (x - y) * (x - y);
     }
@@ -844,8 +847,8 @@ mod tests {
     }
 
     /// The box and point distances give up only where the whole distance
-    /// would also be past the limit, and are otherwise exactly the sums
-    /// taken axis after axis.
+    /// would also be past the limit, and are otherwise exactly the sums of
+    /// `space::distance2`.
     #[test]
     fn partial_distances_decide_as_whole_ones() {
         let mut rng = crate::Rng::seed_from_u64(5);
@@ -856,7 +859,9 @@ mod tests {
                 let lo: Vec<f64> = (0..dims).map(|_| rng.random_range(-1.0..0.5)).collect();
                 let hi: Vec<f64> = lo.iter().map(|l| l + rng.random_range(0.0..0.5)).collect();
                 let bounds = [lo, hi].concat();
-                let whole_box = (0..dims).map(|d| (bounds[d] - q[d]).max(q[d] - bounds[dims + d]).max(0.0).powi(2)).fold(0.0, |s, e| s + e);
+                // The box's nearest point to q is q clamped into it.
+                let clamped: Vec<f64> = (0..dims).map(|d| q[d].clamp(bounds[d], bounds[dims + d])).collect();
+                let whole_box = distance2(&q, &clamped);
                 assert_eq!(box_distance2(&bounds, &q, |_| false).to_bits(), whole_box.to_bits());
                 assert_eq!(partial_distance2(&p, &q, f64::INFINITY).to_bits(), distance2(&p, &q).to_bits());
                 let limit = rng.random_range(0.0..dims as f64 * 0.5);
