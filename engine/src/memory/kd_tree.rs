@@ -12,7 +12,8 @@
 //!   its cell, and many leaves are skipped on the box alone;
 //! - the distance from the query to a cell is kept incrementally on the way
 //!   down (Arya & Mount), so an internal node costs a few flops;
-//! - a search allocates nothing: its state lives on the stack and in `out`.
+//! - a search allocates nothing once its thread's scratch has grown: its
+//!   state lives on the stack, in that scratch and in `out`.
 //!
 //! A search can also be (1 + ε)-approximate (Arya, Mount et al. 1998): a cell
 //! is skipped unless it could hold a point more than (1 + ε) times closer than
@@ -64,11 +65,13 @@ use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use super::blocks::Blocks;
-use super::index::{Approximation, Neighbour, NeighbourIndex, SearchOrder, SearchWork, offer};
+use super::index::{Approximation, Neighbour, NeighbourIndex, SearchOrder, SearchWork};
 use super::raw;
 use crate::space::{add_squares, lanes_sum};
+use found::Found;
 use packed::Packed;
 
+mod found;
 mod packed;
 
 /// Points per leaf before it is split (not tuned).
@@ -294,10 +297,14 @@ impl KdTree {
         let e = approximation.epsilon;
         let b = Bounds { bound, shrink: (1.0 + e) * (1.0 + e), max_leaves: approximation.max_leaves, below };
         let mut tally = Tally::default();
-        match &self.packed {
-            Some(packed) => packed.get_or_init(|| Packed::of(self)).search_from_root(query, k, b, approximation.order, &mut tally, out),
-            None => self.search_from_root(query, k, b, approximation.order, &mut tally, out),
-        }
+        FOUND.with_borrow_mut(|found| {
+            found.start(k);
+            match &self.packed {
+                Some(packed) => packed.get_or_init(|| Packed::of(self)).search_from_root(query, b, approximation.order, &mut tally, found),
+                None => self.search_from_root(query, b, approximation.order, &mut tally, found),
+            }
+            found.write_sorted(out);
+        });
         for (counter, n) in self.work.iter().zip([1, tally.nodes, tally.read as u64]) {
             counter.fetch_add(n, Ordering::Relaxed);
         }
@@ -324,18 +331,18 @@ trait Cells {
     /// is what makes the key tight in 15-D, where the cut alone says little;
     /// keying every node by its box alone and queueing both children was
     /// measured 2.6× slower (docs/results/performance.md).
-    fn search_best_first(&self, q: &[f64], k: usize, b: Bounds, tally: &mut Tally, out: &mut Vec<Neighbour>) {
-        QUEUE.with_borrow_mut(|queue| self.best_first_with(queue, q, k, b, tally, out));
+    fn search_best_first(&self, q: &[f64], b: Bounds, tally: &mut Tally, found: &mut Found) {
+        QUEUE.with_borrow_mut(|queue| self.best_first_with(queue, q, b, tally, found));
     }
 
-    fn best_first_with(&self, queue: &mut Queue, q: &[f64], k: usize, b: Bounds, tally: &mut Tally, out: &mut Vec<Neighbour>) {
+    fn best_first_with(&self, queue: &mut Queue, q: &[f64], b: Bounds, tally: &mut Tally, found: &mut Found) {
         queue.clear();
         queue.push(Reverse((0.0f64.to_bits(), 0)));
         let Tally { mut read, mut nodes } = *tally;
         // Keys are squared distances ≥ 0, whose bit patterns sort as the numbers.
         while let Some(Reverse((key, node))) = queue.pop() {
             let rd = f64::from_bits(key);
-            if !visit_cell(rd, out, k, b, read) {
+            if !visit_cell(rd, found, b, read) {
                 break; // every cell still queued is as far or farther
             }
             let mut at = node;
@@ -347,10 +354,10 @@ trait Cells {
                         let (near, far) = if diff < 0.0 { (below, above) } else { (above, below) };
                         let far_rd = rd.max(diff * diff);
                         // The cut alone first: it is cheaper than the box.
-                        if visit_cell(far_rd, out, k, b, read)
-                            && let Some(d2) = self.box_distance2(far, q, |d| !visit_cell(d, out, k, b, read))
+                        if visit_cell(far_rd, found, b, read)
+                            && let Some(d2) = self.box_distance2(far, q, |d| !visit_cell(d, found, b, read))
                             && let far_key = far_rd.max(d2)
-                            && visit_cell(far_key, out, k, b, read)
+                            && visit_cell(far_key, found, b, read)
                         {
                             queue.push(Reverse((far_key.to_bits(), far)));
                         }
@@ -358,9 +365,9 @@ trait Cells {
                     }
                     Node::Leaf(leaf) => {
                         let leaf = self.leaf(leaf);
-                        if !leaf.ids.is_empty() && visit_cell(leaf.box_distance2(q, |d| !visit_cell(d, out, k, b, read)), out, k, b, read) {
+                        if !leaf.ids.is_empty() && visit_cell(leaf.box_distance2(q, |d| !visit_cell(d, found, b, read)), found, b, read) {
                             read += 1;
-                            leaf.offer_points(q, k, b, out);
+                            leaf.offer_points(q, b, found);
                         }
                         break;
                     }
@@ -390,43 +397,43 @@ trait Cells {
     /// (`shrink` = (1 + ε)², 1 when exact), or when k were found and the
     /// leaves read so far reached the cap.
     #[allow(clippy::too_many_arguments)]
-    fn search(&self, at: u32, q: &[f64], k: usize, b: Bounds, rd: f64, off: &mut [f64], tally: &mut Tally, out: &mut Vec<Neighbour>) {
+    fn search(&self, at: u32, q: &[f64], b: Bounds, rd: f64, off: &mut [f64], tally: &mut Tally, found: &mut Found) {
         tally.nodes += 1;
         match self.node(at) {
             Node::Split { axis, value, below, above, .. } => {
                 let axis = axis as usize;
                 let diff = q[axis] - value;
                 let (near, far) = if diff < 0.0 { (below, above) } else { (above, below) };
-                self.search(near, q, k, b, rd, off, tally, out);
+                self.search(near, q, b, rd, off, tally, found);
                 let old = off[axis];
                 let far_rd = rd - old * old + diff * diff;
-                if visit_cell(far_rd, out, k, b, tally.read) {
+                if visit_cell(far_rd, found, b, tally.read) {
                     off[axis] = diff;
-                    self.search(far, q, k, b, far_rd, off, tally, out);
+                    self.search(far, q, b, far_rd, off, tally, found);
                     off[axis] = old;
                 }
             }
             Node::Leaf(leaf) => {
                 let leaf = self.leaf(leaf);
-                if leaf.ids.is_empty() || !visit_cell(leaf.box_distance2(q, |d| !visit_cell(d, out, k, b, tally.read)), out, k, b, tally.read) {
+                if leaf.ids.is_empty() || !visit_cell(leaf.box_distance2(q, |d| !visit_cell(d, found, b, tally.read)), found, b, tally.read) {
                     return;
                 }
                 tally.read += 1;
-                leaf.offer_points(q, k, b, out);
+                leaf.offer_points(q, b, found);
             }
         }
     }
 
     /// The search `b` and `order` ask for, from the root.
-    fn search_from_root(&self, q: &[f64], k: usize, b: Bounds, order: SearchOrder, tally: &mut Tally, out: &mut Vec<Neighbour>) {
+    fn search_from_root(&self, q: &[f64], b: Bounds, order: SearchOrder, tally: &mut Tally, found: &mut Found) {
         let dims = q.len();
         if order == SearchOrder::BestFirst {
-            self.search_best_first(q, k, b, tally, out);
+            self.search_best_first(q, b, tally, found);
         } else if dims <= STACK_DIMS {
             let mut off = [0.0; STACK_DIMS];
-            self.search(0, q, k, b, 0.0, &mut off[..dims], tally, out);
+            self.search(0, q, b, 0.0, &mut off[..dims], tally, found);
         } else {
-            self.search(0, q, k, b, 0.0, &mut vec![0.0; dims], tally, out);
+            self.search(0, q, b, 0.0, &mut vec![0.0; dims], tally, found);
         }
     }
 }
@@ -591,6 +598,8 @@ thread_local! {
     /// nothing once it has grown, and searches on other threads (the
     /// evaluations run in parallel) do not wait for it.
     static QUEUE: RefCell<Queue> = RefCell::default();
+    /// The k nearest a search has found so far, one per thread likewise.
+    static FOUND: RefCell<Found> = RefCell::default();
 }
 
 /// A search's work so far: leaves read (which the cap counts) and nodes entered.
@@ -614,16 +623,16 @@ struct Bounds {
 /// while fewer than `max_leaves` leaves were `read`; exact against the
 /// caller's bound before (scaling that too could leave fewer than k found).
 #[inline]
-fn visit_cell(rd: f64, out: &[Neighbour], k: usize, b: Bounds, read: usize) -> bool {
-    if out.len() == k { read < b.max_leaves && rd * b.shrink < out[k - 1].dist2 } else { rd <= b.bound }
+fn visit_cell(rd: f64, found: &Found, b: Bounds, read: usize) -> bool {
+    if found.full() { read < b.max_leaves && rd * b.shrink < found.farthest() } else { rd <= b.bound }
 }
 
 /// Whether a point at squared distance `d2` can still enter the k best:
 /// closer than the current k-th once there are k, and no farther than `bound`
 /// (a caller's upper bound on the k-th distance) before.
 #[inline]
-fn visit(d2: f64, out: &[Neighbour], k: usize, bound: f64) -> bool {
-    if out.len() == k { d2 < out[k - 1].dist2 } else { d2 <= bound }
+fn visit(d2: f64, found: &Found, bound: f64) -> bool {
+    if found.full() { d2 < found.farthest() } else { d2 <= bound }
 }
 
 /// Squared distance from `q` to the box `bounds` (minima, then maxima), or
@@ -730,18 +739,18 @@ impl LeafView<'_> {
         box_distance2(self.bounds, q, far_enough)
     }
 
-    /// Offers this leaf's points (of ids below `b.below`) to `out`, the k best so far.
+    /// Offers this leaf's points (of ids below `b.below`) to `found`, the k best so far.
     #[inline]
-    fn offer_points(&self, q: &[f64], k: usize, b: Bounds, out: &mut Vec<Neighbour>) {
+    fn offer_points(&self, q: &[f64], b: Bounds, found: &mut Found) {
         let bound = b.bound;
         for (id, p) in self.ids.iter().zip(self.points.chunks_exact(q.len())) {
             if *id as usize >= b.below {
                 continue;
             }
-            let limit = if out.len() == k { out[k - 1].dist2 } else { bound };
+            let limit = if found.full() { found.farthest() } else { bound };
             let d2 = partial_distance2(p, q, limit);
-            if visit(d2, out, k, bound) {
-                offer(out, k, *id as usize, d2);
+            if visit(d2, found, bound) {
+                found.offer(*id, d2);
             }
         }
     }
