@@ -12,7 +12,6 @@
 //! keeps the same k points and hands them out in the same order, ties
 //! included.
 
-use std::cmp::Ordering;
 use std::collections::BinaryHeap;
 
 use super::super::index::Neighbour;
@@ -25,32 +24,10 @@ pub(super) struct Found {
     arrivals: u32,
 }
 
-#[derive(Clone, Copy)]
-struct Entry {
-    dist2: f64,
-    arrival: u32,
-    id: u32,
-}
-
-impl Ord for Entry {
-    fn cmp(&self, other: &Self) -> Ordering {
-        self.dist2.total_cmp(&other.dist2).then(self.arrival.cmp(&other.arrival))
-    }
-}
-
-impl PartialOrd for Entry {
-    fn partial_cmp(&self, other: &Self) -> Option<Ordering> {
-        Some(self.cmp(other))
-    }
-}
-
-impl PartialEq for Entry {
-    fn eq(&self, other: &Self) -> bool {
-        self.cmp(other) == Ordering::Equal
-    }
-}
-
-impl Eq for Entry {}
+/// A point held: the bits of its squared distance (≥ 0, so they order as
+/// the numbers do, and integer comparisons are cheaper than float ones),
+/// its arrival and its id. The arrival is unique, so the id never decides.
+type Entry = (u64, u32, u32);
 
 impl Found {
     /// Empties it for a search of the `k` nearest, keeping its allocation.
@@ -69,7 +46,7 @@ impl Found {
     /// The squared distance of the farthest held (∞ when empty).
     #[inline]
     pub(super) fn farthest(&self) -> f64 {
-        self.heap.peek().map_or(f64::INFINITY, |e| e.dist2)
+        self.heap.peek().map_or(f64::INFINITY, |e| f64::from_bits(e.0))
     }
 
     /// Takes point `id` at squared distance `dist2` in if it is among the k
@@ -78,12 +55,12 @@ impl Found {
     /// comes after it, so it is not taken.
     #[inline]
     pub(super) fn offer(&mut self, id: u32, dist2: f64) {
-        let entry = Entry { dist2, arrival: self.arrivals, id };
+        let entry = (dist2.to_bits(), self.arrivals, id);
         self.arrivals += 1;
         if self.heap.len() < self.k {
             self.heap.push(entry);
         } else if let Some(mut top) = self.heap.peek_mut()
-            && dist2 < top.dist2
+            && entry.0 < top.0
         {
             *top = entry;
         }
@@ -94,7 +71,7 @@ impl Found {
         let mut held = std::mem::take(&mut self.heap).into_vec();
         held.sort_unstable();
         out.clear();
-        out.extend(held.iter().map(|e| Neighbour { id: e.id as usize, dist2: e.dist2 }));
+        out.extend(held.iter().map(|&(bits, _, id)| Neighbour { id: id as usize, dist2: f64::from_bits(bits) }));
         held.clear();
         self.heap = BinaryHeap::from(held);
     }
