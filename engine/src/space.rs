@@ -104,12 +104,26 @@ pub fn distance(a: &[f64], b: &[f64]) -> f64 {
 /// so that all of them find the same distances, ties included.
 #[inline]
 pub fn distance2(a: &[f64], b: &[f64]) -> f64 {
+    distance2_within(a, b, f64::INFINITY)
+}
+
+/// [`distance2`], or the part of it summed so far once that part passes
+/// `limit` (checked every four axes): a search that only needs to know
+/// whether a point is nearer than `limit` stops there. The parts are the
+/// sums [`distance2`] takes, so a part that passes says what the whole
+/// would, and with no limit passed the result is the whole, bit for bit.
+#[inline]
+pub(crate) fn distance2_within(a: &[f64], b: &[f64], limit: f64) -> f64 {
     debug_assert_eq!(a.len(), b.len());
     let (ac, ar) = a.as_chunks::<4>();
     let (bc, br) = b.as_chunks::<4>();
     let mut lanes = [0.0; 4];
     for (x, y) in ac.iter().zip(bc) {
         add_squares(&mut lanes, x, y);
+        let part = lanes_sum(&lanes);
+        if part > limit {
+            return part;
+        }
     }
     let mut d2 = lanes_sum(&lanes);
     for (x, y) in ar.iter().zip(br) {
@@ -120,7 +134,7 @@ pub fn distance2(a: &[f64], b: &[f64]) -> f64 {
 
 /// Adds (x_i − y_i)² to lane i: a step of [`distance2`].
 #[inline]
-pub(crate) fn add_squares(lanes: &mut [f64; 4], x: &[f64; 4], y: &[f64; 4]) {
+fn add_squares(lanes: &mut [f64; 4], x: &[f64; 4], y: &[f64; 4]) {
     for i in 0..4 {
         let d = x[i] - y[i];
         lanes[i] += d * d;
@@ -137,6 +151,18 @@ pub(crate) fn lanes_sum(lanes: &[f64; 4]) -> f64 {
 mod tests {
     use super::*;
     use rand::SeedableRng;
+
+    /// Hand-worked: 1 + 4 + … + 36 = 91 over six axes (a chunk of four and
+    /// two more); the part past a limit of 20 is the first chunk's 30.
+    #[test]
+    fn squared_distances_and_their_parts() {
+        let (a, b) = ([1.0, 2.0, 3.0, 4.0, 5.0, 6.0], [0.0; 6]);
+        assert_eq!(distance2(&a, &b), 91.0);
+        assert_eq!(distance(&[3.0, 0.0], &[0.0, 4.0]), 5.0);
+        assert_eq!(distance2_within(&a, &b, 20.0), 30.0);
+        assert_eq!(distance2_within(&a, &b, 30.0), 91.0, "a part must pass the limit, not reach it");
+        assert_eq!(distance2(&[], &[]), 0.0);
+    }
 
     #[test]
     fn split_and_contains() {

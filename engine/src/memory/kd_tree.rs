@@ -67,7 +67,7 @@ use serde::{Deserialize, Serialize};
 use super::blocks::Blocks;
 use super::index::{Approximation, Neighbour, NeighbourIndex, SearchOrder, SearchWork};
 use super::raw;
-use crate::space::{add_squares, lanes_sum};
+use crate::space::{distance2_within, lanes_sum};
 use found::Found;
 use packed::Packed;
 
@@ -668,29 +668,6 @@ fn box_distance2(bounds: &[f64], q: &[f64], far_enough: impl Fn(f64) -> bool) ->
     to_box
 }
 
-/// Squared distance from `p` to `q`, or a part of it once that passes
-/// `limit` (checked every 4 axes). Summed in the lanes of
-/// `space::distance2`, so that distances (and ties) are those of the other
-/// indexes.
-#[inline]
-fn partial_distance2(p: &[f64], q: &[f64], limit: f64) -> f64 {
-    let (pc, pr) = p.as_chunks::<4>();
-    let (qc, qr) = q.as_chunks::<4>();
-    let mut lanes = [0.0; 4];
-    for (p, q) in pc.iter().zip(qc) {
-        add_squares(&mut lanes, p, q);
-        let part = lanes_sum(&lanes);
-        if part > limit {
-            return part;
-        }
-    }
-    let mut d2 = lanes_sum(&lanes);
-    for (x, y) in pr.iter().zip(qr) {
-        d2 += (x - y) * (x - y);
-    }
-    d2
-}
-
 /// `x` if positive, else 0, without a branch (`maxsd`).
 #[inline]
 fn positive(x: f64) -> f64 {
@@ -748,7 +725,7 @@ impl LeafView<'_> {
                 continue;
             }
             let limit = if found.full() { found.farthest() } else { bound };
-            let d2 = partial_distance2(p, q, limit);
+            let d2 = distance2_within(p, q, limit);
             if visit(d2, found, bound) {
                 found.offer(*id, d2);
             }
@@ -856,8 +833,8 @@ mod tests {
     }
 
     /// The box and point distances give up only where the whole distance
-    /// would also be past the limit, and are otherwise exactly the sums of
-    /// `space::distance2`.
+    /// would also be past the limit, and the box's is otherwise exactly the
+    /// sum `space::distance2` takes to the box's nearest point.
     #[test]
     fn partial_distances_decide_as_whole_ones() {
         let mut rng = crate::Rng::seed_from_u64(5);
@@ -872,12 +849,11 @@ mod tests {
                 let clamped: Vec<f64> = (0..dims).map(|d| q[d].clamp(bounds[d], bounds[dims + d])).collect();
                 let whole_box = distance2(&q, &clamped);
                 assert_eq!(box_distance2(&bounds, &q, |_| false).to_bits(), whole_box.to_bits());
-                assert_eq!(partial_distance2(&p, &q, f64::INFINITY).to_bits(), distance2(&p, &q).to_bits());
                 let limit = rng.random_range(0.0..dims as f64 * 0.5);
                 let part = box_distance2(&bounds, &q, |d| d > limit);
                 assert_eq!(part > limit, whole_box > limit, "box, {dims} dims");
                 assert!(part <= whole_box);
-                let part = partial_distance2(&p, &q, limit);
+                let part = distance2_within(&p, &q, limit);
                 assert_eq!(part > limit, distance2(&p, &q) > limit, "point, {dims} dims");
             }
         }
