@@ -86,14 +86,15 @@ def run_stats(d):
                 s[f"{key}sector{i}"] = s[f"{key}annulus{i}"] = float("nan")
             s[key + "rest10"] = s[key + "base25"] = float("nan")
             return
+        angles = [math.degrees(math.atan2(y, x)) for x, y in pts]
+        radii = [math.hypot(x, y) for x, y in pts]
         for i, (a0, a1) in enumerate(SECTORS):
-            s[f"{key}sector{i}"] = sum(a0 <= math.degrees(math.atan2(y, x)) < a1 or (a1 == 90 and math.degrees(math.atan2(y, x)) == 90)
-                                      for x, y in pts) / k
+            s[f"{key}sector{i}"] = sum(a0 <= a < a1 or (a1 == 90 and a == 90) for a in angles) / k
         for i in range(4):
             r0, r1 = ANNULI[i], ANNULI[i + 1]
-            s[f"{key}annulus{i}"] = sum(r0 <= math.hypot(x, y) < r1 or (i == 3 and math.hypot(x, y) == r1) for x, y in pts) / k
+            s[f"{key}annulus{i}"] = sum(r0 <= r < r1 or (i == 3 and r == r1) for r in radii) / k
         s[key + "rest10"] = sum(math.dist((x, y), REST) <= 10 for x, y in pts) / k
-        s[key + "base25"] = sum(math.hypot(x, y) <= 25 for x, y in pts) / k
+        s[key + "base25"] = sum(r <= 25 for r in radii) / k
         s[key + "maxsector"] = max(s[f"{key}sector{i}"] for i in range(4))
         s[key + "maxannulus"] = max(s[f"{key}annulus{i}"] for i in range(4))
 
