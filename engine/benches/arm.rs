@@ -12,7 +12,8 @@
 //! `BABBLE_BENCH_MAX` caps the longest run (and lets `growth` go past its
 //! default 2 000 000 steps, to 4 000 000 or 8 000 000); `BABBLE_BENCH_ROWS=1,4`
 //! runs only those rows of the `growth` table (1: the preset, 2: its search
-//! uncapped, 3: the depth-first search of the arm30 presets, 4: a bounded memory).
+//! uncapped, 3: the depth-first search of the arm30 presets, 4: a bounded memory,
+//! 5: a search at every estimate, `reaching.candidates = 0`).
 
 use std::time::Instant;
 
@@ -116,7 +117,7 @@ fn index_section() {
     println!(
         "| samples | index | insert all (ms) | scattered query (µs) | along paths (µs) | with cursor (µs) | cursor hits | bounded (µs) | bounded, ε (µs) | same neighbours as brute force |"
     );
-    println!("|---|---|---|---|---|---|---|---|---|---|");
+    println!("|---|---|---|---|---|---|---|---|---|---|---|");
     for steps in [20_000u64, 200_000] {
         let learner = learned_arm(15, steps);
         let memory = learner.memory();
@@ -223,11 +224,14 @@ struct Search {
     epsilon: f64,
     max_leaves: usize,
     bounded: bool,
+    /// `reaching.candidates`.
+    candidates: u32,
 }
 
 impl Search {
     fn apply(self, r: &mut ReachingParams) {
-        (r.search, r.approximation, r.max_leaves, r.bound_by_previous) = (self.order, self.epsilon, self.max_leaves, self.bounded);
+        (r.search, r.approximation, r.max_leaves, r.bound_by_previous, r.candidates) =
+            (self.order, self.epsilon, self.max_leaves, self.bounded, self.candidates);
     }
 }
 
@@ -241,19 +245,28 @@ fn growth_section() {
     let marks: Vec<u64> = [20_000, 50_000, 100_000, 200_000, 500_000, 1_000_000, 2_000_000, 4_000_000, 8_000_000].into_iter().filter(|&m| m <= max).collect();
     let default = preset("arm15-sagg-riac", 0);
     let r = &default.reaching;
-    let preset_search = Search { order: r.search, epsilon: r.approximation, max_leaves: r.max_leaves, bounded: r.bound_by_previous };
+    let preset_search = Search { order: r.search, epsilon: r.approximation, max_leaves: r.max_leaves, bounded: r.bound_by_previous, candidates: r.candidates };
     let capacity = default.memory.capacity;
     // The preset; without its leaf cap (exact); the depth-first search the
     // arm30 presets and arm3-mcsagg use (ε = 1, 32 leaves, bounded by the
-    // previous answer), whose work grows as a power of n; and with (or
-    // without) a bounded memory.
+    // previous answer, a search every estimate), whose work grows as a
+    // power of n; with (or without) a bounded memory; and with a search at
+    // every estimate.
     let other_capacity = if capacity == 0 { 200_000 } else { 0 };
-    let previous_default = Search { order: SearchOrder::DepthFirst, epsilon: 1.0, max_leaves: 32, bounded: true };
-    let variants =
-        [(preset_search, capacity), (Search { max_leaves: 0, ..preset_search }, capacity), (previous_default, capacity), (preset_search, other_capacity)];
+    let previous_default = Search { order: SearchOrder::DepthFirst, epsilon: 1.0, max_leaves: 32, bounded: true, candidates: 0 };
+    let variants = [
+        (preset_search, capacity),
+        (Search { max_leaves: 0, ..preset_search }, capacity),
+        (previous_default, capacity),
+        (preset_search, other_capacity),
+        (Search { candidates: 0, ..preset_search }, capacity),
+    ];
     let header: Vec<String> = marks.iter().map(|m| format!("≤ {m}")).collect();
-    println!("| reaching.search | approximation | max_leaves | bound_by_previous | memory.capacity | µs per micro-action over steps {} |", header.join(" | "));
-    println!("|---|---|---|---|---|{}", "---|".repeat(marks.len()));
+    println!(
+        "| reaching.search | approximation | max_leaves | bound_by_previous | candidates | memory.capacity | µs per micro-action over steps {} |",
+        header.join(" | ")
+    );
+    println!("|---|---|---|---|---|---|{}", "---|".repeat(marks.len()));
     // `BABBLE_BENCH_ROWS=1,4`: only those rows (each is a whole run).
     let rows: Option<Vec<usize>> = std::env::var("BABBLE_BENCH_ROWS").ok().map(|v| v.split(',').filter_map(|r| r.trim().parse().ok()).collect());
     let (mut work_rows, mut fit_rows) = (Vec::new(), Vec::new());
@@ -283,14 +296,15 @@ fn growth_section() {
                 let w = run.learner().search_work();
                 let d = w - w0;
                 let per = |x: u64| x as f64 / d.searches.max(1) as f64;
-                work.push(format!("{:.0} / {:.1}", per(d.nodes), per(d.leaves_read)));
+                let searches = d.searches as f64 / (done - s0).max(1) as f64;
+                work.push(format!("{searches:.3} · {:.0} / {:.1}", per(d.nodes), per(d.leaves_read)));
                 nodes.push(per(d.nodes));
                 (t0, s0, w0) = (Instant::now(), done, w);
                 next += 1;
             }
         }
-        let Search { order, epsilon, max_leaves, bounded } = search;
-        let setting = format!("| {order:?} | {epsilon} | {max_leaves} | {bounded} | {capacity} |");
+        let Search { order, epsilon, max_leaves, bounded, candidates } = search;
+        let setting = format!("| {order:?} | {epsilon} | {max_leaves} | {bounded} | {candidates} | {capacity} |");
         println!("{setting} {} |", cells.join(" | "));
         work_rows.push(format!("{setting} {} |", work.join(" | ")));
         // The first interval is the tree's warm-up; fit the others.
@@ -306,20 +320,23 @@ fn growth_section() {
             fit_rows.push(format!("{setting} {slope:.0} | {log_rms:.1} | {exponent:.2} | {power_rms:.1} | {closer} |"));
         }
     }
-    // Counted in the same runs: nodes entered / leaves read per search.
+    // Counted in the same runs: searches per micro-action, and nodes entered
+    // / leaves read per search.
     println!(
-        "\n| reaching.search | approximation | max_leaves | bound_by_previous | memory.capacity | tree nodes / leaves read per search over steps {} |",
+        "\n| reaching.search | approximation | max_leaves | bound_by_previous | candidates | memory.capacity | searches per micro-action · tree nodes / leaves read per search over steps {} |",
         header.join(" | ")
     );
-    println!("|---|---|---|---|---|{}", "---|".repeat(marks.len()));
+    println!("|---|---|---|---|---|---|{}", "---|".repeat(marks.len()));
     for row in work_rows {
         println!("{row}");
     }
     if !fit_rows.is_empty() {
         println!("\nTree nodes per search against the memory's mean size n over each interval after the first, fitted");
         println!("as a + b·log₂ n and as c·n^α (least squares; the exponent's fit in log–log): which is closer.\n");
-        println!("| reaching.search | approximation | max_leaves | bound_by_previous | memory.capacity | b: nodes per doubling | rms | α | rms | closer fit |");
-        println!("|---|---|---|---|---|---|---|---|---|---|");
+        println!(
+            "| reaching.search | approximation | max_leaves | bound_by_previous | candidates | memory.capacity | b: nodes per doubling | rms | α | rms | closer fit |"
+        );
+        println!("|---|---|---|---|---|---|---|---|---|---|---|");
         for row in fit_rows {
             println!("{row}");
         }
@@ -510,7 +527,7 @@ fn search_section() {
                 exact.clone()
             })
             .collect();
-        let s = |order, epsilon, max_leaves, bounded| Search { order, epsilon, max_leaves, bounded };
+        let s = |order, epsilon, max_leaves, bounded| Search { order, epsilon, max_leaves, bounded, candidates: 0 };
         let (depth, best) = (SearchOrder::DepthFirst, SearchOrder::BestFirst);
         let variants = [
             s(depth, 1.0, 32, true),
@@ -541,7 +558,7 @@ fn search_section() {
                 ratio += (got[19].dist2 / want[19].dist2.max(f64::MIN_POSITIVE)).sqrt();
             }
             let q = queries.len() as f64;
-            let Search { order, epsilon, max_leaves, bounded } = variant;
+            let Search { order, epsilon, max_leaves, bounded, .. } = variant;
             println!("| {n} | {order:?} | {epsilon} | {max_leaves} | {bounded} | {us:.2} | {:.3} | {:.3} |", found as f64 / (20.0 * q), ratio / q);
         }
     }

@@ -13,7 +13,9 @@
 //! ```
 //!
 //! A SETTING is `key=value[,key=value]` with keys `cand`
-//! (`evaluation.candidates`) and `timeout` (`evaluation.timeout`); the
+//! (`evaluation.candidates`), `timeout` (`evaluation.timeout`) and `lcand`
+//! (`reaching.candidates`, which changes the learning, and so the
+//! learning's own searches: only the errors are comparable then); the
 //! preset is `arm15-sagg-riac` unless `PRESET` names another.
 
 use babble_engine::{Config, Event, Rng, Run};
@@ -42,7 +44,8 @@ fn main() {
             match k {
                 "cand" => c.evaluation.candidates = v.parse().unwrap(),
                 "timeout" => c.evaluation.timeout = v.parse().unwrap(),
-                _ => panic!("unknown setting {k}: cand or timeout"),
+                "lcand" => c.reaching.candidates = v.parse().unwrap(),
+                _ => panic!("unknown setting {k}: cand, timeout or lcand"),
             }
         }
         let t = Instant::now();

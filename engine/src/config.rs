@@ -409,6 +409,7 @@ impl Config {
         at_least("evaluation.timeout", self.evaluation.timeout.into(), 1)?;
         // A search of candidates × k neighbours: beyond a few times k the leaf cap binds and they are not the nearest.
         at_most("evaluation.candidates", self.evaluation.candidates.into(), 100)?;
+        at_most("reaching.candidates", self.reaching.candidates.into(), 100)?;
         at_least("regions.g_max", self.regions.g_max as u64, 2)?;
         at_least("regions.zeta", self.regions.zeta as u64, 2)?;
         at_most("regions.g_max", self.regions.g_max as u64, limits::REGION_SAMPLES as u64)?;

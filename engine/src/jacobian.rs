@@ -20,7 +20,8 @@ pub struct Fit {
     pub neighbours: usize,
     /// The neighbour search (exact or approximate, capped or not).
     pub search: Approximation,
-    /// Whether the previous estimate's neighbours bound the search.
+    /// Whether the previous estimate's neighbours bound the search, when
+    /// it is one of k (not of [`LocalJacobian::reusing`]'s candidates).
     pub bounded: bool,
     /// λ of the ridge, relative to the mean diagonal of the normal
     /// equations (see [`LocalJacobian::estimate`]).
@@ -30,9 +31,11 @@ pub struct Fit {
 /// Scratch space and result of one Jacobian estimate.
 #[derive(Debug)]
 pub struct LocalJacobian {
+    /// The k neighbours of the last estimate, nearest first.
     neighbours: Vec<Neighbour>,
     /// The previous estimate's neighbours: θ moves little between two
-    /// estimates, so they bound the next search (same answer, faster).
+    /// estimates, so they bound the next search (same answer, faster), when
+    /// it is one of k (see [`Self::reusing`]).
     previous: Vec<Neighbour>,
     /// k × n: the neighbours' Δθ, one per row.
     a: DMatrix<f64>,
@@ -44,25 +47,34 @@ pub struct LocalJacobian {
     j_pinv: DMatrix<f64>,
     /// Estimates use the samples of ids below this only (see [`Self::among_first`]).
     among: usize,
-    /// With a memory that does not change between estimates: how many
-    /// neighbours a search gathers as candidates for the estimates after it
-    /// (0: none; see [`Self::reusing`]), and those of the last search.
+    /// How many neighbours a search gathers as candidates for the estimates
+    /// after it (0: none; see [`Self::reusing`]), and those of the last search.
     candidates: usize,
     cache: Option<Candidates>,
     /// Whether the last fit succeeded: the answer again for the same neighbours.
     fitted: bool,
+    /// The ridge of the last fit, if any since this estimator was made or
+    /// restored (a restored one fits its first neighbours again, to the
+    /// same bits).
+    ridge: Option<f64>,
 }
 
-/// The `c` nearest samples to `key` of a frozen memory, and `reach`, the
-/// distance to the farthest of them: no other sample is nearer to `key`, so
-/// none is nearer than `reach − ‖θ − key‖` to a posture θ. Where the k nearest
-/// candidates to θ lie within that, they are θ's k nearest samples, found
+/// The `c` nearest samples to `key` of the memory's first `since`, and
+/// `reach`, the distance to the farthest of them: no other of those samples
+/// is nearer to `key`, so none is nearer than `reach − ‖θ − key‖` to a
+/// posture θ. The samples stored since (ids from `since` on, in a memory
+/// that only appends) are candidates too. Where the k nearest candidates to
+/// θ lie within that distance, they are θ's k nearest samples, found
 /// without a search.
 #[derive(Clone, Debug, Serialize, Deserialize)]
 struct Candidates {
     key: Vec<f64>,
     ids: Vec<usize>,
     reach: f64,
+    since: usize,
+    /// [`Memory::stored`] at the search: a memory that lets samples go
+    /// holds other samples under the candidates' ids once it stored more.
+    stored: u64,
 }
 
 impl LocalJacobian {
@@ -78,21 +90,31 @@ impl LocalJacobian {
             candidates: 0,
             cache: None,
             fitted: false,
+            ridge: None,
         }
     }
 
-    /// This estimator, on a memory that does not change while it is used
-    /// (an evaluation's), gathering `c` > k neighbours per search: the
-    /// estimates after a search are made from its candidates while they
-    /// provably hold the k nearest samples (no sample outside them is nearer
-    /// than the farthest one's distance minus how far θ has moved), and J is
-    /// kept as it is when those are the previous estimate's. Each estimate
-    /// then has the k neighbours a search of `c` would have given it,
-    /// exactly when that search is exact; with a capped search (the
-    /// default), as nearly as the search gets the c nearest.
+    /// This estimator gathering `c` > k neighbours per search: the
+    /// estimates after a search are made from its candidates and the
+    /// samples stored since while they provably hold the k nearest samples
+    /// (no other sample is nearer than the farthest candidate's distance
+    /// minus how far θ has moved), and J is kept as it is when those are
+    /// the previous estimate's. Each estimate then has the k neighbours a
+    /// search of `c` would have given it, exactly when that search is exact;
+    /// with a capped search (the default), as nearly as the search gets the
+    /// c nearest. On a memory that lets samples go, the candidates last
+    /// until it stores the next one.
     pub fn reusing(mut self, c: usize) -> Self {
-        self.candidates = c;
+        self.set_candidates(c);
         self
+    }
+
+    /// [`Self::reusing`] on this estimator: from its next search on.
+    pub fn set_candidates(&mut self, c: usize) {
+        if c != self.candidates {
+            self.candidates = c;
+            self.cache = None;
+        }
     }
 
     /// This estimator, seeing only the first `samples` samples of a memory
@@ -116,7 +138,7 @@ impl LocalJacobian {
     /// samples barely excite.
     ///
     /// The neighbours may be approximate (see [`Approximation`]); with
-    /// `fit.bounded`, the previous estimate's neighbours bound the search.
+    /// `fit.bounded`, the previous estimate's neighbours bound a search of k.
     /// Returns false when the memory holds fewer than `min_samples` samples.
     pub fn estimate(&mut self, memory: &Memory, key: &[f64], fit: Fit, min_samples: usize) -> bool {
         if memory.len().min(self.among) < min_samples.max(1) {
@@ -124,22 +146,27 @@ impl LocalJacobian {
         }
         std::mem::swap(&mut self.previous, &mut self.neighbours);
         if self.candidates > fit.neighbours {
-            if self.take_candidates(memory, key, fit.neighbours) {
-                if self.neighbours.iter().map(|n| n.id).eq(self.previous.iter().map(|n| n.id)) {
-                    return self.fitted; // the same samples: the same J and J⁺
-                }
-            } else {
+            if !self.take_candidates(memory, key, fit.neighbours) {
                 let mut found = Vec::with_capacity(self.candidates);
                 memory.nearest_hinted_below(key, self.candidates, self.among, fit.search, &[], &mut found);
                 let reach = if found.len() < self.candidates { f64::INFINITY } else { found.last().map_or(f64::INFINITY, |n| n.dist2.sqrt()) };
                 self.neighbours.clear();
                 self.neighbours.extend_from_slice(&found[..found.len().min(fit.neighbours)]);
-                self.cache = Some(Candidates { key: key.to_vec(), ids: found.iter().map(|n| n.id).collect(), reach });
+                let since = memory.len().min(self.among);
+                self.cache = Some(Candidates { key: key.to_vec(), ids: found.iter().map(|n| n.id).collect(), reach, since, stored: memory.stored() });
             }
         } else {
             let hints = if fit.bounded { self.previous.as_slice() } else { &[] };
             memory.nearest_hinted_below(key, fit.neighbours, self.among, fit.search, hints, &mut self.neighbours);
         }
+        // The same samples in the same order, fitted the same way, give the
+        // same J and J⁺: the last ones (a memory that lets samples go may
+        // hold others under the same ids once full).
+        let same = self.neighbours.iter().map(|n| n.id).eq(self.previous.iter().map(|n| n.id));
+        if same && memory.holds_every_sample() && self.ridge == Some(fit.ridge) {
+            return self.fitted;
+        }
+        self.ridge = Some(fit.ridge);
         self.fitted = false;
         let (m, n) = self.j.shape();
         let rows = self.neighbours.len();
@@ -176,15 +203,23 @@ impl LocalJacobian {
     /// provably its k nearest samples.
     fn take_candidates(&mut self, memory: &Memory, key: &[f64], k: usize) -> bool {
         let Some(c) = &self.cache else { return false };
+        if !memory.holds_every_sample() && memory.stored() != c.stored {
+            return false;
+        }
+        // Past as many new samples as candidates, a search costs less than
+        // testing them all at every step.
+        let fresh = c.since..memory.len().min(self.among);
+        if fresh.len() > c.ids.len() {
+            return false;
+        }
         let moved = crate::space::distance(key, &c.key);
         if moved >= c.reach {
             return false;
         }
         self.neighbours.clear();
-        self.neighbours.extend(c.ids.iter().map(|&id| Neighbour { id, dist2: crate::space::distance2(memory.key(id), key) }));
+        self.neighbours.extend(c.ids.iter().copied().chain(fresh).map(|id| Neighbour { id, dist2: crate::space::distance2(memory.key(id), key) }));
         // The k nearest by (distance, id), a total order: the same k in the
         // same order as a sort of all candidates, without sorting the rest.
-        let nearer = |a: &Neighbour, b: &Neighbour| a.dist2.total_cmp(&b.dist2).then(a.id.cmp(&b.id));
         if k < self.neighbours.len() {
             self.neighbours.select_nth_unstable_by(k, nearer);
             self.neighbours.truncate(k);
@@ -284,6 +319,12 @@ impl<'de> Deserialize<'de> for LocalJacobian {
     }
 }
 
+/// The order of neighbours by (distance, id): a total order, the one the
+/// k-d tree ranks them in.
+fn nearer(a: &Neighbour, b: &Neighbour) -> std::cmp::Ordering {
+    a.dist2.total_cmp(&b.dist2).then(a.id.cmp(&b.id))
+}
+
 /// AᵀA, each entry below the diagonal computed once and mirrored: the
 /// numbers of `a.tr_mul(a)`, which takes every entry as the dot product of
 /// two columns, for half its work.
@@ -355,6 +396,52 @@ mod tests {
             assert_eq!(reusing.matrix(), plain.matrix());
         }
         assert!(reused > 200, "{reused} of 400 estimates without a search");
+    }
+
+    /// While learning the memory grows between estimates, and the samples
+    /// stored since a search are candidates too: the estimates are still
+    /// those of a search each time, and most need none. A memory that lets
+    /// samples go holds others under the candidates' ids once full: there
+    /// every estimate after a store searches again, with the same answers.
+    #[test]
+    fn reused_candidates_hold_while_the_memory_grows() {
+        let (n, k) = (6, 8);
+        for capacity in [0, 1200] {
+            let mut rng = crate::Rng::seed_from_u64(8);
+            let mut memory = Memory::with_capacity(IndexKind::KdTree, n, n, 2, if capacity == 0 { usize::MAX } else { capacity });
+            let store = |memory: &mut Memory, key: &[f64], rng: &mut crate::Rng| {
+                let dt: Vec<f64> = (0..n).map(|_| rng.random_range(-0.05..0.05)).collect();
+                let dx = [dt.iter().sum::<f64>() + rng.random_range(-0.01..0.01), dt[0] - dt[1]];
+                memory.push(key, &dt, &dx);
+            };
+            for _ in 0..1000 {
+                let key: Vec<f64> = (0..n).map(|_| rng.random_range(-1.0..1.0)).collect();
+                store(&mut memory, &key, &mut rng);
+            }
+            let fit = Fit { neighbours: k, search: Approximation::EXACT, bounded: false, ridge: 1e-3 };
+            let (mut plain, mut reusing) = (LocalJacobian::new(n, 2), LocalJacobian::new(n, 2).reusing(4 * k));
+            let mut theta = vec![0.0; n];
+            let (mut reused, steps) = (0, 1200);
+            for step in 0..steps {
+                theta.iter_mut().for_each(|t| *t += rng.random_range(-0.01..0.01));
+                // Samples along the walk, as a learner stores them: the
+                // nearest of the next estimates.
+                if step % 3 == 0 {
+                    store(&mut memory, &theta, &mut rng);
+                }
+                assert!(plain.estimate(&memory, &theta, fit, 1));
+                let before = memory.search_work().searches;
+                assert!(reusing.estimate(&memory, &theta, fit, 1));
+                reused += usize::from(memory.search_work().searches == before);
+                let ids = |j: &LocalJacobian| j.neighbours.iter().map(|nb| nb.id).collect::<Vec<_>>();
+                assert_eq!(ids(&reusing), ids(&plain), "capacity {capacity}, step {step}");
+                assert_eq!(reusing.matrix(), plain.matrix());
+            }
+            // Full from step 600 on (a third of the steps store), the
+            // bounded memory then reuses only between two stores.
+            let least = if capacity == 0 { steps / 2 } else { steps / 4 };
+            assert!(reused > least, "capacity {capacity}: {reused} of {steps} estimates without a search");
+        }
     }
 
     /// The Gram matrix is AᵀA as nalgebra computes it, bit for bit.

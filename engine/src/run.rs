@@ -548,7 +548,7 @@ pub enum Work {
 /// What [`Run::snapshot`] bytes begin with, before the format's version.
 const SNAPSHOT_MAGIC: &[u8] = b"BABBLESNAP";
 /// Changes with anything that changes the bytes of a snapshot.
-const SNAPSHOT_VERSION: u32 = 11;
+const SNAPSHOT_VERSION: u32 = 12;
 
 /// Islands open (or queued to open) at once: each goal choice weighs every
 /// one, and viewers are sent them all with each status.
@@ -832,12 +832,23 @@ mod tests {
         assert!(toml::from_str::<Config>("[reaching]\nsearch = \"sideways\"\n").is_err());
     }
 
-    /// `reaching.bound_by_previous` is read: when the search is exact the
-    /// bound only saves work (the same run without it); with a leaf cap it
-    /// decides which leaves the cap counts (a different run).
+    /// `reaching.bound_by_previous` is read, with a search at every estimate
+    /// (no candidates): when the search is exact the bound only saves work
+    /// (the same run without it); with a leaf cap it decides which leaves
+    /// the cap counts (a different run).
     #[test]
     fn the_previous_answers_bound_is_a_config_field() {
-        let with = |set: &dyn Fn(&mut ReachingParams)| -> Vec<Event> { Run::new(arm15(2).with(|c| set(&mut c.reaching)), goals()).unwrap().collect() };
+        let with = |set: &dyn Fn(&mut ReachingParams)| -> Vec<Event> {
+            Run::new(
+                arm15(2).with(|c| {
+                    c.reaching.candidates = 0;
+                    set(&mut c.reaching);
+                }),
+                goals(),
+            )
+            .unwrap()
+            .collect()
+        };
         let exact_unbounded = |r: &mut ReachingParams| {
             exact(r);
             r.bound_by_previous = false;
@@ -857,6 +868,33 @@ mod tests {
             })
         );
         assert!(toml::from_str::<Config>("[reaching]\nbound_by_previous = 3\n").is_err());
+    }
+
+    /// `reaching.candidates` is read: with an exact search the candidates
+    /// give every estimate the neighbours a search would (the same run,
+    /// with fewer searches); with a search capped at 2 leaves the estimates
+    /// get as near as the search finds the candidates (a different run).
+    #[test]
+    fn the_learning_candidates_are_a_config_field() {
+        let run = |candidates: u32, exact_search: bool| {
+            let set = if exact_search { exact } else { |r: &mut ReachingParams| r.max_leaves = 2 };
+            let mut run = Run::new(
+                arm15(2).with(|c| {
+                    c.reaching.candidates = candidates;
+                    c.evaluation.every = 6000; // and the searches of one evaluation
+                    set(&mut c.reaching);
+                }),
+                goals(),
+            )
+            .unwrap();
+            let events: Vec<Event> = run.by_ref().collect();
+            (events, run.learner().search_work().searches)
+        };
+        let ((every, searched), (reusing, fewer)) = (run(0, true), run(6, true));
+        assert_eq!(every, reusing);
+        assert!(fewer * 3 < searched * 2, "{fewer} searches with candidates, {searched} without");
+        assert_ne!(run(0, false).0, run(6, false).0);
+        assert!(toml::from_str::<Config>("[reaching]\ncandidates = -1\n").is_err());
     }
 
     /// Every attempt carries eq. 2 over the competences its region held just

@@ -66,7 +66,8 @@ pub struct ReachingParams {
     /// best first by default.
     pub search: SearchOrder,
     /// Whether the previous search's neighbours bound the next one (θ moves
-    /// little between two). Off by default: with a leaf cap, the leaves read
+    /// little between two), with a search at every estimate (`candidates`
+    /// 0 or 1; candidates' searches are not bounded). Off by default: with a leaf cap, the leaves read
     /// before `neighbours` samples within that bound are held are not
     /// capped, and those make the work of a bounded search grow as a power
     /// of n. Without it a search holds them after a leaf or two and
@@ -74,6 +75,14 @@ pub struct ReachingParams {
     /// search as the memory grows"). The arm30 presets keep the bound (and ε = 1,
     /// depth first, no cap), the search their results were measured with.
     pub bound_by_previous: bool,
+    /// Each neighbour search while learning gathers this many times
+    /// `neighbours` samples, and the estimates after it take their k
+    /// neighbours from those and the samples stored since for as long as
+    /// they provably are the k nearest ([`LocalJacobian::reusing`]); 0 or
+    /// 1: a search every estimate. θ moves little between two estimates,
+    /// so most need no search, and fewer the larger the memory
+    /// (docs/results/performance.md, "Candidates while learning").
+    pub candidates: u32,
     /// Largest joint move of one micro-action (rad): the arm's speed limit.
     /// Larger commands are scaled down, keeping their direction.
     pub max_joint_step: f64,
@@ -100,6 +109,7 @@ impl Default for ReachingParams {
             max_leaves: 64,
             search: SearchOrder::BestFirst,
             bound_by_previous: false,
+            candidates: 6,
             max_joint_step: 0.1,
             babble_rest_every: 200,
         }
@@ -132,6 +142,11 @@ impl ReachingParams {
             self.neighbours = neighbours_for(joints);
         }
         self
+    }
+
+    /// Neighbours a learning search gathers (see [`Self::candidates`]).
+    fn candidate_count(&self) -> usize {
+        self.candidates as usize * self.neighbours
     }
 
     /// The Jacobian fit these parameters ask for.
@@ -221,11 +236,12 @@ impl ArmLearner {
         motor.extend(std::iter::repeat_n([-a, a], n));
         let theta = body.rest();
         let hand = body.hand(&theta);
+        let params = params.for_joints(n);
         let mut learner = Self {
             goal_space: arm.goal_space.clone(),
             motor_space: MotorSpace { bounds: Bounds::new(motor), context_dims: n },
             memory: Memory::with_capacity(memory.index, n, n, 2, usize::try_from(memory.capacity).unwrap_or(usize::MAX)),
-            jacobian: LocalJacobian::new(n, 2),
+            jacobian: LocalJacobian::new(n, 2).reusing(params.candidate_count()),
             theta,
             hand,
             steps: 0,
@@ -247,7 +263,7 @@ impl ArmLearner {
             moved: vec![0.0; n],
             key: vec![0.0; n],
             body,
-            params: params.for_joints(n),
+            params,
             competence,
         };
         if learner.schedule.take(0) {
@@ -272,6 +288,7 @@ impl ArmLearner {
     /// Changes the lower level's parameters while running (ε_max, tolerance, …).
     pub fn set_params(&mut self, params: ReachingParams) {
         self.params = params.for_joints(self.body.dofs());
+        self.jacobian.set_candidates(self.params.candidate_count());
     }
 
     pub fn memory(&self) -> &Memory {

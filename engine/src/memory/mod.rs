@@ -216,6 +216,13 @@ impl Memory {
         self.capacity == usize::MAX
     }
 
+    /// Whether every sample stored so far is still held, under the id it
+    /// was stored with (ids are insertion order until a full memory lets
+    /// its oldest sample go).
+    pub fn holds_every_sample(&self) -> bool {
+        self.stored == self.len() as u64
+    }
+
     /// The same answer as [`Self::nearest`], through a caller's cursor that
     /// remembers the neighbourhood of its previous query (see [`NeighbourCursor`]).
     pub fn nearest_with(&self, cursor: &mut NeighbourCursor, key: &[f64], k: usize, out: &mut Vec<Neighbour>) {
