@@ -67,13 +67,14 @@ pub struct ReachingParams {
     pub search: SearchOrder,
     /// Whether the previous search's neighbours bound the next one (θ moves
     /// little between two), with a search at every estimate (`candidates`
-    /// 0 or 1; candidates' searches are not bounded). Off by default: with a leaf cap, the leaves read
-    /// before `neighbours` samples within that bound are held are not
-    /// capped, and those make the work of a bounded search grow as a power
-    /// of n. Without it a search holds them after a leaf or two and
-    /// its work grows as log n (docs/results/performance.md, "The neighbour
-    /// search as the memory grows"). The arm30 presets keep the bound (and ε = 1,
-    /// depth first, no cap), the search their results were measured with.
+    /// 0 or 1; candidates' searches are not bounded). Off by default: with
+    /// a leaf cap, the leaves read before `neighbours` samples within that
+    /// bound are held are not capped, and those make the work of a bounded
+    /// search grow as a power of n. Without it a search holds them after a
+    /// leaf or two and its work grows as log n (docs/results/performance.md,
+    /// "The neighbour search as the memory grows"). The arm30 presets keep
+    /// the bound (and ε = 1, depth first, no cap, a search every estimate),
+    /// the search their results were measured with.
     pub bound_by_previous: bool,
     /// Each neighbour search while learning gathers this many times
     /// `neighbours` samples, and the estimates after it take their k
