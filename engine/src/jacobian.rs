@@ -319,8 +319,9 @@ impl<'de> Deserialize<'de> for LocalJacobian {
     }
 }
 
-/// The order of neighbours by (distance, id): a total order, the one the
-/// k-d tree ranks them in.
+/// The order of neighbours by (distance, id): a total order, so that the
+/// k nearest candidates are the same k, in the same order, however the
+/// candidates were listed.
 fn nearer(a: &Neighbour, b: &Neighbour) -> std::cmp::Ordering {
     a.dist2.total_cmp(&b.dist2).then(a.id.cmp(&b.id))
 }
