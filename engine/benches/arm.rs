@@ -357,18 +357,21 @@ fn least_squares(x: &[f64], y: &[f64]) -> (f64, f64, f64) {
 
 fn eval_section() {
     println!("\n## Evaluations (preset arm15-sagg-riac, 200 000 steps, 100 test goals)\n");
-    println!("| evaluation every | evaluations | evaluation.candidates | seconds | share of the run | searches in evaluations | final mean error |");
-    println!("|---|---|---|---|---|---|---|");
+    println!(
+        "| evaluation every | evaluations | evaluation.candidates | evaluation.approximation | seconds | share of the run | searches in evaluations | final mean error |"
+    );
+    println!("|---|---|---|---|---|---|---|---|");
     // Learning alone (no test goals: its evaluations cost nothing), and the searches it makes.
     let start = Instant::now();
     let mut run = Run::new(preset("arm15-sagg-riac", 200_000), Vec::new()).expect("valid");
     for _ in run.by_ref() {}
     let (base, learning_searches) = (start.elapsed().as_secs_f64(), run.learner().search_work().searches);
     for every in [0u64, 20_000] {
-        for candidates in [0, 3, 6] {
+        // A search every step, 6 × k candidates provably the nearest, and the default.
+        for (candidates, approximation) in [(0, 0.0), (6, 0.0), (3, 0.5)] {
             let mut c = preset("arm15-sagg-riac", 200_000);
             c.evaluation.every = every;
-            c.evaluation.candidates = candidates;
+            (c.evaluation.candidates, c.evaluation.approximation) = (candidates, approximation);
             let start = Instant::now();
             let mut run = Run::new(c, test_goals()).expect("valid");
             let last = run.by_ref().filter_map(|e| if let Event::Evaluation(e) = e { Some(e.mean) } else { None }).last();
@@ -377,7 +380,10 @@ fn eval_section() {
             let evals = 200_000u64.checked_div(every).map_or(2, |n| n + 1);
             let label = if every == 0 { "first and last step only".into() } else { every.to_string() };
             let last = last.map_or("—".into(), |m| format!("{m:.3}"));
-            println!("| {label} | {evals} | {candidates} | {secs:.2} | {:.0} % | {searches} | {last} |", 100.0 * (secs - base).max(0.0) / secs);
+            println!(
+                "| {label} | {evals} | {candidates} | {approximation} | {secs:.2} | {:.0} % | {searches} | {last} |",
+                100.0 * (secs - base).max(0.0) / secs
+            );
         }
     }
 }

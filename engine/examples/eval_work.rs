@@ -8,12 +8,13 @@
 //!
 //! ```sh
 //! cargo run --release -p babble-engine --example eval_work -- SEED SETTING...
-//! cargo run --release -p babble-engine --example eval_work -- 5 cand=3 cand=6
+//! cargo run --release -p babble-engine --example eval_work -- 5 cand=6,approx=0 cand=3
 //! PRESET=arm30-sagg-riac cargo run --release -p babble-engine --example eval_work -- 1 cand=3 cand=6
 //! ```
 //!
 //! A SETTING is `key=value[,key=value]` with keys `cand`
-//! (`evaluation.candidates`), `timeout` (`evaluation.timeout`) and `lcand`
+//! (`evaluation.candidates`), `approx` (`evaluation.approximation`),
+//! `timeout` (`evaluation.timeout`) and `lcand`
 //! (`reaching.candidates`, which changes the learning, and so the
 //! learning's own searches: only the errors are comparable then); the
 //! preset is `arm15-sagg-riac` unless `PRESET` names another.
@@ -43,9 +44,10 @@ fn main() {
             let (k, v) = kv.split_once('=').unwrap();
             match k {
                 "cand" => c.evaluation.candidates = v.parse().unwrap(),
+                "approx" => c.evaluation.approximation = v.parse().unwrap(),
                 "timeout" => c.evaluation.timeout = v.parse().unwrap(),
                 "lcand" => c.reaching.candidates = v.parse().unwrap(),
-                _ => panic!("unknown setting {k}: cand, timeout or lcand"),
+                _ => panic!("unknown setting {k}: cand, approx, timeout or lcand"),
             }
         }
         let t = Instant::now();

@@ -370,6 +370,11 @@ impl Config {
         if !(r.approximation.is_finite() && r.approximation >= 0.0) {
             return Err(err("reaching.approximation", format!("{} must be a finite number ≥ 0 (0: exact neighbours)", r.approximation)));
         }
+        let ea = self.evaluation.approximation;
+        magnitude("evaluation.approximation", ea)?;
+        if !(ea.is_finite() && ea >= 0.0) {
+            return Err(err("evaluation.approximation", format!("{ea} must be a finite number ≥ 0 (0: provably the nearest)")));
+        }
         if !(r.ridge.is_finite() && r.ridge >= 0.0) {
             return Err(err("reaching.ridge", format!("{} must be a finite number ≥ 0 (0: plain least squares)", r.ridge)));
         }

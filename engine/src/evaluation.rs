@@ -59,18 +59,24 @@ pub struct EvaluationConfig {
     pub timeout: u32,
     /// The arm: each neighbour search of an evaluation gathers this many
     /// times `reaching.neighbours` samples, and the planning steps after it
-    /// take their neighbours from those while they provably hold the nearest
-    /// (see [`crate::jacobian::LocalJacobian::reusing`]); 0 or 1: a search
-    /// every step. The memory does not change during an evaluation, and
-    /// consecutive postures share most of their neighbours, so most steps
-    /// need no search. 6 reads half the leaves 3 did for the same error
-    /// (docs/results/performance.md#evaluations).
+    /// take their neighbours from those while they hold the nearest within
+    /// `approximation` (see [`crate::jacobian::LocalJacobian::reusing`]);
+    /// 0 or 1: a search every step. The memory does not change during an
+    /// evaluation, and consecutive postures share most of their
+    /// neighbours, so most steps need no search.
     pub candidates: u32,
+    /// The arm: ε of the neighbours those steps take from the candidates.
+    /// They are taken while each is at most 1 + ε times as far as the
+    /// sample of its rank can be (see
+    /// [`crate::jacobian::LocalJacobian::approximate`]); 0: while they
+    /// provably are the nearest. 0.5 makes about 3 times fewer searches
+    /// for the same error (docs/results/performance.md#evaluations).
+    pub approximation: f64,
 }
 
 impl Default for EvaluationConfig {
     fn default() -> Self {
-        Self { every: 10_000, test_goals: "arm-half-disc-100.csv".into(), timeout: 100, candidates: 6 }
+        Self { every: 10_000, test_goals: "arm-half-disc-100.csv".into(), timeout: 100, candidates: 3, approximation: 0.5 }
     }
 }
 

@@ -51,6 +51,8 @@ pub struct LocalJacobian {
     /// after it (0: none; see [`Self::reusing`]), and those of the last search.
     candidates: usize,
     cache: Option<Candidates>,
+    /// ε of the reused candidates (see [`Self::approximate`]); 0: exact.
+    epsilon: f64,
     /// Whether the last fit succeeded: the answer again for the same neighbours.
     fitted: bool,
     /// The ridge of the last fit, if any since this estimator was made or
@@ -89,6 +91,7 @@ impl LocalJacobian {
             among: usize::MAX,
             candidates: 0,
             cache: None,
+            epsilon: 0.0,
             fitted: false,
             ridge: None,
         }
@@ -106,6 +109,20 @@ impl LocalJacobian {
     /// until it stores the next one.
     pub fn reusing(mut self, c: usize) -> Self {
         self.set_candidates(c);
+        self
+    }
+
+    /// This estimator taking the k nearest of its candidates as θ's
+    /// neighbours while each is at most 1 + ε times as far as the sample of
+    /// its rank can be, instead of only while they are provably the k
+    /// nearest (ε = 0, the default). No sample outside the candidates is
+    /// nearer than `reach − moved`, so where the k-th candidate lies within
+    /// (1 + ε)(reach − moved), the i-th is within 1 + ε of the i-th nearest
+    /// sample, for every i: the guarantee of an ε-approximate search
+    /// ([`crate::memory::Approximation`]), kept for more estimates per
+    /// search.
+    pub fn approximate(mut self, epsilon: f64) -> Self {
+        self.epsilon = epsilon;
         self
     }
 
@@ -225,7 +242,7 @@ impl LocalJacobian {
             self.neighbours.truncate(k);
         }
         self.neighbours.sort_unstable_by(nearer);
-        let limit = c.reach - moved;
+        let limit = (c.reach - moved) * (1.0 + self.epsilon);
         self.neighbours.last().is_some_and(|n| n.dist2 <= limit * limit)
     }
 
@@ -282,6 +299,7 @@ struct Saved {
     among: usize,
     candidates: usize,
     cache: Option<Candidates>,
+    epsilon: f64,
     fitted: bool,
 }
 
@@ -296,6 +314,7 @@ impl Serialize for LocalJacobian {
             among: self.among,
             candidates: self.candidates,
             cache: self.cache.clone(),
+            epsilon: self.epsilon,
             fitted: self.fitted,
         }
         .serialize(s)
@@ -309,7 +328,10 @@ impl<'de> Deserialize<'de> for LocalJacobian {
         if saved.j.len() != m * n || saved.j_pinv.len() != m * n {
             return Err(serde::de::Error::custom("a Jacobian's values do not fill its shape"));
         }
-        let mut jacobian = Self::new(n, m).among_first(saved.among).reusing(saved.candidates);
+        if !(saved.epsilon.is_finite() && saved.epsilon >= 0.0) {
+            return Err(serde::de::Error::custom("a Jacobian's candidates' ε is not a finite number ≥ 0"));
+        }
+        let mut jacobian = Self::new(n, m).among_first(saved.among).reusing(saved.candidates).approximate(saved.epsilon);
         (jacobian.cache, jacobian.fitted) = (saved.cache, saved.fitted);
         jacobian.neighbours = saved.neighbours;
         jacobian.previous = saved.previous;
@@ -443,6 +465,50 @@ mod tests {
             let least = if capacity == 0 { steps / 2 } else { steps / 4 };
             assert!(reused > least, "capacity {capacity}: {reused} of {steps} estimates without a search");
         }
+    }
+
+    /// Candidates taken within ε: along a walk on a memory that does not
+    /// change (an evaluation's), every estimate's i-th neighbour is at most
+    /// 1 + ε times as far as the i-th nearest sample (found by brute force),
+    /// for every i, with fewer searches than ε = 0 makes; and some steps do
+    /// take neighbours that are not the nearest, so the bound is what holds
+    /// them, not the walk.
+    #[test]
+    fn candidates_taken_within_epsilon_keep_its_guarantee() {
+        let (n, k, eps) = (6, 8, 0.5);
+        let mut rng = crate::Rng::seed_from_u64(9);
+        let mut memory = Memory::new(IndexKind::KdTree, n, n, 2);
+        for _ in 0..2000 {
+            let key: Vec<f64> = (0..n).map(|_| rng.random_range(-1.0..1.0)).collect();
+            let dt: Vec<f64> = (0..n).map(|_| rng.random_range(-0.05..0.05)).collect();
+            memory.push(&key, &dt, &[dt.iter().sum::<f64>(), dt[0] - dt[1]]);
+        }
+        let fit = Fit { neighbours: k, search: Approximation::EXACT, bounded: false, ridge: 1e-3 };
+        let searches = |eps: f64, check: &mut dyn FnMut(&[f64], &LocalJacobian)| {
+            let mut jacobian = LocalJacobian::new(n, 2).reusing(4 * k).approximate(eps);
+            let mut walk = crate::Rng::seed_from_u64(10);
+            let mut theta = vec![0.0f64; n];
+            let before = memory.search_work().searches;
+            for _ in 0..1500 {
+                theta.iter_mut().for_each(|t| *t = (*t + walk.random_range(-0.01..0.01)).clamp(-1.0, 1.0));
+                assert!(jacobian.estimate(&memory, &theta, fit, 1));
+                check(&theta, &jacobian);
+            }
+            memory.search_work().searches - before
+        };
+        let mut inexact = 0;
+        let within = searches(eps, &mut |theta, jacobian| {
+            let mut exact: Vec<f64> = (0..memory.len()).map(|id| crate::space::distance(memory.key(id), theta)).collect();
+            exact.sort_by(f64::total_cmp);
+            for (i, nb) in jacobian.neighbours.iter().enumerate() {
+                let d = nb.dist2.sqrt();
+                assert!(d <= (1.0 + eps) * exact[i] + 1e-12, "rank {i}: {d} against {}", exact[i]);
+                inexact += usize::from(d > exact[i]);
+            }
+        });
+        let exact = searches(0.0, &mut |_, _| {});
+        assert!(inexact > 0, "every neighbour was the exact one: the walk never tested the bound");
+        assert!(within * 2 < exact, "{within} searches within ε against {exact} without");
     }
 
     /// The Gram matrix is AᵀA as nalgebra computes it, bit for bit.

@@ -548,7 +548,7 @@ pub enum Work {
 /// What [`Run::snapshot`] bytes begin with, before the format's version.
 const SNAPSHOT_MAGIC: &[u8] = b"BABBLESNAP";
 /// Changes with anything that changes the bytes of a snapshot.
-const SNAPSHOT_VERSION: u32 = 12;
+const SNAPSHOT_VERSION: u32 = 13;
 
 /// Islands open (or queued to open) at once: each goal choice weighs every
 /// one, and viewers are sent them all with each status.

@@ -200,6 +200,8 @@ pub struct ArmLearner {
     eval_timeout: u32,
     /// `evaluation.candidates`.
     eval_candidates: u32,
+    /// `evaluation.approximation`.
+    eval_approximation: f64,
     evaluations: Vec<Evaluation>,
     /// Evaluations that fell due and are still to be computed, oldest first
     /// (see [`Learner::evaluate_some`]).
@@ -253,6 +255,7 @@ impl ArmLearner {
             schedule: Schedule::new(evaluation.every, budget),
             eval_timeout: evaluation.timeout,
             eval_candidates: evaluation.candidates,
+            eval_approximation: evaluation.approximation,
             evaluations: Vec::new(),
             deferred: VecDeque::new(),
             evaluation_steps: EVALUATION_STEPS,
@@ -415,14 +418,14 @@ impl ArmLearner {
         }
     }
 
-    /// Neighbours an evaluation's search gathers for the steps after it.
-    fn candidates(&self) -> usize {
-        self.eval_candidates as usize * self.params.neighbours
+    /// Neighbours an evaluation's search gathers for the steps after it,
+    /// and the ε they are taken within.
+    fn reuse(&self) -> (usize, f64) {
+        (self.eval_candidates as usize * self.params.neighbours, self.eval_approximation)
     }
 
     fn evaluate_now(&mut self) {
-        let mut chains: Vec<Chain> =
-            (0..self.test_goals.len()).step_by(CHAIN).map(|first| Chain::new(first, &self.body, usize::MAX, self.candidates())).collect();
+        let mut chains: Vec<Chain> = (0..self.test_goals.len()).step_by(CHAIN).map(|first| Chain::new(first, &self.body, usize::MAX, self.reuse())).collect();
         let (body, memory, params, timeout, goals) = (&self.body, &self.memory, &self.params, self.eval_timeout, &self.test_goals);
         chains.par_iter_mut().for_each(|c| c.advance(goals, body, memory, params, timeout, u64::MAX));
         let reached: Vec<[f64; 2]> = chains.into_iter().flat_map(|c| c.reached).collect();
@@ -482,11 +485,12 @@ struct Reaching {
 
 impl Chain {
     /// The chain starting at test goal `first`, the arm at rest, on the
-    /// memory's first `samples` samples, each search gathering `candidates`.
-    fn new(first: usize, body: &PlanarArm, samples: usize, candidates: usize) -> Self {
+    /// memory's first `samples` samples, each search gathering `candidates`
+    /// that the steps after it take within `epsilon`.
+    fn new(first: usize, body: &PlanarArm, samples: usize, (candidates, epsilon): (usize, f64)) -> Self {
         let theta = body.rest();
         let hand = body.hand(&theta);
-        let jacobian = LocalJacobian::new(body.dofs(), 2).among_first(samples).reusing(candidates);
+        let jacobian = LocalJacobian::new(body.dofs(), 2).among_first(samples).reusing(candidates).approximate(epsilon);
         Self { first, reached: Vec::new(), reaching: Some(Reaching { theta, hand, start: hand, subgoal: 1, tried: 0, jacobian }) }
     }
 
@@ -719,13 +723,13 @@ impl Learner for ArmLearner {
     /// ([`Memory::freeze`]; the other indexes are exact and need none), so
     /// that a capped search reads the leaves it read then.
     fn evaluate_some(&mut self) {
-        let candidates = self.candidates();
+        let reuse = self.reuse();
         let Some(e) = self.deferred.front_mut() else { return };
         let total = self.test_goals.len();
         let mut under_way = e.chains.iter().filter(|c| c.reaching.is_some()).count();
         let mut next = e.chains.last().map_or(e.reached.len(), |c| c.first + CHAIN);
         while under_way < rayon::current_num_threads() && next < total {
-            e.chains.push(Chain::new(next, &self.body, e.samples, candidates));
+            e.chains.push(Chain::new(next, &self.body, e.samples, reuse));
             under_way += 1;
             next += CHAIN;
         }
