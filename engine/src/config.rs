@@ -371,10 +371,10 @@ impl Config {
             return Err(err("reaching.approximation", format!("{} must be a finite number ≥ 0 (0: exact neighbours)", r.approximation)));
         }
         let ea = self.evaluation.approximation;
-        magnitude("evaluation.approximation", ea)?;
         if !(ea.is_finite() && ea >= 0.0) {
             return Err(err("evaluation.approximation", format!("{ea} must be a finite number ≥ 0 (0: provably the nearest)")));
         }
+        magnitude("evaluation.approximation", ea)?;
         if !(r.ridge.is_finite() && r.ridge >= 0.0) {
             return Err(err("reaching.ridge", format!("{} must be a finite number ≥ 0 (0: plain least squares)", r.ridge)));
         }
@@ -571,6 +571,11 @@ mod tests {
             let mut c = base();
             (c.episodic.explore, c.episodic.miss_factor) = (explore, miss_factor);
             assert_eq!(c.validate().map_err(|e| e.field), if ok { Ok(()) } else { Err(field.to_owned()) }, "{explore} {miss_factor}");
+        }
+        for (approximation, ok) in [(0.0, true), (0.5, true), (f64::NAN, false), (-0.1, false), (f64::INFINITY, false), (1e300, false)] {
+            let mut c = base();
+            c.evaluation.approximation = approximation;
+            assert_eq!(c.validate().map_err(|e| e.field), if ok { Ok(()) } else { Err("evaluation.approximation".to_owned()) }, "{approximation}");
         }
         let mut c = base();
         c.episodic.bootstrap = limits::STEPS + 1;
