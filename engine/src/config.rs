@@ -130,6 +130,11 @@ fn positive(field: &str, v: f64) -> Result<(), ConfigError> {
     if v.is_finite() && v > 0.0 { Ok(()) } else { Err(err(field, format!("{v} must be a finite number > 0"))) }
 }
 
+/// `v` finite and ≥ 0; `zero` says what 0 means, if anything (" (0: …)").
+fn non_negative(field: &str, v: f64, zero: &str) -> Result<(), ConfigError> {
+    if v.is_finite() && v >= 0.0 { Ok(()) } else { Err(err(field, format!("{v} must be a finite number ≥ 0{zero}"))) }
+}
+
 fn at_least(field: &str, v: u64, min: u64) -> Result<(), ConfigError> {
     if v >= min { Ok(()) } else { Err(err(field, format!("{v} must be at least {min}"))) }
 }
@@ -364,20 +369,11 @@ impl Config {
         positive("reaching.explore_amplitude", r.explore_amplitude)?;
         positive("reaching.error_threshold", r.error_threshold)?;
         at_least("reaching.timeout", r.timeout.into(), 1)?;
-        if !(r.tolerance.is_finite() && r.tolerance >= 0.0) {
-            return Err(err("reaching.tolerance", format!("{} must be a finite number ≥ 0", r.tolerance)));
-        }
-        if !(r.approximation.is_finite() && r.approximation >= 0.0) {
-            return Err(err("reaching.approximation", format!("{} must be a finite number ≥ 0 (0: exact neighbours)", r.approximation)));
-        }
-        let ea = self.evaluation.approximation;
-        if !(ea.is_finite() && ea >= 0.0) {
-            return Err(err("evaluation.approximation", format!("{ea} must be a finite number ≥ 0 (0: provably the nearest)")));
-        }
-        magnitude("evaluation.approximation", ea)?;
-        if !(r.ridge.is_finite() && r.ridge >= 0.0) {
-            return Err(err("reaching.ridge", format!("{} must be a finite number ≥ 0 (0: plain least squares)", r.ridge)));
-        }
+        non_negative("reaching.tolerance", r.tolerance, "")?;
+        non_negative("reaching.approximation", r.approximation, " (0: exact neighbours)")?;
+        non_negative("evaluation.approximation", self.evaluation.approximation, " (0: provably the nearest)")?;
+        magnitude("evaluation.approximation", self.evaluation.approximation)?;
+        non_negative("reaching.ridge", r.ridge, " (0: plain least squares)")?;
         at_least("reaching.rest_every", r.rest_every.into(), 1)?;
         if r.neighbours > 1000 {
             return Err(err("reaching.neighbours", format!("{} must be between 1 and 1000 (0: chosen from the number of joints)", r.neighbours)));

@@ -101,7 +101,8 @@ impl LocalJacobian {
     /// estimates after a search are made from its candidates and the
     /// samples stored since while they provably hold the k nearest samples
     /// (no other sample is nearer than the farthest candidate's distance
-    /// minus how far θ has moved), and J is kept as it is when those are
+    /// minus how far θ has moved; or within ε of them, with
+    /// [`Self::approximate`]), and J is kept as it is when those are
     /// the previous estimate's. Each estimate then has the k neighbours a
     /// search of `c` would have given it, exactly when that search is exact;
     /// with a capped search (the default), as nearly as the search gets the
@@ -217,7 +218,8 @@ impl LocalJacobian {
     }
 
     /// Sets the k nearest candidates to `key` as the neighbours when they are
-    /// provably its k nearest samples.
+    /// provably its k nearest samples, or within ε of them (see
+    /// [`Self::approximate`]).
     fn take_candidates(&mut self, memory: &Memory, key: &[f64], k: usize) -> bool {
         let Some(c) = &self.cache else { return false };
         if !memory.holds_every_sample() && memory.stored() != c.stored {
