@@ -897,6 +897,29 @@ mod tests {
         assert!(toml::from_str::<Config>("[reaching]\ncandidates = -1\n").is_err());
     }
 
+    /// `evaluation.approximation` is read: the evaluations take their
+    /// candidates within ε and search less, and the learning is the same.
+    #[test]
+    fn the_evaluations_approximation_is_a_config_field() {
+        let run = |approximation: f64| {
+            let mut run = Run::new(
+                arm15(2).with(|c| {
+                    c.evaluation.every = 3000;
+                    c.evaluation.approximation = approximation;
+                }),
+                goals(),
+            )
+            .unwrap();
+            let events: Vec<Event> = run.by_ref().collect();
+            let learning: Vec<Event> = events.into_iter().filter(|e| !matches!(e, Event::Evaluation(_))).collect();
+            (learning, run.learner().search_work().searches)
+        };
+        let ((exact, searched), (within, fewer)) = (run(0.0), run(0.5));
+        assert_eq!(exact, within);
+        assert!(fewer < searched, "{fewer} searches within ε = 0.5, {searched} with ε = 0");
+        assert!(toml::from_str::<Config>("[evaluation]\napproximation = \"half\"\n").is_err());
+    }
+
     /// Every attempt carries eq. 2 over the competences its region held just
     /// after it: those of every attempt so far whose goal lies in the region.
     #[test]
