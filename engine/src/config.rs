@@ -126,12 +126,13 @@ fn err(field: &str, message: impl Into<String>) -> ConfigError {
     ConfigError::new(field, message)
 }
 
-fn positive(field: &str, v: f64) -> Result<(), ConfigError> {
+/// `v` finite and > 0.
+pub(crate) fn positive(field: &str, v: f64) -> Result<(), ConfigError> {
     if v.is_finite() && v > 0.0 { Ok(()) } else { Err(err(field, format!("{v} must be a finite number > 0"))) }
 }
 
 /// `v` finite and ≥ 0; `zero` says what 0 means, if anything (" (0: …)").
-fn non_negative(field: &str, v: f64, zero: &str) -> Result<(), ConfigError> {
+pub(crate) fn non_negative(field: &str, v: f64, zero: &str) -> Result<(), ConfigError> {
     if v.is_finite() && v >= 0.0 { Ok(()) } else { Err(err(field, format!("{v} must be a finite number ≥ 0{zero}"))) }
 }
 

@@ -26,7 +26,7 @@ use std::f64::consts::{PI, TAU};
 use rapier3d::prelude::*;
 use serde::{Deserialize, Serialize};
 
-use crate::config::ConfigError;
+use crate::config::{ConfigError, non_negative, positive};
 use crate::space::Bounds;
 
 /// Joints per leg: hip swing (about the lateral axis), hip abduction (about
@@ -130,14 +130,11 @@ impl QuadrupedConfig {
 
     /// Checks every field; the error names the first bad one, below `quadruped`.
     pub fn validate(&self) -> Result<(), ConfigError> {
-        let pos = |name: &str, v: f64| {
-            if v.is_finite() && v > 0.0 { Ok(()) } else { Err(ConfigError::new(name, format!("{v} must be a finite number > 0"))) }
-        };
         for (i, v) in self.trunk.iter().enumerate() {
-            pos(&format!("trunk[{i}]"), *v)?;
+            positive(&format!("trunk[{i}]"), *v)?;
         }
         for (i, v) in self.head.iter().enumerate() {
-            pos(&format!("head[{i}]"), *v)?;
+            positive(&format!("head[{i}]"), *v)?;
         }
         for (i, v) in self.head_offset.iter().enumerate() {
             if !v.is_finite() {
@@ -159,19 +156,15 @@ impl QuadrupedConfig {
             ("max_torque", self.max_torque),
             ("units_per_metre", self.units_per_metre),
         ] {
-            pos(name, v)?;
+            positive(name, v)?;
         }
         for (i, v) in self.amplitude.iter().enumerate() {
             if !(v.is_finite() && (0.0..=PI).contains(v)) {
                 return Err(ConfigError::new(format!("amplitude[{i}]"), format!("{v} must be in [0, π]")));
             }
         }
-        if !(self.damping.is_finite() && self.damping >= 0.0) {
-            return Err(ConfigError::new("damping", format!("{} must be a finite number ≥ 0", self.damping)));
-        }
-        if !(self.friction.is_finite() && self.friction >= 0.0) {
-            return Err(ConfigError::new("friction", format!("{} must be a finite number ≥ 0", self.friction)));
-        }
+        non_negative("damping", self.damping, "")?;
+        non_negative("friction", self.friction, "")?;
         // A body too large or a run too long would stall a run for minutes per
         // experimentation: refuse it rather than hang.
         let size = self.trunk.iter().chain(&self.head).chain([&self.thigh.length, &self.shin.length]).fold(0.0f64, |a, b| a.max(*b));

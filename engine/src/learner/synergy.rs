@@ -82,10 +82,7 @@ impl SynergyParams {
         if !(2..=1000).contains(&self.m) {
             return Err(ConfigError::new("m", format!("{} must be between 2 and 1000", self.m)));
         }
-        if !(self.lambda.is_finite() && self.lambda >= 0.0) {
-            return Err(ConfigError::new("lambda", format!("{} must be a finite number ≥ 0", self.lambda)));
-        }
-        Ok(())
+        crate::config::non_negative("lambda", self.lambda, "")
     }
 }
 
