@@ -2,7 +2,8 @@
 //! with sections `index` (nearest-neighbour indexes on a real run's memory),
 //! `search` (the learner's search orders and leaf caps: time and recall),
 //! `scaling` (cost per micro-action from 20 000 to 2 000 000 steps), `growth`
-//! (the same within one run, interval by interval), `eval`
+//! (the same within one run, interval by interval), `layout` (a learning
+//! search on the grown tree and on its packed copy), `eval`
 //! (cost of evaluations), `episodic` (goals/s of the episodic arm),
 //! `maturation` (McSAGG-RIAC's clock and constraints against SAGG-RIAC),
 //! `snapshot` (size and time of a run's snapshot and restore), `work` (a
@@ -570,6 +571,56 @@ fn search_section() {
     }
 }
 
+/// What the layout of the index costs a learning search as the memory
+/// grows: the same searches (the preset's, for `reaching.candidates` ×
+/// `reaching.neighbours` samples) on the tree as the learner grows it, its
+/// leaves each in their own allocation, and on its packed copy (every
+/// node, box, id and point in a few contiguous arrays, in tree order),
+/// which evaluations read. Both return the same neighbours. Queries at
+/// scattered stored postures (a cold cache, as the learner's searches
+/// meet it: one every 12–26 micro-actions, with other work between) and
+/// along stored trajectories (a warm one).
+fn layout_section() {
+    println!("\n## The index's layout and a learning search as the memory grows (15 DOF, the preset's search)\n");
+    let r = ReachingParams::default();
+    let (k, search) = (r.candidates as usize * babble_engine::learner::arm::neighbours_for(15), r.search());
+    println!("{k} neighbours a search, best first, capped at {} leaves; µs per search, median of 3 passes.\n", r.max_leaves);
+    println!("| samples | scattered: grown tree | scattered: packed copy | along paths: grown tree | along paths: packed copy |");
+    println!("|---|---|---|---|---|");
+    let max = bench_max_or(2_000_000);
+    for steps in [20_000u64, 200_000, 2_000_000].into_iter().filter(|&s| s <= max) {
+        let learner = learned_arm(15, steps);
+        let memory = learner.memory();
+        let n = memory.len();
+        let mut rng = Rng::seed_from_u64(7);
+        let scattered: Vec<usize> = (0..2_000).map(|_| rng.random_range(0..n)).collect();
+        let paths: Vec<usize> = trajectory_runs(n).collect();
+        // The same keys in the same order make the same tree.
+        let mut mem = Memory::new(IndexKind::KdTree, 15, 1, 1);
+        for i in 0..n {
+            mem.push(memory.key(i), &[0.0], &[0.0]);
+        }
+        let time = |mem: &Memory, ids: &[usize]| {
+            let mut out = Vec::new();
+            let mut passes: Vec<f64> = (0..3)
+                .map(|_| {
+                    let t = Instant::now();
+                    for &j in ids {
+                        mem.nearest_hinted_below(mem.key(j), k, n, search, &[], &mut out);
+                    }
+                    t.elapsed().as_secs_f64() * 1e6 / ids.len() as f64
+                })
+                .collect();
+            passes.sort_by(f64::total_cmp);
+            passes[1]
+        };
+        let grown = (time(&mem, &scattered), time(&mem, &paths));
+        mem.freeze();
+        let packed = (time(&mem, &scattered), time(&mem, &paths));
+        println!("| {n} | {:.1} | {:.1} | {:.1} | {:.1} |", grown.0, packed.0, grown.1, packed.1);
+    }
+}
+
 fn main() {
     let args: Vec<String> = std::env::args().skip(1).filter(|a| !a.starts_with('-')).collect();
     let want = |s: &str| args.is_empty() || args.iter().any(|a| a == s);
@@ -585,6 +636,9 @@ fn main() {
     }
     if want("growth") {
         growth_section();
+    }
+    if want("layout") {
+        layout_section();
     }
     if want("eval") {
         eval_section();
