@@ -248,25 +248,15 @@ impl LocalJacobian {
         self.neighbours.last().is_some_and(|n| n.dist2 <= limit * limit)
     }
 
-    /// J⁺ = Jᵀ (J Jᵀ)⁺ through the eigen-decomposition of the small m × m J Jᵀ,
-    /// dropping directions whose singular value is below RCOND of the largest.
+    /// Sets J⁺ from J; false when J has none.
     fn pseudo_inverse(&mut self) -> bool {
-        let jjt = &self.j * self.j.transpose();
-        let eig = jjt.symmetric_eigen();
-        let top = eig.eigenvalues.max();
-        if !(top.is_finite() && top > 0.0) {
-            return false;
-        }
-        let cutoff = RCOND * RCOND * top;
-        let mut inv = DMatrix::zeros(eig.eigenvalues.len(), eig.eigenvalues.len());
-        for (i, &l) in eig.eigenvalues.iter().enumerate() {
-            if l > cutoff {
-                let u = eig.eigenvectors.column(i);
-                inv += (u * u.transpose()) / l;
+        match pseudo_inverse(&self.j) {
+            Some(p) => {
+                self.j_pinv = p;
+                true
             }
+            None => false,
         }
-        self.j_pinv = self.j.tr_mul(&inv);
-        true
     }
 
     /// Δθ = J⁺ Δx, written into `out`.
@@ -274,6 +264,33 @@ impl LocalJacobian {
         for (r, o) in out.iter_mut().enumerate() {
             *o = dx.iter().enumerate().map(|(c, d)| self.j_pinv[(r, c)] * d).sum();
         }
+    }
+
+    /// Δθ = J⁺ Δx as [`Self::command`] gives it, unless that moves a joint
+    /// the way `blocked` says it is stopped (`blocked[i]` the sign of the
+    /// direction joint i cannot move in, 0 when free): then those joints are
+    /// left out, and the others take the whole Δx, Δθ = J_f⁺ Δx with J_f
+    /// the columns of the joints kept. Returns whether any was left out.
+    pub fn command_avoiding(&self, dx: &[f64], blocked: &[i8], out: &mut [f64]) -> bool {
+        self.command(dx, out);
+        let stopped: Vec<bool> = out.iter().zip(blocked).map(|(o, b)| *b != 0 && *o != 0.0 && (*o > 0.0) == (*b > 0)).collect();
+        if !stopped.contains(&true) {
+            return false;
+        }
+        let mut kept = self.j.clone();
+        for (c, _) in stopped.iter().enumerate().filter(|(_, s)| **s) {
+            kept.column_mut(c).fill(0.0);
+        }
+        match pseudo_inverse(&kept) {
+            Some(p) => {
+                for (r, o) in out.iter_mut().enumerate() {
+                    *o = dx.iter().enumerate().map(|(c, d)| p[(r, c)] * d).sum();
+                }
+            }
+            // Every joint that could move Δx's way is stopped.
+            None => out.fill(0.0),
+        }
+        true
     }
 
     /// The predicted outcome J Δθ, written into `out`.
@@ -286,6 +303,26 @@ impl LocalJacobian {
     pub fn matrix(&self) -> &DMatrix<f64> {
         &self.j
     }
+}
+
+/// J⁺ = Jᵀ (J Jᵀ)⁺ through the eigen-decomposition of the small m × m J Jᵀ,
+/// dropping directions whose singular value is below RCOND of the largest;
+/// `None` when J is zero or not finite.
+fn pseudo_inverse(j: &DMatrix<f64>) -> Option<DMatrix<f64>> {
+    let eig = (j * j.transpose()).symmetric_eigen();
+    let top = eig.eigenvalues.max();
+    if !(top.is_finite() && top > 0.0) {
+        return None;
+    }
+    let cutoff = RCOND * RCOND * top;
+    let mut inv = DMatrix::zeros(eig.eigenvalues.len(), eig.eigenvalues.len());
+    for (i, &l) in eig.eigenvalues.iter().enumerate() {
+        if l > cutoff {
+            let u = eig.eigenvectors.column(i);
+            inv += (u * u.transpose()) / l;
+        }
+    }
+    Some(j.tr_mul(&inv))
 }
 
 /// What a [`LocalJacobian`] carries from one estimate to the next: the
@@ -593,6 +630,39 @@ mod tests {
         let mut dx = [0.0; 2];
         jac.predict(&dtheta, &mut dx);
         assert!((dx[0] - 0.3).abs() < 1e-9 && (dx[1] + 0.4).abs() < 1e-9, "{dx:?}");
+    }
+
+    /// A joint stopped the way J⁺ would move it is left out and the others
+    /// take the whole Δx; one stopped the other way changes nothing. With
+    /// J = [1 −2 0.5; 0 3 1] and joint 1 left out, J_f J_fᵀ = [1.25 0.5;
+    /// 0.5 1], whose inverse is [1 −0.5; −0.5 1.25], so Δx = (0.3, −0.4)
+    /// gives (0.5, −0.65) and Δθ = J_fᵀ (0.5, −0.65) = (0.5, 0, −0.4).
+    #[test]
+    fn a_stopped_joint_is_left_out_as_worked_by_hand() {
+        let truth = DMatrix::from_row_slice(2, 3, &[1.0, -2.0, 0.5, 0.0, 3.0, 1.0]);
+        let mut memory = Memory::new(IndexKind::BruteForce, 3, 3, 2);
+        let mut rng = crate::Rng::seed_from_u64(5);
+        for _ in 0..40 {
+            let dt: Vec<f64> = (0..3).map(|_| rng.random_range(-0.1..0.1)).collect();
+            let dx = &truth * DVector::from_column_slice(&dt);
+            memory.push(&[0.0, 0.0, 0.0], &dt, dx.as_slice());
+        }
+        let mut jac = LocalJacobian::new(3, 2);
+        assert!(jac.estimate(&memory, &[0.0; 3], fit(20, 1e-9), 5));
+        let (dx, mut free, mut avoiding) = ([0.3, -0.4], [0.0; 3], [0.0; 3]);
+        jac.command(&dx, &mut free);
+        let way = if free[1] > 0.0 { 1 } else { -1 };
+        assert!(!jac.command_avoiding(&dx, &[0, -way, 0], &mut avoiding));
+        assert_eq!(avoiding, free);
+        assert!(jac.command_avoiding(&dx, &[0, way, 0], &mut avoiding));
+        for (got, want) in avoiding.iter().zip([0.5, 0.0, -0.4]) {
+            assert!((got - want).abs() < 1e-6, "{avoiding:?}");
+        }
+        // Every joint stopped: no move at all.
+        jac.command(&dx, &mut free);
+        let all: Vec<i8> = free.iter().map(|f| if *f > 0.0 { 1 } else { -1 }).collect();
+        assert!(jac.command_avoiding(&dx, &all, &mut avoiding));
+        assert_eq!(avoiding, [0.0; 3]);
     }
 
     /// Fewer samples than joints: J is the minimum-norm fit, and still reproduces

@@ -548,7 +548,7 @@ pub enum Work {
 /// What [`Run::snapshot`] bytes begin with, before the format's version.
 const SNAPSHOT_MAGIC: &[u8] = b"BABBLESNAP";
 /// Changes with anything that changes the bytes of a snapshot.
-const SNAPSHOT_VERSION: u32 = 13;
+const SNAPSHOT_VERSION: u32 = 14;
 
 /// Islands open (or queued to open) at once: each goal choice weighs every
 /// one, and viewers are sent them all with each status.
@@ -918,6 +918,28 @@ mod tests {
         assert_eq!(exact, within);
         assert!(fewer < searched, "{fewer} searches within ε = 0.5, {searched} with ε = 0");
         assert!(toml::from_str::<Config>("[evaluation]\napproximation = \"half\"\n").is_err());
+    }
+
+    /// `reaching.avoid_stops` is read, and it is what reaches along the
+    /// wall: on a 3-joint arm, test goals near the wall (70–85° from the x
+    /// axis) end nearer with it than without, where J⁺ keeps giving most of
+    /// each move to the joints the wall stops.
+    #[test]
+    fn joints_against_a_stop_are_left_out() {
+        let wall: Vec<Vec<f64>> = [70.0f64, 75.0, 80.0, 85.0, -70.0, -75.0, -80.0, -85.0]
+            .iter()
+            .flat_map(|a| [30.0, 40.0].map(|r| vec![r * a.to_radians().cos(), r * a.to_radians().sin()]))
+            .collect();
+        let error = |avoid: bool| {
+            let c =
+                Config::new(StrategyKind::SaggRandom, 20_000).with_seed(1).with_dofs(3).with_evaluation_every(20_000).with(|c| c.reaching.avoid_stops = avoid);
+            let mut run = Run::new(c, wall.clone()).unwrap();
+            let last = run.by_ref().filter_map(|e| if let Event::Evaluation(e) = e { Some(e.mean) } else { None }).last();
+            last.expect("an evaluation at the end")
+        };
+        let (with, without) = (error(true), error(false));
+        assert!(with < 0.8 * without, "mean error along the wall {with:.2} with avoid_stops, {without:.2} without");
+        assert!(toml::from_str::<Config>("[reaching]\navoid_stops = 1\n").is_err());
     }
 
     /// Every attempt carries eq. 2 over the competences its region held just

@@ -84,6 +84,13 @@ pub struct ReachingParams {
     /// so most need no search, and fewer the larger the memory
     /// (docs/results/performance.md, "Candidates while learning").
     pub candidates: u32,
+    /// Whether the controller leaves out of J⁺ the joints its last move found
+    /// against a stop in the direction J⁺ would move them (a joint that
+    /// moved less than half its command), so that the others take the whole
+    /// wanted displacement. Without it J⁺ keeps giving most of the move to
+    /// a joint stopped at the wall, the hand creeps, and goals along the
+    /// wall are missed (docs/results/arm.md, "The stops").
+    pub avoid_stops: bool,
     /// Largest joint move of one micro-action (rad): the arm's speed limit.
     /// Larger commands are scaled down, keeping their direction.
     pub max_joint_step: f64,
@@ -111,6 +118,7 @@ impl Default for ReachingParams {
             search: SearchOrder::BestFirst,
             bound_by_previous: false,
             candidates: 6,
+            avoid_stops: true,
             max_joint_step: 0.1,
             babble_rest_every: 200,
         }
@@ -375,9 +383,23 @@ impl ArmLearner {
         let min_samples = self.params.explore_actions.max(1) as usize;
         let tolerance = self.perceived.unwrap_or(self.params.tolerance);
         let mut used = 0;
+        // What the controller commanded, before the learner's own range
+        // (eq. 7) clamps it: a joint held at its range is stopped too.
+        let (mut blocked, mut planned_command) = (vec![0i8; self.theta.len()], vec![0.0; self.theta.len()]);
         while used < self.params.timeout && !self.exhausted() {
-            let planned =
-                plan(&self.params, tolerance, self.period, &self.memory, &mut self.jacobian, &self.theta, self.hand, target, min_samples, &mut self.command);
+            let planned = plan(
+                &self.params,
+                tolerance,
+                self.period,
+                &self.memory,
+                &mut self.jacobian,
+                &self.theta,
+                self.hand,
+                target,
+                min_samples,
+                &blocked,
+                &mut self.command,
+            );
             match planned {
                 Plan::Reached => return,
                 Plan::NoModel => self.explore(rng, &mut used),
@@ -385,11 +407,13 @@ impl ArmLearner {
                     // One control impulse: the command is held for the period,
                     // without feedback; each time step is a stored micro-action.
                     let (mut moved, mut held) = ([0.0; 2], 0u32);
+                    planned_command.copy_from_slice(&self.command);
                     while held < self.period && used < self.params.timeout {
                         let Some(dx) = self.micro_action() else { return };
                         used += 1;
                         held += 1;
                         moved = [moved[0] + dx[0], moved[1] + dx[1]];
+                        note_stops(&planned_command, &self.moved, &mut blocked);
                     }
                     let h = f64::from(held);
                     let error = distance(&[moved[0] / h, moved[1] / h], &wanted);
@@ -481,6 +505,9 @@ struct Reaching {
     subgoal: u32,
     tried: u32,
     jacobian: LocalJacobian,
+    /// Joints the last moves found against a stop, and which way (see
+    /// [`ReachingParams::avoid_stops`]); cleared at each sub-goal.
+    blocked: Vec<i8>,
 }
 
 impl Chain {
@@ -491,28 +518,38 @@ impl Chain {
         let theta = body.rest();
         let hand = body.hand(&theta);
         let jacobian = LocalJacobian::new(body.dofs(), 2).among_first(samples).reusing(candidates).approximate(epsilon);
-        Self { first, reached: Vec::new(), reaching: Some(Reaching { theta, hand, start: hand, subgoal: 1, tried: 0, jacobian }) }
+        Self {
+            first,
+            reached: Vec::new(),
+            reaching: Some(Reaching { theta, hand, start: hand, subgoal: 1, tried: 0, jacobian, blocked: vec![0; body.dofs()] }),
+        }
     }
 
     /// Goes on reaching the chain's goals (of `goals`, all the test goals)
     /// for at most `steps` planning steps, or to its end.
     fn advance(&mut self, goals: &[[f64; 2]], body: &PlanarArm, memory: &Memory, params: &ReachingParams, timeout: u32, mut steps: u64) {
         let end = (self.first + CHAIN).min(goals.len());
-        let mut command = vec![0.0; body.dofs()];
+        let (mut command, mut moved) = (vec![0.0; body.dofs()], vec![0.0; body.dofs()]);
         while let Some(r) = &mut self.reaching {
             let goal = goals[self.first + self.reached.len()];
             while r.subgoal <= params.subgoals {
                 let target = along(r.start, goal, r.subgoal, params.subgoals);
+                if r.tried == 0 {
+                    r.blocked.fill(0);
+                }
                 while r.tried < timeout {
                     if steps == 0 {
                         return;
                     }
                     steps -= 1;
                     r.tried += 1;
-                    match plan(params, params.tolerance, 1, memory, &mut r.jacobian, &r.theta, r.hand, target, 1, &mut command) {
+                    match plan(params, params.tolerance, 1, memory, &mut r.jacobian, &r.theta, r.hand, target, 1, &r.blocked, &mut command) {
                         Plan::Move(_) => {
+                            moved.copy_from_slice(&r.theta);
                             body.actuate(&mut r.theta, &command);
                             r.hand = body.hand(&r.theta);
+                            moved.iter_mut().zip(&r.theta).for_each(|(m, t)| *m = t - *m);
+                            note_stops(&command, &moved, &mut r.blocked);
                         }
                         Plan::Reached | Plan::NoModel => r.tried = timeout,
                     }
@@ -529,6 +566,18 @@ impl Chain {
                 r.start = r.hand;
                 r.subgoal = 1;
             }
+        }
+    }
+}
+
+/// After a move that commanded `command` and moved the joints by `moved`
+/// (what the arm feels of its own joints): a joint that moved less than
+/// half its command is against a stop that way (a joint limit, the wall, or
+/// a maturational range); one that moved as commanded is free again.
+fn note_stops(command: &[f64], moved: &[f64], blocked: &mut [i8]) {
+    for ((c, m), b) in command.iter().zip(moved).zip(blocked.iter_mut()) {
+        if *c != 0.0 {
+            *b = if m / c < 0.5 { if *c > 0.0 { 1 } else { -1 } } else { 0 };
         }
     }
 }
@@ -571,6 +620,7 @@ fn plan(
     hand: [f64; 2],
     target: [f64; 2],
     min_samples: usize,
+    blocked: &[i8],
     command: &mut [f64],
 ) -> Plan {
     let gap = [target[0] - hand[0], target[1] - hand[1]];
@@ -583,7 +633,11 @@ fn plan(
     }
     let speed = params.velocity.min(d / f64::from(horizon)) / d;
     let wanted = [gap[0] * speed, gap[1] * speed];
-    jacobian.command(&wanted, command);
+    if params.avoid_stops {
+        jacobian.command_avoiding(&wanted, blocked, command);
+    } else {
+        jacobian.command(&wanted, command);
+    }
     let largest = command.iter().fold(0.0f64, |m, c| m.max(c.abs()));
     if !largest.is_finite() {
         return Plan::NoModel;
@@ -779,6 +833,16 @@ impl Learner for ArmLearner {
 mod tests {
     use super::*;
     use rand::SeedableRng;
+
+    /// A joint that moved less than half its command is stopped that way, one
+    /// that moved as commanded is free again, one not commanded keeps what
+    /// was known of it.
+    #[test]
+    fn stops_are_noted_from_the_joints_own_moves() {
+        let mut blocked = [0, 0, -1, 1, -1];
+        note_stops(&[0.1, -0.1, 0.1, 0.0, -0.1], &[0.1, 0.0, 0.04, 0.0, -0.06], &mut blocked);
+        assert_eq!(blocked, [0, -1, 1, 1, 0]);
+    }
 
     #[test]
     fn the_neighbour_count_keeps_away_from_the_number_of_joints() {
