@@ -356,8 +356,13 @@ try {
     await until("the error curve through the new end", async () => JSON.stringify(await drawn("error-curve")) === JSON.stringify(evaluated));
     const competence = await drawn("competence-curve");
     assert.ok(competence?.length > 20, `${competence?.length} competence points`);
+    // The interest panel draws the current top leaves, a point for each goal
+    // (not sub-goal) filed there: the same steps as the run's goals.csv.
     const interest = await drawn("interest-curve");
-    assert.ok(interest?.length > 5, `${interest?.length} interest points`);
+    const regions = await page.evaluate(() => window.babbleCharts["interest-curve"].plot.series.slice(1).map((s) => Number(s.label.replace("region ", ""))));
+    const goalSteps = (await file("goals.csv")).map((r) => r.split(",")).filter((c) => c[1] === "" && c.at(-1) !== "" && regions.includes(Number(c[3]))).map((c) => Number(c[0]));
+    assert.ok(interest?.length > 0, "no interest points");
+    assert.deepEqual(interest, [...new Set(goalSteps)].sort((a, b) => a - b), `regions ${regions}`);
     await page.reload();
     assert.equal(await until("the same experiment after the reload", async () => (await page.locator("#experiment").inputValue()) || null), id);
     await until("the whole error curve, from the run's files", async () => JSON.stringify(await drawn("error-curve")) === JSON.stringify(evaluated));
