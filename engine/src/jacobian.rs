@@ -610,10 +610,8 @@ mod tests {
         DMatrix::from_row_slice(2, n, truth).as_slice().to_vec()
     }
 
-    /// On samples of an exact linear map the estimate recovers it, and J⁺ gives
-    /// a command whose predicted effect is the wanted displacement.
-    #[test]
-    fn recovers_a_linear_map() {
+    /// J = [1 −2 0.5; 0 3 1], and its estimate from 40 samples of it at θ = 0.
+    fn linear_map() -> (DMatrix<f64>, LocalJacobian) {
         let truth = DMatrix::from_row_slice(2, 3, &[1.0, -2.0, 0.5, 0.0, 3.0, 1.0]);
         let mut memory = Memory::new(IndexKind::BruteForce, 3, 3, 2);
         let mut rng = crate::Rng::seed_from_u64(5);
@@ -624,6 +622,14 @@ mod tests {
         }
         let mut jac = LocalJacobian::new(3, 2);
         assert!(jac.estimate(&memory, &[0.0; 3], fit(20, 1e-9), 5));
+        (truth, jac)
+    }
+
+    /// On samples of an exact linear map the estimate recovers it, and J⁺ gives
+    /// a command whose predicted effect is the wanted displacement.
+    #[test]
+    fn recovers_a_linear_map() {
+        let (truth, jac) = linear_map();
         assert!((jac.matrix() - &truth).abs().max() < 1e-5);
         let mut dtheta = [0.0; 3];
         jac.command(&[0.3, -0.4], &mut dtheta);
@@ -639,16 +645,7 @@ mod tests {
     /// gives (0.5, −0.65) and Δθ = J_fᵀ (0.5, −0.65) = (0.5, 0, −0.4).
     #[test]
     fn a_stopped_joint_is_left_out_as_worked_by_hand() {
-        let truth = DMatrix::from_row_slice(2, 3, &[1.0, -2.0, 0.5, 0.0, 3.0, 1.0]);
-        let mut memory = Memory::new(IndexKind::BruteForce, 3, 3, 2);
-        let mut rng = crate::Rng::seed_from_u64(5);
-        for _ in 0..40 {
-            let dt: Vec<f64> = (0..3).map(|_| rng.random_range(-0.1..0.1)).collect();
-            let dx = &truth * DVector::from_column_slice(&dt);
-            memory.push(&[0.0, 0.0, 0.0], &dt, dx.as_slice());
-        }
-        let mut jac = LocalJacobian::new(3, 2);
-        assert!(jac.estimate(&memory, &[0.0; 3], fit(20, 1e-9), 5));
+        let (_, jac) = linear_map();
         let (dx, mut free, mut avoiding) = ([0.3, -0.4], [0.0; 3], [0.0; 3]);
         jac.command(&dx, &mut free);
         let way = if free[1] > 0.0 { 1 } else { -1 };
