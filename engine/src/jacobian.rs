@@ -273,12 +273,13 @@ impl LocalJacobian {
     /// the columns of the joints kept. Returns whether any was left out.
     pub fn command_avoiding(&self, dx: &[f64], blocked: &[i8], out: &mut [f64]) -> bool {
         self.command(dx, out);
-        let stopped: Vec<bool> = out.iter().zip(blocked).map(|(o, b)| *b != 0 && *o != 0.0 && (*o > 0.0) == (*b > 0)).collect();
-        if !stopped.contains(&true) {
+        let stopped = |(o, b): (&f64, &i8)| *b != 0 && *o != 0.0 && (*o > 0.0) == (*b > 0);
+        // Most steps stop no joint: nothing to allocate then.
+        if !out.iter().zip(blocked).any(stopped) {
             return false;
         }
         let mut kept = self.j.clone();
-        for (c, _) in stopped.iter().enumerate().filter(|(_, s)| **s) {
+        for (c, _) in out.iter().zip(blocked).enumerate().filter(|(_, joint)| stopped(*joint)) {
             kept.column_mut(c).fill(0.0);
         }
         match pseudo_inverse(&kept) {
