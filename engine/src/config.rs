@@ -333,6 +333,9 @@ impl Config {
             }
         }
         interval("arm.joint_limits", a.joint_limits)?;
+        if !(0.0..=std::f64::consts::PI).contains(&a.rest_curl) {
+            return Err(err("arm.rest_curl", format!("{} must be an angle in [0, π] radians (0: the straight arm)", a.rest_curl)));
+        }
         if a.goal_space.dims() != 2 {
             return Err(err("arm.goal_space", format!("{} intervals; the arm's goal space is 2-D", a.goal_space.dims())));
         }
@@ -525,6 +528,11 @@ mod tests {
         let mut c = base();
         c.arm.dofs = 1000;
         assert_eq!(c.validate().unwrap_err().field, "arm.dofs");
+        for curl in [f64::NAN, -0.1, 3.2, f64::INFINITY] {
+            let mut c = base();
+            c.arm.rest_curl = curl;
+            assert_eq!(c.validate().unwrap_err().field, "arm.rest_curl", "{curl}");
+        }
         let mut c = base();
         c.steps = 0;
         assert_eq!(c.validate().unwrap_err().field, "steps");

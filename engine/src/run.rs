@@ -548,7 +548,7 @@ pub enum Work {
 /// What [`Run::snapshot`] bytes begin with, before the format's version.
 const SNAPSHOT_MAGIC: &[u8] = b"BABBLESNAP";
 /// Changes with anything that changes the bytes of a snapshot.
-const SNAPSHOT_VERSION: u32 = 14;
+const SNAPSHOT_VERSION: u32 = 15;
 
 /// Islands open (or queued to open) at once: each goal choice weighs every
 /// one, and viewers are sent them all with each status.
@@ -1003,6 +1003,8 @@ mod tests {
         let mut c = config("mcsagg-riac", 8000, 2);
         c.maturation.goal_space.initial_radius = 8.0;
         c.maturation.goal_space.g_const = 2.0;
+        let arm = crate::body::planar_arm::PlanarArm::new(&c.arm);
+        let rest = arm.hand(&arm.rest());
         let mut run = Run::new(c, goals()).unwrap();
         let mut events = Vec::new();
         for _ in 0..40 {
@@ -1015,7 +1017,7 @@ mod tests {
         for e in &events {
             if let Event::GoalChosen { goal, mode, .. } = e {
                 assert_ne!(*mode, Mode::Social);
-                assert!(crate::space::distance(goal, &[50.0, 0.0]) <= psi_max_radius, "{goal:?}");
+                assert!(crate::space::distance(goal, &rest) <= psi_max_radius, "{goal:?}");
                 own_before += 1;
             }
         }
@@ -1034,7 +1036,7 @@ mod tests {
             .collect();
         let around = own.iter().filter(|g| near_island(g)).count();
         assert!(around > 0, "no goal near the new seed among {}", own.len());
-        assert!(own.iter().all(|g| near_island(g) || crate::space::distance(g, &[50.0, 0.0]) <= psi_max_radius));
+        assert!(own.iter().all(|g| near_island(g) || crate::space::distance(g, &rest) <= psi_max_radius));
     }
 
     #[test]

@@ -1,8 +1,9 @@
 //! The n-DOF planar arm of §2.3–§2.4.
 //!
 //! The base sits at the origin on a wall (the line x = 0); joint angles θ are
-//! relative, θ = 0 everywhere is the rest posture, the straight arm along +x
-//! whose hand is at (L, 0). The wall is why the reachable set is the half
+//! relative, θ = 0 everywhere is the straight arm along +x whose hand is at
+//! (L, 0). The rest posture is an arc that turns by `rest_curl` from base to
+//! hand, its hand on the +x axis (see [`PlanarArm::rest`]). The wall is why the reachable set is the half
 //! disc x ≥ 0 of radius L (SPEC §4): every segment's absolute direction is
 //! kept in [−π/2, π/2], so no point of the arm can cross x = 0, and the points
 //! of the half disc are hands of such postures — all but a strip along the
@@ -42,6 +43,11 @@ pub struct ArmConfig {
     pub joint_limits: [f64; 2],
     /// Whether the base is on a wall that no segment can cross (see the module docs).
     pub wall: bool,
+    /// The angle in radians, in [0, π], the micro-action arm's rest posture
+    /// turns through from base to hand (0: the straight arm). See
+    /// [`PlanarArm::rest`]. The episodic arm measures every experimentation
+    /// from the straight arm and does not use it.
+    pub rest_curl: f64,
     /// The goal space S'.
     pub goal_space: Bounds,
 }
@@ -54,6 +60,7 @@ impl Default for ArmConfig {
             segments: Segments::Equal,
             joint_limits: [-PI, PI],
             wall: true,
+            rest_curl: PI,
             goal_space: Bounds::new(vec![[0.0, 150.0], [-150.0, 150.0]]),
         }
     }
@@ -69,6 +76,7 @@ pub struct PlanarArm {
     lengths: Vec<f64>,
     limits: [f64; 2],
     wall: bool,
+    rest: Vec<f64>,
 }
 
 impl PlanarArm {
@@ -85,7 +93,22 @@ impl PlanarArm {
         };
         let total: f64 = raw.iter().sum();
         let lengths = raw.iter().map(|l| l * config.length / total).collect();
-        Self { lengths, limits: config.joint_limits, wall: config.wall }
+        let mut arm = Self { lengths, limits: config.joint_limits, wall: config.wall, rest: Vec::new() };
+        arm.rest = arm.curled(config.rest_curl);
+        arm
+    }
+
+    /// The arc that turns by `curl` in equal steps, rotated at the base so
+    /// that its hand lies on the +x axis, as far as the limits and the wall
+    /// allow.
+    fn curled(&self, curl: f64) -> Vec<f64> {
+        let n = self.dofs();
+        let mut theta = vec![curl / n as f64; n];
+        theta[0] = 0.0;
+        let [x, y] = self.hand(&theta);
+        theta[0] = -y.atan2(x);
+        self.pose(&mut theta);
+        theta
     }
 
     pub fn dofs(&self) -> usize {
@@ -110,9 +133,18 @@ impl PlanarArm {
         self.wall
     }
 
-    /// The rest posture θ_rest: the straight arm.
+    /// The rest posture θ_rest: an arc turning by `rest_curl` from base to
+    /// hand, which lies on the +x axis. A curled rest, not the straight arm:
+    /// the straight arm is singular (to first order its hand can only move
+    /// sideways), so attempts starting there cannot move the hand inwards,
+    /// where every reachable goal lies (docs/results/arm.md, "The rest posture").
     pub fn rest(&self) -> Vec<f64> {
-        vec![0.0; self.dofs()]
+        self.rest.clone()
+    }
+
+    /// [`Self::rest`] without a copy.
+    pub fn rest_posture(&self) -> &[f64] {
+        &self.rest
     }
 
     /// The joint-angle box S of the arm.
@@ -185,12 +217,28 @@ mod tests {
     }
 
     #[test]
-    fn rest_is_the_straight_arm() {
+    fn rest_is_an_arc_with_its_hand_on_the_axis() {
         for n in [3, 7, 15, 30] {
+            let straight = PlanarArm::new(&ArmConfig { dofs: n, rest_curl: 0.0, ..ArmConfig::default() });
+            assert_eq!(straight.rest(), vec![0.0; n]);
+            assert!((straight.hand(&straight.rest())[0] - 50.0).abs() < 1e-9);
             let a = arm(n, Segments::Equal);
-            let [x, y] = a.hand(&a.rest());
-            assert!((x - 50.0).abs() < 1e-9 && y.abs() < 1e-12);
             assert!((a.total_length() - 50.0).abs() < 1e-9);
+            // A half circle's chord: L sin(π/2) / (n sin(π/2n)).
+            let [x, y] = a.hand(&a.rest());
+            let chord = 50.0 / (n as f64 * (PI / (2.0 * n as f64)).sin());
+            assert!((x - chord).abs() < 1e-9 && y.abs() < 1e-9, "{n}: ({x}, {y}) against {chord}");
+            // Clear of the wall: every segment points to x > 0.
+            let mut phi = 0.0;
+            for t in a.rest() {
+                phi += t;
+                assert!(phi.abs() < FRAC_PI_2, "{n}: a segment at {phi}");
+            }
+        }
+        // By hand, 3 joints: directions −60°, 0°, 60°, hand at (50/3)(½ + 1 + ½, 0).
+        let rest = arm(3, Segments::Equal).rest();
+        for (t, want) in rest.iter().zip([-PI / 3.0, PI / 3.0, PI / 3.0]) {
+            assert!((t - want).abs() < 1e-12, "{rest:?}");
         }
     }
 
@@ -218,7 +266,7 @@ mod tests {
     #[test]
     fn the_wall_keeps_every_joint_at_x_ge_0() {
         let a = arm(7, Segments::Equal);
-        let mut theta = a.rest();
+        let mut theta = vec![0.0; 7];
         // Fold hard: every joint +1 rad would curl the arm behind the wall.
         a.actuate(&mut theta, &[1.0; 7]);
         for [x, _] in a.joints(&theta) {

@@ -317,7 +317,7 @@ impl ArmLearner {
     /// Puts the arm back to θ_rest. This costs no micro-action: the chapter sets
     /// the rest position "without any need of planning".
     pub fn rest(&mut self) {
-        self.theta.fill(0.0);
+        self.theta.copy_from_slice(self.body.rest_posture());
         self.hand = self.body.hand(&self.theta);
     }
 
@@ -331,9 +331,11 @@ impl ArmLearner {
         let before = self.hand;
         self.key.copy_from_slice(&self.theta);
         if self.ranged {
-            // The learner's own limit on what it commands (eq. 7), applied like a stop.
-            for ((c, t), r) in self.command.iter_mut().zip(&self.theta).zip(&self.ranges) {
-                *c = (t + *c).clamp(-r, *r) - t;
+            // The learner's own limit on what it commands (eq. 7), around the
+            // rest posture, applied like a stop.
+            let rest = self.body.rest_posture();
+            for (((c, t), r), o) in self.command.iter_mut().zip(&self.theta).zip(&self.ranges).zip(rest) {
+                *c = (t + *c).clamp(o - r, o + r) - t;
             }
         }
         self.body.actuate(&mut self.theta, &self.command);
@@ -886,6 +888,40 @@ mod tests {
         assert!(l.memory_len() > 20 && l.steps() > 20);
     }
 
+    /// The straight arm is singular: from it the hand cannot be moved
+    /// inwards, where every reachable goal lies. From the curled rest it can.
+    #[test]
+    fn attempts_from_a_curled_rest_reach_inwards_and_from_the_straight_arm_not() {
+        let reached_from_rest = |curl: f64| {
+            let arm = ArmConfig { dofs: 7, rest_curl: curl, ..ArmConfig::default() };
+            let evaluation = EvaluationConfig { every: 0, ..EvaluationConfig::default() };
+            let params = ReachingParams { timeout: 50, ..ReachingParams::default() };
+            let mut l = ArmLearner::new(&arm, params, CompetenceParams::default(), &MemoryConfig::default(), 100_000, vec![], &evaluation);
+            let rest = l.body().hand(&l.body().rest());
+            let mut rng = Rng::seed_from_u64(3);
+            let (mut attempts, mut tried, mut reached) = (Vec::new(), 0, 0);
+            for k in 0..60 {
+                // Goals 30 inwards of the rest hand, within 30° of straight
+                // in: the first sub-goal lies 6 from the rest hand.
+                let a = (f64::from(k % 7) - 3.0) * 0.15;
+                let goal = [rest[0] - 30.0 * a.cos(), rest[1] + 30.0 * a.sin()];
+                attempts.clear();
+                l.reach(&goal, &mut rng, &mut attempts);
+                let first = &attempts[0];
+                if k >= 20 && distance(&first.start, &rest) < 1e-9 {
+                    tried += 1;
+                    reached += usize::from(distance(&first.reached, &first.goal) <= 0.2);
+                }
+            }
+            (reached, tried)
+        };
+        // Seed 3: 14 of 20 from the straight arm, all 20 from the curled rest.
+        let (straight, tried) = reached_from_rest(0.0);
+        assert!(tried >= 15 && straight * 4 <= tried * 3, "straight arm: {straight} of {tried} first sub-goals from rest reached");
+        let (curled, tried) = reached_from_rest(std::f64::consts::PI);
+        assert!(tried >= 15 && curled == tried, "curled rest: {curled} of {tried} first sub-goals from rest reached");
+    }
+
     #[test]
     fn budget_and_evaluation_schedule() {
         let mut l = learner(3, 1_200);
@@ -905,10 +941,12 @@ mod tests {
         let steps: Vec<u64> = evals.iter().map(|e| e.step).collect();
         assert_eq!(steps, vec![0, 500, 1000, 1200]);
         // Before learning the arm cannot move: the error is the distance from rest.
-        let rest_err = (distance(&[50.0, 0.0], &[30.0, 10.0]) + distance(&[50.0, 0.0], &[40.0, -20.0])) / 2.0;
+        let hand = l.body().hand(&l.body().rest());
+        let rest_err = (distance(&hand, &[30.0, 10.0]) + distance(&hand, &[40.0, -20.0])) / 2.0;
         assert!((evals[0].mean - rest_err).abs() < 1e-9);
         // An unreachable goal: the final attempts fail with low competence.
-        assert!(attempts.iter().rev().take(3).all(|a| a.competence < -0.3), "{:?}", &attempts[attempts.len() - 3..]);
+        let goals: Vec<&Attempt> = attempts.iter().filter(|a| a.subgoal.is_none()).collect();
+        assert!(goals.iter().rev().take(3).all(|a| a.competence < -0.3), "{:?}", &goals[goals.len() - 3..]);
     }
 
     #[test]
@@ -920,10 +958,11 @@ mod tests {
         for _ in 0..200 {
             assert!(l.babble(&cmd, true, &mut rng).is_some());
         }
-        assert!((l.theta()[0] - 0.2).abs() < 1e-9);
+        let rest = l.body().rest()[0];
+        assert!((l.theta()[0] - rest - 0.2).abs() < 1e-9);
         l.babble(&cmd, false, &mut rng);
         // Back to rest before the 201st, then one move.
-        assert!((l.theta()[0] - 0.001).abs() < 1e-12);
+        assert!((l.theta()[0] - rest - 0.001).abs() < 1e-12);
         assert_eq!(l.steps(), 201);
     }
 
@@ -932,19 +971,17 @@ mod tests {
     fn joint_ranges_bound_every_posture() {
         let mut l = learner(3, 3_000);
         let r = [0.3, 0.2, 0.1];
+        let rest = l.body().rest();
         assert!(l.set_motor_constraints(&MotorConstraints { ranges: Some(&r), ..MotorConstraints::default() }));
         let mut rng = Rng::seed_from_u64(5);
         let mut attempts = Vec::new();
+        let within = |theta: &[f64]| theta.iter().zip(r).zip(&rest).all(|((t, r), o)| (t - o).abs() <= r + 1e-12);
         for goal in [[0.0, 50.0], [20.0, -40.0], [10.0, 10.0]].iter().cycle().take(30) {
             l.reach(goal, &mut rng, &mut attempts);
-            for (t, r) in l.theta().iter().zip(r) {
-                assert!(t.abs() <= r + 1e-12, "{:?}", l.theta());
-            }
+            assert!(within(l.theta()), "{:?}", l.theta());
         }
         // Memory keys are midpoints of moves between allowed postures.
-        for i in 0..l.memory_len() {
-            assert!(l.memory().key(i).iter().zip(r).all(|(k, r)| k.abs() <= r + 1e-12));
-        }
+        assert!((0..l.memory_len()).all(|i| within(l.memory().key(i))));
     }
 
     /// Under a period of 3 each command is held for 3 micro-actions: the stored

@@ -174,7 +174,10 @@ impl EpisodicArmLearner {
     ) -> Self {
         let body = PlanarArm::new(arm);
         let n = body.dofs();
-        let theta = body.rest();
+        // Every experimentation is measured from the straight arm's hand: the
+        // curled rest (`arm.rest_curl`) is the micro-action arm's, whose
+        // attempts start where the last ended.
+        let theta = vec![0.0; n];
         let hand = body.hand(&theta);
         let ranges: Vec<f64> = body.joint_space().intervals().iter().map(|[lo, hi]| hi - lo).collect();
         let spread = ranges.iter().map(|r| r / (n as f64).sqrt()).collect();

@@ -9,7 +9,7 @@ Usage:
 Prints one row per condition: the share of own goals inside the reachable
 half disc, overall and per mode; over the goals inside, the largest share
 of one of 4 equal-area sectors and of 4 equal-area annuli, the shares
-within 10 of the rest hand (50, 0) and within 25 of the base; where the
+within 10 of the rest hand and within 25 of the base; where the
 mode-1 goals outside lie; the final test error; and how many seeds meet
 share >= 0.7 with no sector and no annulus holding more than half.
 
@@ -26,7 +26,6 @@ one unfinished goal, so its fraction can differ in the 3rd decimal.
 import csv, glob, json, math, os, statistics, sys
 
 R = 50.0
-REST = (50.0, 0.0)
 SECTORS = [(-90, -45), (-45, 0), (0, 45), (45, 90)]
 ANNULI = [0.0, 25.0, 50 * math.sqrt(0.5), 50 * math.sqrt(0.75), 50.0]  # equal-area
 OUT_BANDS = [50, 55, 60, 75, 100, 150, 1e9]
@@ -57,6 +56,9 @@ def contains(bounds, p):
 
 def run_stats(d):
     rows, summ, regions = load_run(d)
+    # The arm starts at rest: the first attempt's start is the rest hand
+    # ((50, 0) for the straight arm, about (31.9, 0) for the 15-DOF half circle).
+    REST = (float(rows[0]["start_0"]), float(rows[0]["start_1"]))
     s = {"dir": d, "final_error": summ["final_evaluation"]["mean"],
          "summary_share": summ.get("goals_reachable_fraction")}
     goals = []  # (mode, x, y, goal_start_is_rest, row)
