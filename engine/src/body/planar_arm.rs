@@ -3,15 +3,16 @@
 //! The base sits at the origin on a wall (the line x = 0); joint angles θ are
 //! relative, θ = 0 everywhere is the straight arm along +x whose hand is at
 //! (L, 0). The rest posture is an arc that turns by `rest_curl` from base to
-//! hand, its hand on the +x axis (see [`PlanarArm::rest`]). The wall is why the reachable set is the half
-//! disc x ≥ 0 of radius L (SPEC §4): every segment's absolute direction is
-//! kept in [−π/2, π/2], so no point of the arm can cross x = 0, and the points
-//! of the half disc are hands of such postures — all but a strip along the
-//! wall, where every segment must be nearly vertical and the hand's y is
-//! nearly a sum of ± segment lengths (for the 15-DOF arm of length 50 the
-//! strip is about a unit wide; see [`crate::social::teacher`]). Joint limits (relative,
-//! default [−π, π]) apply first; both are enforced as a mechanical stop would:
-//! the commanded angle is clamped.
+//! hand, its hand on the +x axis (see [`PlanarArm::rest`]). The wall is why
+//! the reachable set is the half disc x ≥ 0 of radius L (SPEC §4): every
+//! segment's absolute direction is kept in [−π/2, π/2], so no point of the
+//! arm can cross x = 0, and the points of the half disc are hands of such
+//! postures — all but a strip along the wall, where every segment must be
+//! nearly vertical and the hand's y is nearly a sum of ± segment lengths
+//! (for the 15-DOF arm of length 50 the strip is about a unit wide; see
+//! [`crate::social::teacher`]). Joint limits (relative, default [−π, π])
+//! apply first; both are enforced as a mechanical stop would: the commanded
+//! angle is clamped.
 
 use std::f64::consts::{FRAC_PI_2, PI};
 
