@@ -174,9 +174,9 @@ impl EpisodicArmLearner {
     ) -> Self {
         let body = PlanarArm::new(arm);
         let n = body.dofs();
-        // Every experimentation is measured from the straight arm's hand: the
-        // curled rest (`arm.rest_curl`) is the micro-action arm's, whose
-        // attempts start where the last ended.
+        // Every experimentation's competence is measured from the straight
+        // arm's hand, as this learner was tuned and measured: the curled rest
+        // (`arm.rest_curl`) is the micro-action arm's, whose moves start there.
         let theta = vec![0.0; n];
         let hand = body.hand(&theta);
         let ranges: Vec<f64> = body.joint_space().intervals().iter().map(|[lo, hi]| hi - lo).collect();
