@@ -1004,7 +1004,7 @@ mod tests {
         c.maturation.goal_space.initial_radius = 8.0;
         c.maturation.goal_space.g_const = 2.0;
         let arm = crate::body::planar_arm::PlanarArm::new(&c.arm);
-        let rest = arm.hand(&arm.rest());
+        let rest = arm.hand(arm.rest());
         let mut run = Run::new(c, goals()).unwrap();
         let mut events = Vec::new();
         for _ in 0..40 {

@@ -139,12 +139,7 @@ impl PlanarArm {
     /// the straight arm is singular (to first order its hand can only move
     /// sideways), so attempts starting there cannot move the hand inwards,
     /// where every reachable goal lies (docs/results/arm.md, "The rest posture").
-    pub fn rest(&self) -> Vec<f64> {
-        self.rest.clone()
-    }
-
-    /// [`Self::rest`] without a copy.
-    pub fn rest_posture(&self) -> &[f64] {
+    pub fn rest(&self) -> &[f64] {
         &self.rest
     }
 
@@ -222,22 +217,22 @@ mod tests {
         for n in [3, 7, 15, 30] {
             let straight = PlanarArm::new(&ArmConfig { dofs: n, rest_curl: 0.0, ..ArmConfig::default() });
             assert_eq!(straight.rest(), vec![0.0; n]);
-            assert!((straight.hand(&straight.rest())[0] - 50.0).abs() < 1e-9);
+            assert!((straight.hand(straight.rest())[0] - 50.0).abs() < 1e-9);
             let a = arm(n, Segments::Equal);
             assert!((a.total_length() - 50.0).abs() < 1e-9);
             // A half circle's chord: L sin(π/2) / (n sin(π/2n)).
-            let [x, y] = a.hand(&a.rest());
+            let [x, y] = a.hand(a.rest());
             let chord = 50.0 / (n as f64 * (PI / (2.0 * n as f64)).sin());
             assert!((x - chord).abs() < 1e-9 && y.abs() < 1e-9, "{n}: ({x}, {y}) against {chord}");
             // Clear of the wall: every segment points to x > 0.
             let mut phi = 0.0;
             for t in a.rest() {
-                phi += t;
+                phi += *t;
                 assert!(phi.abs() < FRAC_PI_2, "{n}: a segment at {phi}");
             }
         }
         // By hand, 3 joints: directions −60°, 0°, 60°, hand at (50/3)(½ + 1 + ½, 0).
-        let rest = arm(3, Segments::Equal).rest();
+        let rest = arm(3, Segments::Equal).rest().to_vec();
         for (t, want) in rest.iter().zip([-PI / 3.0, PI / 3.0, PI / 3.0]) {
             assert!((t - want).abs() < 1e-12, "{rest:?}");
         }

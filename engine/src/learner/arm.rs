@@ -245,7 +245,7 @@ impl ArmLearner {
         let a = params.explore_amplitude;
         let mut motor = body.joint_space().intervals().to_vec();
         motor.extend(std::iter::repeat_n([-a, a], n));
-        let theta = body.rest();
+        let theta = body.rest().to_vec();
         let hand = body.hand(&theta);
         let params = params.for_joints(n);
         let mut learner = Self {
@@ -317,7 +317,7 @@ impl ArmLearner {
     /// Puts the arm back to θ_rest. This costs no micro-action: the chapter sets
     /// the rest position "without any need of planning".
     pub fn rest(&mut self) {
-        self.theta.copy_from_slice(self.body.rest_posture());
+        self.theta.copy_from_slice(self.body.rest());
         self.hand = self.body.hand(&self.theta);
     }
 
@@ -333,7 +333,7 @@ impl ArmLearner {
         if self.ranged {
             // The learner's own limit on what it commands (eq. 7), around the
             // rest posture, applied like a stop.
-            let rest = self.body.rest_posture();
+            let rest = self.body.rest();
             for (((c, t), r), o) in self.command.iter_mut().zip(&self.theta).zip(&self.ranges).zip(rest) {
                 *c = (t + *c).clamp(o - r, o + r) - t;
             }
@@ -517,7 +517,7 @@ impl Chain {
     /// memory's first `samples` samples, each search gathering `candidates`
     /// that the steps after it take within `epsilon`.
     fn new(first: usize, body: &PlanarArm, samples: usize, (candidates, epsilon): (usize, f64)) -> Self {
-        let theta = body.rest();
+        let theta = body.rest().to_vec();
         let hand = body.hand(&theta);
         let jacobian = LocalJacobian::new(body.dofs(), 2).among_first(samples).reusing(candidates).approximate(epsilon);
         Self {
@@ -897,7 +897,7 @@ mod tests {
             let evaluation = EvaluationConfig { every: 0, ..EvaluationConfig::default() };
             let params = ReachingParams { timeout: 50, ..ReachingParams::default() };
             let mut l = ArmLearner::new(&arm, params, CompetenceParams::default(), &MemoryConfig::default(), 100_000, vec![], &evaluation);
-            let rest = l.body().hand(&l.body().rest());
+            let rest = l.body().hand(l.body().rest());
             let mut rng = Rng::seed_from_u64(3);
             let (mut attempts, mut tried, mut reached) = (Vec::new(), 0, 0);
             for k in 0..60 {
@@ -941,7 +941,7 @@ mod tests {
         let steps: Vec<u64> = evals.iter().map(|e| e.step).collect();
         assert_eq!(steps, vec![0, 500, 1000, 1200]);
         // Before learning the arm cannot move: the error is the distance from rest.
-        let hand = l.body().hand(&l.body().rest());
+        let hand = l.body().hand(l.body().rest());
         let rest_err = (distance(&hand, &[30.0, 10.0]) + distance(&hand, &[40.0, -20.0])) / 2.0;
         assert!((evals[0].mean - rest_err).abs() < 1e-9);
         // An unreachable goal: the final attempts fail with low competence.
@@ -971,7 +971,7 @@ mod tests {
     fn joint_ranges_bound_every_posture() {
         let mut l = learner(3, 3_000);
         let r = [0.3, 0.2, 0.1];
-        let rest = l.body().rest();
+        let rest = l.body().rest().to_vec();
         assert!(l.set_motor_constraints(&MotorConstraints { ranges: Some(&r), ..MotorConstraints::default() }));
         let mut rng = Rng::seed_from_u64(5);
         let mut attempts = Vec::new();
