@@ -434,7 +434,7 @@ fn compare_runs_the_seed_range_from_first_seed() {
     let tmp = TempDir::new("compare-seeds");
     let out = tmp.join("cmp");
     let o = out.to_str().unwrap();
-    ok(&tmp.0, &["compare", "--strategies", "sagg-riac", "--dofs", "7", "--seeds", "2", "--first-seed", "11", "--steps", "500", "--out", o, "-q"]);
+    ok(&tmp.0, &["compare", "--strategies", "sagg-riac", "--dofs", "7", "--seeds", "2", "--first-seed", "11", "--steps", "2000", "--out", o, "-q"]);
     let (_, rows) = read_csv(&out.join("runs.csv"));
     let seeds: BTreeSet<String> = rows.iter().map(|r| r[2].clone()).collect();
     assert_eq!(seeds, ["11", "12"].map(String::from).into(), "{rows:?}");

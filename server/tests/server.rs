@@ -883,6 +883,30 @@ fn checkpoint(dir: &Path) -> Option<Value> {
 }
 
 #[test]
+fn a_creation_killed_at_once_keeps_its_speed_cap_and_its_pause_on_disk() {
+    let tmp = TempDir::new("server-created");
+    let runs = tmp.join("runs");
+    let s = Server::start(&runs, &["--no-default"]);
+    let capped = s.create("arm7-sagg-riac", 4, json!({"steps": 30_000}), Some(2500.0), false);
+    let paused = s.create("arm7-sagg-riac", 5, json!({"steps": 30_000}), None, true);
+    // Killed well before the first periodic checkpoint (every 2 s).
+    s.crash();
+    let c = checkpoint(&runs.join(&capped)).expect("a checkpoint written with the creation");
+    assert_eq!((c["speed"].as_f64(), c["paused"].as_bool()), (Some(2500.0), Some(false)), "{c}");
+    assert_eq!(checkpoint(&runs.join(&paused)).expect("a checkpoint")["paused"], true);
+
+    let s = Server::start(&runs, &["--no-default"]);
+    assert_eq!(s.experiment(&capped)["speed"], 2500.0, "the speed cap is shown before the resume");
+    s.send("POST", &format!("/api/experiments/{capped}/resume"), json!(null));
+    let e = s.wait_for(&capped, "the resumed run", |e| e["status"] == "running");
+    assert_eq!(e["speed"], 2500.0, "the speed cap is restored");
+    let steps = e["step"].as_u64().unwrap();
+    std::thread::sleep(Duration::from_secs(2));
+    let later = s.experiment(&capped)["step"].as_u64().unwrap();
+    assert!(later - steps <= 2 * 2500 + 2000, "{} steps in 2 s under a cap of 2500/s", later - steps);
+}
+
+#[test]
 fn an_acknowledged_intervention_survives_a_crash_right_after_it_and_so_does_the_speed() {
     let tmp = TempDir::new("server-ack");
     let runs = tmp.join("runs");

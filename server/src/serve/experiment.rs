@@ -285,6 +285,11 @@ struct Worker {
     speed: Option<f64>,
     /// Origin of the pace: the cap allows `speed · (now − t)` steps past `steps`.
     pace: (Instant, u64),
+    /// When the evaluation under way began: the pace's clock stops while it runs.
+    evaluating_since: Option<Instant>,
+    /// The most steps one round has taken since this worker started: the
+    /// grain of the pace, which the rate shown is measured over enough of.
+    longest_round: u64,
     rate: (Instant, u64),
     checkpointed: Instant,
     snapshotted: Instant,
@@ -336,6 +341,8 @@ impl Worker {
             stepping: None,
             speed,
             pace: (now, steps),
+            evaluating_since: None,
+            longest_round: 0,
             rate: (now, steps),
             checkpointed: now,
             snapshotted: now,
@@ -396,6 +403,7 @@ impl Worker {
             if self.paused || self.ahead_of_pace().is_some() {
                 continue;
             }
+            let before = self.session.run().steps();
             match self.session.work()? {
                 Work::Finished => return Ok(Status::Finished),
                 Work::Evaluating { done, total } => {
@@ -404,7 +412,7 @@ impl Worker {
                     live.version += 1;
                     continue;
                 }
-                Work::Round => {}
+                Work::Round => self.longest_round = self.longest_round.max(self.session.run().steps() - before),
             }
             if let Some(n) = self.stepping.as_mut() {
                 *n -= 1;
@@ -433,10 +441,14 @@ impl Worker {
         let cap = self.speed?;
         let steps = self.session.run().steps();
         if self.session.run().evaluating().is_some() {
-            // The pace starts again when the evaluation ends: the seconds it
-            // took are not owed as a burst of steps above the cap.
-            self.pace = (Instant::now(), steps);
+            // The pace's clock stops while an evaluation runs: the seconds it
+            // takes are not owed as a burst of steps above the cap, and the
+            // round it fell due in is still paid for.
+            self.evaluating_since.get_or_insert_with(Instant::now);
             return None;
+        }
+        if let Some(t) = self.evaluating_since.take() {
+            self.pace.0 = (self.pace.0 + t.elapsed()).min(Instant::now());
         }
         let allowed = self.pace.1 as f64 + cap * self.pace.0.elapsed().as_secs_f64();
         let ahead = steps as f64 - allowed;
@@ -608,6 +620,17 @@ impl Worker {
         }
     }
 
+    /// Seconds the rate shown is measured over: half a second, or under a cap
+    /// long enough for four of the longest rounds at the cap (at most 5 s).
+    /// A round is taken at full speed and the pace then waits, so a shorter
+    /// window could read a whole round's steps as a burst above the cap.
+    fn rate_window(&self) -> f64 {
+        match self.speed {
+            Some(cap) => (4.0 * self.longest_round as f64 / cap).clamp(0.5, 5.0),
+            None => 0.5,
+        }
+    }
+
     /// Refreshes the posture, the rate and (with `leaves`) the region leaves.
     fn refresh(&mut self, live: &mut Live, leaves: bool) {
         let now = Instant::now();
@@ -618,7 +641,7 @@ impl Worker {
         if self.paused {
             live.progress.steps_per_s = 0.0;
             self.rate = (now, run.steps());
-        } else if dt >= 0.5 {
+        } else if dt >= self.rate_window() {
             let steps = run.steps();
             live.progress.steps_per_s = (steps - self.rate.1) as f64 / dt;
             self.rate = (now, steps);

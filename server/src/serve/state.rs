@@ -138,10 +138,15 @@ impl State {
         Run::new(config.clone(), goals.clone())?;
         let (id, dir) = self.new_folder(&format!("{}-s{}", req.preset, config.seed))?;
         let options = Options { id: id.clone(), recording: Some(self.settings.rerun.clone()) };
-        let session = Session::create(RunFolder::new(&dir), config.clone(), goals, &options).map_err(|e| {
-            let _ = std::fs::remove_dir_all(&dir);
-            ApiError::internal(e)
-        })?;
+        // The checkpoint holds the pause and the pace cap asked for: on disk
+        // before the answer, so that a run killed before its first periodic
+        // checkpoint resumes as it was created, not at full speed.
+        let session = Session::create(RunFolder::new(&dir), config.clone(), goals, &options)
+            .and_then(|mut s| s.checkpoint(req.paused, req.speed).map(|()| s))
+            .map_err(|e| {
+                let _ = std::fs::remove_dir_all(&dir);
+                ApiError::internal(e)
+            })?;
         let progress = Progress::new(Status::Paused, config.steps);
         let exp = Arc::new(Experiment::new(id.clone(), dir, req.preset, config, progress));
         exp.spawn(Start::New { session: Box::new(session), paused: req.paused, speed: req.speed })?;
