@@ -336,21 +336,21 @@ try {
   await check("a finished run is continued with more steps, and a reload keeps its whole history", async () => {
     await page.locator("#preset").selectOption("arm7-sagg-riac");
     await page.locator("#seed").fill("12");
-    await page.locator("#new-steps").fill("3000");
+    await page.locator("#new-steps").fill("15000");
     await page.locator("#new-speed").fill("0");
     await page.locator("#new-paused").uncheck();
     await page.locator("#create button[type=submit]").click();
     const id = await until("the new experiment selected", async () => { const v = await page.locator("#experiment").inputValue(); return v.startsWith("arm7-sagg-riac-s12") && v; });
     await until("the run to finish", async () => (await page.locator("#status").textContent()) === "finished", 60000);
     assert.equal(await page.locator("#continue").textContent(), "Continue");
-    await page.locator("#more-steps").fill("2000");
+    await page.locator("#more-steps").fill("10000");
     await page.locator("#continue").click();
-    await until("the continued run to finish at 5,000 steps", async () =>
-      (await page.locator("#status").textContent()) === "finished" && (await page.locator("#progress").textContent()).startsWith("step 5,000 / 5,000"), 60000);
-    await until("the extension in the log", async () => (await page.locator("#log").textContent()).includes("extend +2,000 steps"));
+    await until("the continued run to finish at 25,000 steps", async () =>
+      (await page.locator("#status").textContent()) === "finished" && (await page.locator("#progress").textContent()).startsWith("step 25,000 / 25,000"), 60000);
+    await until("the extension in the log", async () => (await page.locator("#log").textContent()).includes("extend +10,000 steps"));
     const file = async (name) => (await (await fetch(new URL(`/api/experiments/${id}/files/${name}`, url))).text()).trim().split("\n").slice(1);
     const evaluated = (await file("evaluation.csv")).map((r) => Number(r.split(",")[0]));
-    assert.equal(evaluated.at(-1), 5000);
+    assert.equal(evaluated.at(-1), 25000);
     // A chart is made when first drawn: none yet (just after a reload) is null, not an error.
     const drawn = (chart) => page.evaluate((chart) => { const c = window.babbleCharts[chart]; return c?.plot ? Array.from(c.plot.data[0]) : null; }, chart);
     await until("the error curve through the new end", async () => JSON.stringify(await drawn("error-curve")) === JSON.stringify(evaluated));
