@@ -28,7 +28,7 @@ use crate::report::stats::{fisher_exact, mean_sd, welch_t_test};
 #[derive(Debug, Clone, Args)]
 pub struct ReproduceArgs {
     /// How much to run: smoke (minutes on 2 cores; tiny budgets that test
-    /// the machinery, verdicts marked as such), quick (about half an hour), paper
+    /// the machinery, verdicts marked as such), quick (about 20 minutes), paper
     /// (the chapter's budgets and 15 seeds).
     #[arg(long, value_enum, default_value_t = Scale::Quick)]
     pub scale: Scale,
