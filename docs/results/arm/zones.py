@@ -10,9 +10,9 @@ Each GLOB names run folders (`babble run` or `babble compare` output). The
 half disc of radius 50 is cut into three zones: the base (radius < 20), the
 wall (radius >= 20, more than 60 degrees from the x axis) and the middle
 (the rest). With --band it is cut into four instead: the band along the
-wall (x < 15, whatever the radius), then of the rest the base (radius < 25),
-the edge (radius > 45) and the middle. For each label it prints, over its runs, the mean final error of
-the test goals in each zone (`evaluation-goals.csv`, the last evaluation),
+wall (x < 15, whatever the radius), then of the rest the base (radius <
+25), the edge (radius > 45) and the middle. For each label it prints, over
+its runs, the mean final error of the test goals in each zone (`evaluation-goals.csv`, the last evaluation),
 how much of the mean test error each zone makes, and the share of the
 run's attempts (goals and sub-goals, `goals.csv`) that ended in each zone.
 Standard library only.
@@ -28,10 +28,16 @@ ZONES = ("base", "wall", "middle")
 BANDS = ("band", "base", "edge", "middle")
 
 
+def radius(x, y):
+    """The distance of (x, y) from the base, or None outside the half disc."""
+    r = math.hypot(x, y)
+    return None if r > 50 or x < 0 else r
+
+
 def zone(x, y):
     """The zone of (x, y), or None outside the half disc."""
-    r = math.hypot(x, y)
-    if r > 50 or x < 0:
+    r = radius(x, y)
+    if r is None:
         return None
     if r < 20:
         return "base"
@@ -40,8 +46,8 @@ def zone(x, y):
 
 def band(x, y):
     """The zone of (x, y) with --band, or None outside the half disc."""
-    r = math.hypot(x, y)
-    if r > 50 or x < 0:
+    r = radius(x, y)
+    if r is None:
         return None
     if x < 15:
         return "band"
